@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.20)
+project(comp VERSION 0.1.0 DESCRIPTION "Porter-Duff compositing: library, language and command" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(COMP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(COMP_BUILD_BENCH "Build the benchmark harness (tests/bench)" ON)
+option(COMP_NATIVE "Compile for this machine's CPU (-march=native); off for portable builds" OFF)
+option(COMP_FUZZ "Build the libFuzzer parser target (needs clang)" OFF)
+
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# Debian 12's OpenImageIOConfig.cmake names a missing /usr/include/opencv4 and OpenColorIO
+# ships no CMake config, so the image libraries come through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tinyobjloader REQUIRED)
+
+# Warnings on everywhere. No FMA contraction: fused and eager evaluation must round the
+# same way, and results must not depend on which CPU built them.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(COMP_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+add_subdirectory(libcomp)
+add_subdirectory(expressions)
+add_subdirectory(cli)
+
+if(COMP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# --- install: `find_package(comp)` then link comp::comp ---
+include(CMakePackageConfigHelpers)
+install(EXPORT compTargets NAMESPACE comp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comp)
+configure_package_config_file(cmake/compConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/compConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comp)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/compConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/compConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/compConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comp)

@@ -1,0 +1,26 @@
+# libcomp: the image type, the operator table, evaluation, I/O and colour, and the
+# rasterizer (raster/). Sources are globbed so each area can grow without editing here.
+file(GLOB COMP_SOURCES CONFIGURE_DEPENDS src/*.cpp raster/*.cpp)
+
+# The OpenColorIO config comp falls back to when $OCIO is unset, compiled in so the
+# library needs no data files at run time.
+set(COMP_OCIO_CONFIG ${CMAKE_CURRENT_SOURCE_DIR}/ocio/config.ocio)
+set(COMP_OCIO_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/comp_builtin_ocio.h)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${COMP_OCIO_CONFIG})
+file(READ ${COMP_OCIO_CONFIG} COMP_OCIO_TEXT)
+file(CONFIGURE OUTPUT ${COMP_OCIO_HEADER}
+  CONTENT "#pragma once\nstatic const char* const comp_builtin_ocio_config = R\"comp_ocio(@COMP_OCIO_TEXT@)comp_ocio\";\n"
+  @ONLY)
+
+add_library(comp SHARED ${COMP_SOURCES})
+add_library(comp::comp ALIAS comp)
+target_include_directories(comp
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(comp PRIVATE PkgConfig::OIIO PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb
+  nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader)
+target_compile_options(comp PRIVATE -O3)
+set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+install(TARGETS comp EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/comp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

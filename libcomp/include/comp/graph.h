@@ -1,0 +1,96 @@
+// comp — expression DAGs and their fused, tiled evaluation.
+//
+// A Graph is a DAG of operators over input images. Building it does the checking
+// (display windows agree), the sharing (the same operator on the same operands is one
+// node: a name used twice is evaluated once) and the exact simplifications (X over clear
+// -> X, dissolve(X, 1) -> X, ...), so evaluating it cannot fail. Evaluation cuts the
+// result's extent into row spans of a few hundred pixels and runs the whole DAG over each
+// span with intermediates in small per-thread buffers: one read of each input pixel, one
+// write of each output pixel, no whole-image temporaries. The eager API (composite.h) is
+// a one-node Graph, so fused and eager results agree bit for bit by construction.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "comp/error.h"
+#include "comp/image.h"
+#include "comp/ops.h"
+
+namespace comp {
+
+using NodeId = int;
+
+enum class Precision {
+    Float32,  // intermediates in float: the default
+    Float64,  // intermediates in double, rounded to float once at the output (long chains)
+};
+
+struct EvalOptions {
+    int threads = 0;           // 0: all hardware threads
+    int span_pixels = 256;     // length of the spans the DAG runs over (a tile is one span)
+    Precision precision = Precision::Float32;
+};
+
+struct GraphOptions {
+    bool simplify = true;      // exact algebraic simplification while building
+    bool share = true;         // one node per distinct (operator, operands)
+};
+
+class Graph {
+  public:
+    enum class Kind { Clear, Input, Binary, Unary };
+    struct Node {
+        Kind kind = Kind::Clear;
+        BinaryOp binary = BinaryOp::Clear;
+        UnaryOp unary = UnaryOp::Darken;
+        float parameter = 0.f;
+        NodeId a = -1, b = -1;        // operands
+        const Image* image = nullptr; // Kind::Input
+        std::string name;             // Kind::Input: for messages and -v
+        Box extent;                   // where the value can be non-zero
+    };
+
+    explicit Graph(GraphOptions options = {});
+
+    // An input image. The Graph keeps a pointer: the image must outlive the Graph.
+    // Throws comp::Error if its display window differs from earlier inputs'.
+    NodeId input(const Image& image, std::string name = {});
+    NodeId clear();
+    NodeId binary(BinaryOp op, NodeId a, NodeId b);
+    // darken / dissolve / opaque. The parameter must be finite; values outside [0, 1] are
+    // taken as given (the expression language checks ranges and says so).
+    NodeId unary(UnaryOp op, NodeId a, float parameter);
+
+    const Node& node(NodeId id) const { return nodes_.at(std::size_t(id)); }
+    std::size_t size() const { return nodes_.size(); }
+    const Box& extent(NodeId id) const { return node(id).extent; }
+    // The common display window of the inputs (empty while there are none).
+    const Box& display() const { return display_; }
+    bool is_clear(NodeId id) const { return node(id).kind == Kind::Clear; }
+
+    // The nodes `root` depends on, operands before users (root last).
+    std::vector<NodeId> schedule(NodeId root) const;
+    // A readable listing of the DAG under root: one node a line, with extents.
+    std::string describe(NodeId root) const;
+
+    Image evaluate(NodeId root, const EvalOptions& options = {}) const;
+
+  private:
+    NodeId add(Node n);
+    NodeId find_shared(const Node& n) const;
+    void check_id(NodeId id) const;
+
+    GraphOptions options_;
+    std::vector<Node> nodes_;
+    std::map<std::tuple<int, int, int, std::uint32_t, int, int, const Image*>, NodeId> shared_;
+    Box display_{};
+    bool have_display_ = false;
+    std::string first_input_;
+};
+
+}  // namespace comp

@@ -1,0 +1,106 @@
+// comp — the image type: premultiplied, linear, float32 RGBA with an optional depth channel.
+//
+// An Image is a data window (the pixels that exist) inside a display window (the frame),
+// as OpenEXR has them. Every pixel outside the data window is (0,0,0,0) by definition, so
+// operators never need to touch it (see extent rules in ops.h).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace comp {
+
+// A half-open integer rectangle [x0,x1) x [y0,y1). y grows downwards: row y0 is the top,
+// as in OpenImageIO and OpenEXR. Half-open like OIIO's ROI, so width = x1 - x0 and an
+// empty box needs no special value.
+struct Box {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+
+    constexpr int width() const { return x1 > x0 ? x1 - x0 : 0; }
+    constexpr int height() const { return y1 > y0 ? y1 - y0 : 0; }
+    constexpr bool empty() const { return x1 <= x0 || y1 <= y0; }
+    constexpr std::int64_t area() const { return std::int64_t(width()) * height(); }
+    constexpr bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+    constexpr bool contains(const Box& b) const {
+        return b.empty() || (b.x0 >= x0 && b.x1 <= x1 && b.y0 >= y0 && b.y1 <= y1);
+    }
+    friend constexpr bool operator==(const Box&, const Box&) = default;
+};
+
+// The pixels in both boxes. Empty when they do not overlap.
+Box intersect(const Box& a, const Box& b);
+// The smallest box holding both; an empty box contributes nothing.
+Box hull(const Box& a, const Box& b);
+// "[x0,x1)x[y0,y1)" for messages.
+std::string to_string(const Box& b);
+
+// One premultiplied pixel: r, g, b already multiplied by a.
+using Pixel = std::array<float, 4>;
+
+// What a new Image's pixels hold. Uninitialized exists because first-touching fresh memory
+// is expensive (page faults): a buffer that is about to be overwritten should not be
+// zeroed first.
+enum class Init { Zero, Uninitialized };
+
+class Image {
+  public:
+    static constexpr int channels = 4;  // R, G, B, A interleaved
+
+    Image() = default;  // no pixels: empty display and data windows
+    Image(const Box& display, const Box& data, Init init = Init::Zero, bool with_depth = false);
+    // A full-frame image of w x h at the origin.
+    Image(int width, int height, Init init = Init::Zero, bool with_depth = false);
+
+    Image(const Image& other);
+    Image& operator=(const Image& other);
+    Image(Image&&) noexcept = default;
+    Image& operator=(Image&&) noexcept = default;
+    ~Image() = default;
+
+    const Box& display() const { return display_; }
+    const Box& data() const { return data_; }
+    bool empty() const { return data_.empty(); }
+
+    // Pointer to pixel (data().x0, y); rows are contiguous, stride = data().width() * 4 floats.
+    float* row(int y) { return rgba_.get() + row_offset(y); }
+    const float* row(int y) const { return rgba_.get() + row_offset(y); }
+    // Pointer to pixel (x, y), which must lie in the data window.
+    float* pixel(int x, int y) { return row(y) + std::size_t(x - data_.x0) * channels; }
+    const float* pixel(int x, int y) const { return row(y) + std::size_t(x - data_.x0) * channels; }
+    // The pixel at (x, y), (0,0,0,0) outside the data window.
+    Pixel at(int x, int y) const;
+    void set(int x, int y, const Pixel& p);  // (x, y) must lie in the data window
+
+    float* pixels() { return rgba_.get(); }
+    const float* pixels() const { return rgba_.get(); }
+    std::size_t pixel_count() const { return std::size_t(data_.area()); }
+
+    // Depth (Z): one float per pixel of the data window, +inf where nothing was drawn.
+    bool has_depth() const { return depth_ != nullptr; }
+    void add_depth();  // allocates the channel, filled with +inf
+    float* depth_row(int y) { return depth_.get() + std::size_t(y - data_.y0) * data_.width(); }
+    const float* depth_row(int y) const {
+        return depth_.get() + std::size_t(y - data_.y0) * data_.width();
+    }
+    // Z at (x, y); +inf outside the data window or without a depth channel.
+    float depth_at(int x, int y) const;
+
+  private:
+    std::size_t row_offset(int y) const {
+        return std::size_t(y - data_.y0) * std::size_t(data_.width()) * channels;
+    }
+    struct FreeDeleter {
+        void operator()(float* p) const;
+    };
+    using Buffer = std::unique_ptr<float[], FreeDeleter>;
+    static Buffer allocate(std::size_t floats);
+
+    Box display_{}, data_{};
+    Buffer rgba_{};
+    Buffer depth_{};
+};
+
+}  // namespace comp

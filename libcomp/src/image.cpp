@@ -1,0 +1,93 @@
+// comp — Image storage.
+#include "comp/image.h"
+
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <new>
+
+namespace comp {
+
+Box intersect(const Box& a, const Box& b) {
+    Box r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
+    return r.empty() ? Box{} : r;
+}
+
+Box hull(const Box& a, const Box& b) {
+    if (a.empty()) return b.empty() ? Box{} : b;
+    if (b.empty()) return a;
+    return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+std::string to_string(const Box& b) {
+    if (b.empty()) return "(empty)";
+    return "[" + std::to_string(b.x0) + "," + std::to_string(b.x1) + ")x[" + std::to_string(b.y0) +
+           "," + std::to_string(b.y1) + ")";
+}
+
+void Image::FreeDeleter::operator()(float* p) const { std::free(p); }
+
+// 64-byte aligned (a cache line, an AVX-512 vector). Large buffers are advised as huge
+// pages: first-touching fresh memory costs a page fault per 4 KiB otherwise.
+Image::Buffer Image::allocate(std::size_t floats) {
+    if (floats == 0) return Buffer{};
+    constexpr std::size_t align = 64, huge = std::size_t(2) << 20;
+    std::size_t bytes = floats * sizeof(float);
+    bool big = bytes >= huge;
+    std::size_t a = big ? huge : align;
+    bytes = (bytes + a - 1) / a * a;
+    void* p = std::aligned_alloc(a, bytes);
+    if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    if (big) madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+    return Buffer(static_cast<float*>(p));
+}
+
+Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
+    : display_(display), data_(data.empty() ? Box{} : data) {
+    rgba_ = allocate(pixel_count() * channels);
+    if (init == Init::Zero && rgba_) std::memset(rgba_.get(), 0, pixel_count() * channels * sizeof(float));
+    if (with_depth) add_depth();
+}
+
+Image::Image(int width, int height, Init init, bool with_depth)
+    : Image(Box{0, 0, width, height}, Box{0, 0, width, height}, init, with_depth) {}
+
+Image::Image(const Image& other) : display_(other.display_), data_(other.data_) {
+    rgba_ = allocate(pixel_count() * channels);
+    if (rgba_) std::memcpy(rgba_.get(), other.rgba_.get(), pixel_count() * channels * sizeof(float));
+    if (other.depth_) {
+        depth_ = allocate(pixel_count());
+        std::memcpy(depth_.get(), other.depth_.get(), pixel_count() * sizeof(float));
+    }
+}
+
+Image& Image::operator=(const Image& other) {
+    if (this != &other) *this = Image(other);
+    return *this;
+}
+
+Pixel Image::at(int x, int y) const {
+    if (!data_.contains(x, y)) return {0.f, 0.f, 0.f, 0.f};
+    const float* p = pixel(x, y);
+    return {p[0], p[1], p[2], p[3]};
+}
+
+void Image::set(int x, int y, const Pixel& p) { std::memcpy(pixel(x, y), p.data(), sizeof(Pixel)); }
+
+void Image::add_depth() {
+    if (depth_ || pixel_count() == 0) return;
+    depth_ = allocate(pixel_count());
+    std::fill_n(depth_.get(), pixel_count(), std::numeric_limits<float>::infinity());
+}
+
+float Image::depth_at(int x, int y) const {
+    if (!depth_ || !data_.contains(x, y)) return std::numeric_limits<float>::infinity();
+    return depth_row(y)[x - data_.x0];
+}
+
+}  // namespace comp

@@ -1,0 +1,25 @@
+# Every tests/<area>_test.cpp is one GoogleTest binary, registered with CTest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
+foreach(src ${COMP_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE comp GTest::gtest GTest::gtest_main
+    PkgConfig::OIIO PkgConfig::OPENEXR nlohmann_json::nlohmann_json)
+  if(TARGET comp_expressions)
+    target_link_libraries(${name} PRIVATE comp_expressions)
+  endif()
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libcomp)
+  target_compile_definitions(${name} PRIVATE
+    COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COMP_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=")
+endforeach()
+
+if(COMP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(COMP_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

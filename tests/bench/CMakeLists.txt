@@ -1,0 +1,13 @@
+# Benchmark harnesses: plain programs that print tables of speed next to error. They are
+# built with the project but never run by CTest (speed is shown, not asserted).
+file(GLOB COMP_BENCH_SOURCES CONFIGURE_DEPENDS *_bench.cpp)
+foreach(src ${COMP_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE comp TBB::tbb PkgConfig::OIIO PkgConfig::OPENEXR nlohmann_json::nlohmann_json)
+  if(TARGET comp_expressions)
+    target_link_libraries(${name} PRIVATE comp_expressions)
+  endif()
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp ${PROJECT_SOURCE_DIR}/tests)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endforeach()

@@ -1,0 +1,33 @@
+// comp — colour conversion through OpenColorIO (internal to libcomp).
+//
+// The one place that knows about OCIO: which config is active, which colour spaces it
+// offers, and how to convert the RGB of interleaved RGBA float pixels between them.
+// Alpha is never touched here; the alpha policy lives in io.cpp.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace comp::color {
+
+// The colour spaces of the active config: the file named by $OCIO when that is set and
+// non-empty, else comp's built-in config (libcomp/ocio/config.ocio). The config is loaded
+// once per distinct $OCIO value, so changing $OCIO at run time takes effect.
+std::vector<std::string> names();
+
+// The config's own name for `name` (which may be an alias, e.g. "srgb" -> "sRGB").
+// Throws comp::Error listing the known colour spaces when there is no such space.
+std::string canonical(const std::string& name);
+
+// True when converting from `from` to `to` leaves every value unchanged (same space, or
+// an OCIO no-op such as data spaces), so callers can skip the pass.
+bool is_identity(const std::string& from, const std::string& to);
+
+// Converts the RGB of `count` interleaved RGBA float pixels in place from colour space
+// `from` to `to`; the fourth float of each pixel is left exactly as it was. Uses a cached
+// float CPU processor optimized only losslessly (no fast pow/log approximations), and
+// splits large spans across threads.
+void convert(float* rgba, std::size_t count, const std::string& from, const std::string& to);
+
+}  // namespace comp::color

@@ -1,0 +1,356 @@
+// comp — the fast OpenEXR path: OpenEXRCore chunk decoding for reading, OpenEXR's
+// FrameBuffer API for writing, both straight to/from the Image's interleaved buffer.
+#include "exr_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfCompression.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+#include <ImfThreading.h>
+#include <openexr.h>
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "comp/error.h"
+
+namespace comp::exr {
+namespace {
+
+// OpenEXRCore reports details through a callback; keep the last one per thread so the
+// IoError can say more than the error code.
+thread_local std::string last_core_message;
+
+void remember_error(exr_const_context_t, exr_result_t code, const char* msg) {
+    last_core_message = std::string(exr_get_error_code_as_string(code)) + ": " + (msg ? msg : "");
+}
+
+std::string core_error(exr_result_t rv) {
+    std::string m = last_core_message.empty() ? exr_get_default_error_message(rv) : last_core_message;
+    last_core_message.clear();
+    return m;
+}
+
+// The context, finished on every path out.
+struct Context {
+    exr_context_t ctx = nullptr;
+    ~Context() {
+        if (ctx) exr_finish(&ctx);
+    }
+};
+
+// Where each file channel goes in the Image. Slots 0..3 are R,G,B,A; slot 4 is depth.
+enum Slot { R = 0, G = 1, B = 2, A = 3, Z = 4, Skip = -1 };
+
+Slot slot_of(const char* name) {
+    if (!std::strcmp(name, "R")) return R;
+    if (!std::strcmp(name, "G")) return G;
+    if (!std::strcmp(name, "B")) return B;
+    if (!std::strcmp(name, "A")) return A;
+    if (!std::strcmp(name, "Y")) return R;  // grey: decoded into R, copied to G and B
+    if (!std::strcmp(name, "Z")) return Z;
+    return Skip;
+}
+
+struct Layout {
+    bool grey = false;      // Y instead of R,G,B
+    bool has_alpha = false;
+    bool has_depth = false;
+};
+
+// A chunk's pixel rectangle in image coordinates.
+struct ChunkBox {
+    int x, y, w, h;
+};
+
+// Per-thread decoding state: OpenEXRCore's pipeline owns scratch buffers that are reused
+// from one chunk to the next.
+struct Decoder {
+    exr_decode_pipeline_t pipe = EXR_DECODE_PIPELINE_INITIALIZER;
+    bool initialized = false;
+    exr_const_context_t ctx;
+    explicit Decoder(exr_const_context_t c) : ctx(c) {}
+    ~Decoder() {
+        if (initialized) exr_decoding_destroy(ctx, &pipe);
+    }
+};
+
+}  // namespace
+
+bool is_exr(const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return false;
+    unsigned char magic[4] = {};
+    bool ok = std::fread(magic, 1, 4, f) == 4;
+    std::fclose(f);
+    return ok && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01;
+}
+
+std::optional<Image> read(const std::string& path, ReadReport& report) {
+    Context c;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = &remember_error;
+    last_core_message.clear();
+    if (exr_start_read(&c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return std::nullopt;
+
+    exr_storage_t storage;
+    if (exr_get_storage(c.ctx, 0, &storage) != EXR_ERR_SUCCESS) return std::nullopt;
+    if (storage != EXR_STORAGE_SCANLINE && storage != EXR_STORAGE_TILED) return std::nullopt;
+
+    const exr_attr_chlist_t* chlist = nullptr;
+    if (exr_get_channels(c.ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist) return std::nullopt;
+    Layout layout;
+    bool seen[5] = {};
+    bool has_y = false;
+    for (int i = 0; i < chlist->num_channels; ++i) {
+        const exr_attr_chlist_entry_t& e = chlist->entries[i];
+        Slot s = slot_of(e.name.str);
+        if (s == Skip) continue;
+        if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return std::nullopt;
+        if (e.x_sampling != 1 || e.y_sampling != 1) return std::nullopt;
+        if (!std::strcmp(e.name.str, "Y")) has_y = true;
+        else seen[s] = true;
+    }
+    bool rgb = seen[R] && seen[G] && seen[B];
+    if (!rgb && !(has_y && !seen[R] && !seen[G] && !seen[B])) return std::nullopt;
+    layout.grey = !rgb;
+    layout.has_alpha = seen[A];
+    layout.has_depth = seen[Z];
+    report.channels.clear();
+    for (int i = 0; i < chlist->num_channels; ++i) report.channels.emplace_back(chlist->entries[i].name.str);
+    report.had_alpha = layout.has_alpha;
+
+    exr_attr_box2i_t dw, disp;
+    if (exr_get_data_window(c.ctx, 0, &dw) != EXR_ERR_SUCCESS ||
+        exr_get_display_window(c.ctx, 0, &disp) != EXR_ERR_SUCCESS)
+        return std::nullopt;
+    // EXR windows are inclusive; comp's boxes are half-open.
+    Box data{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
+    Box display{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
+
+    // The chunk list: for scanlines every chunk; for tiles the tiles of level 0.
+    std::vector<ChunkBox> chunks;
+    if (storage == EXR_STORAGE_SCANLINE) {
+        int32_t lines = 0;
+        if (exr_get_scanlines_per_chunk(c.ctx, 0, &lines) != EXR_ERR_SUCCESS || lines < 1) return std::nullopt;
+        for (int y = data.y0; y < data.y1; y += lines)
+            chunks.push_back({data.x0, y, data.width(), std::min(lines, data.y1 - y)});
+    } else {
+        int32_t tw = 0, th = 0, lw = 0, lh = 0;
+        if (exr_get_tile_sizes(c.ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
+            exr_get_level_sizes(c.ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
+            return std::nullopt;
+        if (lw != data.width() || lh != data.height()) return std::nullopt;
+        for (int ty = 0; ty * th < lh; ++ty)
+            for (int tx = 0; tx * tw < lw; ++tx)
+                chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw),
+                                  std::min(th, lh - ty * th)});
+    }
+    int32_t tile_w = 1, tile_h = 1;
+    if (storage == EXR_STORAGE_TILED) exr_get_tile_sizes(c.ctx, 0, 0, 0, &tile_w, &tile_h);
+
+    // Every pixel of the data window is decoded into, so no zero-fill first.
+    Image img(display, data, Init::Uninitialized, layout.has_depth);
+    const std::size_t row_bytes = std::size_t(data.width()) * 4 * sizeof(float);
+    const std::size_t depth_row_bytes = std::size_t(data.width()) * sizeof(float);
+
+    std::atomic<std::int64_t> bad{0};
+    std::mutex error_mutex;
+    std::string error;
+
+    auto decode_range = [&](const tbb::blocked_range<std::size_t>& range) {
+        Decoder d(c.ctx);
+        std::int64_t local_bad = 0;
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            const ChunkBox& cb = chunks[i];
+            exr_chunk_info_t cinfo;
+            exr_result_t rv =
+                storage == EXR_STORAGE_SCANLINE
+                    ? exr_read_scanline_chunk_info(c.ctx, 0, cb.y, &cinfo)
+                    : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h,
+                                               0, 0, &cinfo);
+            if (rv == EXR_ERR_SUCCESS) {
+                if (!d.initialized) {
+                    rv = exr_decoding_initialize(c.ctx, 0, &cinfo, &d.pipe);
+                    d.initialized = rv == EXR_ERR_SUCCESS;
+                } else {
+                    rv = exr_decoding_update(c.ctx, 0, &cinfo, &d.pipe);
+                }
+            }
+            if (rv == EXR_ERR_SUCCESS) {
+                for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
+                    exr_coding_channel_info_t& info = d.pipe.channels[ch];
+                    Slot s = slot_of(info.channel_name);
+                    if (s == Skip) {
+                        info.decode_to_ptr = nullptr;
+                        continue;
+                    }
+                    info.user_bytes_per_element = 4;
+                    info.user_data_type = EXR_PIXEL_FLOAT;
+                    if (s == Z) {
+                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.depth_row(cb.y) + (cb.x - data.x0));
+                        info.user_pixel_stride = sizeof(float);
+                        info.user_line_stride = int32_t(depth_row_bytes);
+                    } else {
+                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.pixel(cb.x, cb.y) + s);
+                        info.user_pixel_stride = 4 * sizeof(float);
+                        info.user_line_stride = int32_t(row_bytes);
+                    }
+                }
+                // The unpack routine is chosen from the pointer pattern, so choose per chunk.
+                rv = exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
+            }
+            if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(c.ctx, 0, &d.pipe);
+            if (rv != EXR_ERR_SUCCESS) {
+                std::lock_guard lock(error_mutex);
+                if (error.empty())
+                    error = "chunk at y=" + std::to_string(cb.y) + " x=" + std::to_string(cb.x) + ": " + core_error(rv);
+                return;
+            }
+            // Finish the chunk while it is in cache: fill what the file lacks, count non-finite.
+            for (int y = cb.y; y < cb.y + cb.h; ++y) {
+                float* p = img.pixel(cb.x, y);
+                for (int x = 0; x < cb.w; ++x, p += 4) {
+                    if (layout.grey) p[1] = p[2] = p[0];
+                    if (!layout.has_alpha) p[3] = 1.f;
+                    local_bad += !std::isfinite(p[0]) + !std::isfinite(p[1]) + !std::isfinite(p[2]) +
+                                 !std::isfinite(p[3]);
+                }
+            }
+        }
+        bad += local_bad;
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks.size()), decode_range);
+    if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
+    report.nonfinite = bad;
+    return img;
+}
+
+namespace {
+
+struct CompressionName {
+    const char* name;
+    Imf::Compression value;
+};
+constexpr CompressionName compression_names[] = {
+    {"none", Imf::NO_COMPRESSION},   {"rle", Imf::RLE_COMPRESSION},   {"zips", Imf::ZIPS_COMPRESSION},
+    {"zip", Imf::ZIP_COMPRESSION},   {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
+    {"b44", Imf::B44_COMPRESSION},   {"b44a", Imf::B44A_COMPRESSION}, {"dwaa", Imf::DWAA_COMPRESSION},
+    {"dwab", Imf::DWAB_COMPRESSION},
+};
+
+struct ParsedCompression {
+    Imf::Compression value = Imf::ZIP_COMPRESSION;
+    std::optional<double> level;
+};
+
+ParsedCompression parse_compression(const std::string& text) {
+    ParsedCompression out;
+    if (text.empty()) return out;
+    std::string name = text, level;
+    if (auto colon = text.find(':'); colon != std::string::npos) {
+        name = text.substr(0, colon);
+        level = text.substr(colon + 1);
+    }
+    bool found = false;
+    for (const auto& c : compression_names)
+        if (name == c.name) {
+            out.value = c.value;
+            found = true;
+        }
+    if (!found) {
+        std::string known;
+        for (const auto& c : compression_names) known += (known.empty() ? "" : ", ") + std::string(c.name);
+        throw Error("unknown EXR compression '" + text + "' (known: " + known + ")");
+    }
+    if (!level.empty()) {
+        char* end = nullptr;
+        double v = std::strtod(level.c_str(), &end);
+        if (*end != '\0' || !(v >= 0))
+            throw Error("EXR compression '" + text + "': level '" + level + "' is not a non-negative number");
+        out.level = v;
+    }
+    return out;
+}
+
+int exr_threads() {
+    // OpenEXR compresses lines on its global thread pool; size it once to the machine.
+    static int n = [] {
+        int t = std::max(1, tbb::info::default_concurrency());
+        if (Imf::globalThreadCount() < t) Imf::setGlobalThreadCount(t);
+        return t;
+    }();
+    return n;
+}
+
+}  // namespace
+
+void check_compression(const std::string& compression) { parse_compression(compression); }
+
+void write(const Image& image, const std::string& path, PixelType type, const std::string& compression) {
+    ParsedCompression comp;
+    try {
+        comp = parse_compression(compression);
+    } catch (const Error& e) {
+        throw IoError(path, e.what());
+    }
+    // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
+    // origin is the same picture, since everything outside a data window is (0,0,0,0).
+    Box display = image.display().empty() ? Box{0, 0, 1, 1} : image.display();
+    const Image* src = &image;
+    Image blank;
+    if (image.empty()) {
+        blank = Image(display, Box{display.x0, display.y0, display.x0 + 1, display.y0 + 1}, Init::Zero,
+                      image.has_depth());
+        src = &blank;
+    }
+    const Box& data = src->data();
+
+    Imath::Box2i imf_display({display.x0, display.y0}, {display.x1 - 1, display.y1 - 1});
+    Imath::Box2i imf_data({data.x0, data.y0}, {data.x1 - 1, data.y1 - 1});
+    Imf::Header header(imf_display, imf_data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, comp.value);
+    if (comp.level) {
+        if (comp.value == Imf::ZIP_COMPRESSION || comp.value == Imf::ZIPS_COMPRESSION)
+            header.zipCompressionLevel() = int(*comp.level);
+        else if (comp.value == Imf::DWAA_COMPRESSION || comp.value == Imf::DWAB_COMPRESSION)
+            header.dwaCompressionLevel() = float(*comp.level);
+    }
+    Imf::PixelType pt = type == PixelType::Half ? Imf::HALF : Imf::FLOAT;
+    const char* names[4] = {"R", "G", "B", "A"};
+    for (const char* n : names) header.channels().insert(n, Imf::Channel(pt));
+    // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
+    if (src->has_depth()) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+
+    // OpenEXR addresses a slice as base + x * xStride + y * yStride for absolute (x, y), so
+    // the base is the buffer moved back by the data window's origin (pointer arithmetic
+    // done on integers: the moved pointer may lie outside the buffer).
+    const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(data.width());
+    auto base = [&](const float* first, std::size_t xstride, std::size_t ystride) {
+        std::intptr_t p = reinterpret_cast<std::intptr_t>(first) - std::intptr_t(data.x0) * std::intptr_t(xstride) -
+                          std::intptr_t(data.y0) * std::intptr_t(ystride);
+        return reinterpret_cast<char*>(p);
+    };
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 4; ++c)
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
+    if (src->has_depth())
+        fb.insert("Z", Imf::Slice(Imf::FLOAT, base(src->depth_row(data.y0), sizeof(float), sizeof(float) * data.width()),
+                                  sizeof(float), sizeof(float) * data.width()));
+    try {
+        Imf::OutputFile out(path.c_str(), header, exr_threads());
+        out.setFrameBuffer(fb);
+        out.writePixels(data.height());
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot write EXR: ") + e.what());
+    }
+}
+
+}  // namespace comp::exr

@@ -1,0 +1,39 @@
+// comp — the fast OpenEXR path (internal to libcomp).
+//
+// Reading decodes chunks with OpenEXRCore straight into the Image's interleaved RGBA
+// buffer, chunks split across threads; writing hands OpenEXR interleaved slices that point
+// into the Image. No colour or alpha policy here: an EXR holds associated, linear values,
+// which is what an Image is. io.cpp decides when this path is used.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "comp/image.h"
+#include "comp/io.h"
+
+namespace comp::exr {
+
+// True when the file starts with the OpenEXR magic number.
+bool is_exr(const std::string& path);
+
+// Reads part 0 of a flat (not deep) EXR whose colour is R,G,B or Y in half or float, with
+// optional A and Z; other channels are ignored. Tiled files give their level 0. Returns
+// nullopt when the file needs the general OpenImageIO path (deep data, subsampled or uint
+// channels, no R,G,B/Y). Throws IoError when the file is an EXR that fails to decode.
+// Fills report.channels, had_alpha and nonfinite (NaN/Inf among the RGBA floats read).
+std::optional<Image> read(const std::string& path, ReadReport& report);
+
+enum class PixelType { Half, Float };
+
+// Writes `image` (R,G,B,A in `type`, Z as float when it has depth) with its data and
+// display windows. `compression` is an OpenImageIO/OpenEXR name: none, rle, zips, zip, piz,
+// pxr24, b44, b44a, dwaa, dwab, optionally with a level ("zip:6", "dwaa:45"); empty means
+// zip. Throws IoError naming `path`.
+void write(const Image& image, const std::string& path, PixelType type, const std::string& compression);
+
+// Throws comp::Error listing the known names when `compression` is not one of them.
+void check_compression(const std::string& compression);
+
+}  // namespace comp::exr

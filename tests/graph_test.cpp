@@ -1,0 +1,171 @@
+// The fused, tiled evaluator against one-operator-at-a-time evaluation, on random DAGs
+// with hostile values, for every span width and thread count.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "comp/composite.h"
+#include "comp/graph.h"
+
+namespace {
+
+using comp::BinaryOp;
+using comp::Box;
+using comp::Graph;
+using comp::Image;
+using comp::NodeId;
+
+// Values include NaN, Inf, denormals, alpha 0 and 1 and above 1, negative colour.
+Image hostile_image(std::mt19937& rng, Box display, Box data) {
+    Image img(display, data);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    const float specials[] = {0.f, 1.f, std::numeric_limits<float>::denorm_min(), 1e-30f, 1.5f, -0.25f,
+                              std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()};
+    for (int y = data.y0; y < data.y1; ++y)
+        for (int x = data.x0; x < data.x1; ++x) {
+            comp::Pixel p;
+            for (int k = 0; k < 4; ++k) p[std::size_t(k)] = u(rng) < 0.05f ? specials[rng() % 8] : u(rng);
+            img.set(x, y, p);
+        }
+    return img;
+}
+
+Box random_box(std::mt19937& rng, const Box& frame) {
+    auto pick = [&](int lo, int hi) { return lo + int(rng() % unsigned(hi - lo + 1)); };
+    const int x0 = pick(frame.x0, frame.x1 - 1), y0 = pick(frame.y0, frame.y1 - 1);
+    return {x0, y0, pick(x0 + 1, frame.x1), pick(y0 + 1, frame.y1)};
+}
+
+bool identical(const Image& x, const Image& y) {
+    if (!(x.data() == y.data()) || !(x.display() == y.display())) return false;
+    return std::memcmp(x.pixels(), y.pixels(), x.pixel_count() * 4 * sizeof(float)) == 0;
+}
+
+// A random DAG over `inputs`, built twice in lockstep: as one Graph (fused), and eagerly,
+// materializing every node with the composite.h calls.
+struct RandomDag {
+    Graph graph;
+    NodeId root = -1;
+    Image eager;
+};
+
+void build_random(std::mt19937& rng, const std::vector<Image>& inputs, int ops, RandomDag& dag) {
+    std::vector<NodeId> ids;
+    std::vector<Image> values;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        ids.push_back(dag.graph.input(inputs[i], "in" + std::to_string(i)));
+        values.push_back(inputs[i]);
+    }
+    const float params[] = {0.f, 0.25f, 0.8f, 1.f, 1.7f};
+    for (int k = 0; k < ops; ++k) {
+        const std::size_t i = rng() % ids.size(), j = rng() % ids.size();  // reuse makes a DAG
+        if (rng() % 4 == 0) {
+            const auto op = comp::UnaryOp(rng() % comp::unary_op_count);
+            const float p = params[rng() % 5];
+            ids.push_back(dag.graph.unary(op, ids[i], p));
+            values.push_back(comp::apply(op, values[i], p));
+        } else {
+            const auto op = BinaryOp(rng() % comp::binary_op_count);
+            ids.push_back(dag.graph.binary(op, ids[i], ids[j]));
+            values.push_back(comp::composite(op, values[i], values[j]));
+        }
+    }
+    dag.root = ids.back();
+    dag.eager = std::move(values.back());
+}
+
+TEST(FusedEvaluation, EqualsEagerBitForBitOnRandomDags) {
+    std::mt19937 rng(42);
+    const Box frame{0, 0, 97, 61};
+    for (int trial = 0; trial < 200; ++trial) {
+        std::vector<Image> inputs;
+        const int n = 1 + int(rng() % 5);
+        for (int i = 0; i < n; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+        RandomDag dag;
+        build_random(rng, inputs, 1 + int(rng() % 12), dag);
+        const Image fused = dag.graph.evaluate(dag.root);
+        ASSERT_TRUE(identical(fused, dag.eager)) << "trial " << trial << "\n" << dag.graph.describe(dag.root);
+    }
+}
+
+TEST(FusedEvaluation, SpanWidthAndThreadsDoNotChangeTheResult) {
+    std::mt19937 rng(7);
+    const Box frame{0, 0, 300, 40};
+    std::vector<Image> inputs;
+    for (int i = 0; i < 4; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    RandomDag dag;
+    build_random(rng, inputs, 10, dag);
+    const Image ref = dag.graph.evaluate(dag.root);
+    for (int span : {1, 2, 3, 7, 64, 255, 256, 1000})
+        for (int threads : {1, 2}) {
+            comp::EvalOptions o;
+            o.span_pixels = span;
+            o.threads = threads;
+            EXPECT_TRUE(identical(dag.graph.evaluate(dag.root, o), ref)) << "span " << span << " threads " << threads;
+        }
+}
+
+TEST(FusedEvaluation, SharedSubexpressionsAreOneNode) {
+    const Image A(8, 8), B(8, 8);
+    Graph g;
+    const NodeId a = g.input(A, "A"), b = g.input(B, "B");
+    const NodeId d1 = g.unary(comp::UnaryOp::Darken, a, 0.8f), d2 = g.unary(comp::UnaryOp::Darken, a, 0.8f);
+    EXPECT_EQ(d1, d2);
+    EXPECT_EQ(g.binary(BinaryOp::Over, d1, b), g.binary(BinaryOp::Over, d2, b));
+    EXPECT_NE(g.unary(comp::UnaryOp::Darken, a, 0.7f), d1);
+}
+
+TEST(Simplifier, ExactRewritesFromTheTable) {
+    const Image A(16, 16), B(16, 16);
+    Graph g;
+    const NodeId a = g.input(A, "A"), b = g.input(B, "B"), c = g.clear();
+    EXPECT_EQ(g.binary(BinaryOp::Over, a, c), a);
+    EXPECT_EQ(g.binary(BinaryOp::Over, c, a), a);
+    EXPECT_TRUE(g.is_clear(g.binary(BinaryOp::In, a, c)));
+    EXPECT_TRUE(g.is_clear(g.binary(BinaryOp::In, c, a)));
+    EXPECT_EQ(g.binary(BinaryOp::Out, a, c), a);
+    EXPECT_TRUE(g.is_clear(g.binary(BinaryOp::Atop, a, c)));
+    EXPECT_EQ(g.binary(BinaryOp::Atop, c, b), b);
+    EXPECT_EQ(g.binary(BinaryOp::Src, a, b), a);
+    EXPECT_EQ(g.binary(BinaryOp::Dst, a, b), b);
+    EXPECT_TRUE(g.is_clear(g.binary(BinaryOp::Clear, a, b)));
+    EXPECT_EQ(g.unary(comp::UnaryOp::Dissolve, a, 1.f), a);
+    EXPECT_TRUE(g.is_clear(g.unary(comp::UnaryOp::Dissolve, a, 0.f)));
+    EXPECT_EQ(g.unary(comp::UnaryOp::Darken, a, 1.f), a);
+    // Disjoint windows: `in` has an empty extent, so it is clear without touching a pixel.
+    const Image P(Box{0, 0, 16, 16}, Box{0, 0, 4, 4}), Q(Box{0, 0, 16, 16}, Box{8, 8, 16, 16});
+    Graph h;
+    EXPECT_TRUE(h.is_clear(h.binary(BinaryOp::In, h.input(P), h.input(Q))));
+}
+
+TEST(Precision, Float64ModeKeepsALongChainAccurate) {
+    // 10,000 layers of alpha 0.001 over each other, front to back: the exact result is
+    // colour = alpha = 1 - 0.999^10000 for layers of colour (c = a).
+    const int layers = 10000;
+    const Box frame{0, 0, 4, 1};
+    Image layer(frame, frame);
+    for (int x = 0; x < 4; ++x) layer.set(x, 0, {0.001f, 0.0005f, 0.f, 0.001f});
+    Graph g;
+    NodeId acc = g.input(layer, "L");
+    const NodeId l = acc;
+    // Distinct nodes: over is not idempotent, but sharing would fold L over L over ... into
+    // one chain anyway; build it as a left fold.
+    for (int i = 1; i < layers; ++i) acc = g.binary(BinaryOp::Over, acc, l);
+    const double a = double(0.001f);
+    const double exact = 1.0 - std::pow(1.0 - a, layers);
+    comp::EvalOptions wide;
+    wide.precision = comp::Precision::Float64;
+    const float f32 = g.evaluate(acc).at(0, 0)[3];
+    const float f64 = g.evaluate(acc, wide).at(0, 0)[3];
+    RecordProperty("chain_float32_error", std::to_string(std::fabs(f32 - exact)));
+    RecordProperty("chain_float64_error", std::to_string(std::fabs(f64 - exact)));
+    EXPECT_LT(std::fabs(f64 - exact), 1e-6) << "float64 accumulation";
+    EXPECT_GT(std::fabs(f32 - exact), std::fabs(f64 - exact)) << "float32 should be measurably worse here";
+}
+
+}  // namespace

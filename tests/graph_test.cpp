@@ -169,3 +169,64 @@ TEST(Precision, Float64ModeKeepsALongChainAccurate) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(FusedEvaluation, BandByBandEqualsWholeImage) {
+    // Streaming: each input is supplied one band of rows at a time, the DAG runs on that
+    // band only, and the bands put together equal the whole-image evaluation.
+    std::mt19937 rng(11);
+    const Box frame{0, 0, 70, 53};
+    std::vector<Image> inputs;
+    for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    auto build = [&](Graph& g, const std::vector<const Image*>& images, bool bands) {
+        std::vector<NodeId> in;
+        for (std::size_t i = 0; i < images.size(); ++i)
+            in.push_back(bands ? g.input_band(*images[i], inputs[i].data()) : g.input(*images[i]));
+        const NodeId d = g.unary(comp::UnaryOp::Darken, in[1], 0.8f);
+        return g.binary(BinaryOp::Over, g.binary(BinaryOp::Plus, in[0], g.binary(BinaryOp::Out, in[2], in[1])), d);
+    };
+    Graph whole;
+    const NodeId wr = build(whole, {&inputs[0], &inputs[1], &inputs[2]}, false);
+    const Image ref = whole.evaluate(wr);
+
+    std::vector<Image> bands(3);
+    for (auto& b : bands) b = Image(frame, Box{});
+    Graph g;
+    const NodeId root = build(g, {&bands[0], &bands[1], &bands[2]}, true);
+    ASSERT_EQ(g.extent(root), ref.data());
+    const int band_rows = 8;
+    Image out(frame, ref.data());
+    for (int y0 = ref.data().y0; y0 < ref.data().y1; y0 += band_rows) {
+        const int y1 = std::min(y0 + band_rows, ref.data().y1);
+        for (std::size_t i = 0; i < 3; ++i) {
+            const Box rows = comp::intersect(inputs[i].data(), Box{frame.x0, y0, frame.x1, y1});
+            bands[i].reset_data_window(rows);
+            for (int y = rows.y0; y < rows.y1; ++y)
+                std::memcpy(bands[i].row(y), inputs[i].pixel(rows.x0, y), std::size_t(rows.width()) * 16);
+        }
+        Image band(frame, Box{ref.data().x0, y0, ref.data().x1, y1}, comp::Init::Uninitialized);
+        g.evaluate_into(root, band);
+        for (int y = y0; y < y1; ++y) std::memcpy(out.row(y), band.row(y), std::size_t(band.data().width()) * 16);
+    }
+    EXPECT_TRUE(identical(out, ref));
+}
+
+TEST(FusedEvaluation, RegionOfInterestOutsideTheExtentIsZero) {
+    const Box frame{0, 0, 20, 20};
+    Image A(frame, Box{5, 5, 10, 10});
+    for (int y = 5; y < 10; ++y)
+        for (int x = 5; x < 10; ++x) A.set(x, y, {0.5f, 0.5f, 0.5f, 0.5f});
+    Graph g;
+    const NodeId r = g.unary(comp::UnaryOp::Darken, g.input(A), 0.5f);
+    Image roi(frame, frame, comp::Init::Uninitialized);
+    g.evaluate_into(r, roi);
+    for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < 20; ++x) {
+            const float want = A.data().contains(x, y) ? 0.25f : 0.f;
+            ASSERT_EQ(roi.at(x, y)[0], want) << x << "," << y;
+            ASSERT_EQ(roi.at(x, y)[3], A.data().contains(x, y) ? 0.5f : 0.f);
+        }
+}
+
+}  // namespace

@@ -222,14 +222,19 @@ void run_rows(const Program& p, const EvalOptions& options, Image& out) {
                             break;
                     }
                 }
-                // The root's value becomes the output pixels (float roots wrote in place).
+                // The root's value becomes the output pixels (float roots wrote in place);
+                // the part of the span outside the root's extent is zero.
                 const Value<T>& root = values[std::size_t(last)];
                 const Span at = row_slice(e, y, cx0, cx1);
-                float* o = out.pixel(at.x0, y);
-                const int n = at.x1 - at.x0;
                 if (root.at.empty()) {
-                    zero_pixels(o, n);
-                } else if constexpr (std::is_same_v<T, float>) {
+                    zero_pixels(out.pixel(at.x0, y), at.x1 - at.x0);
+                    continue;
+                }
+                zero_pixels(out.pixel(at.x0, y), root.at.x0 - at.x0);
+                zero_pixels(out.pixel(root.at.x1, y), at.x1 - root.at.x1);
+                float* o = out.pixel(root.at.x0, y);
+                const int n = root.at.x1 - root.at.x0;
+                if constexpr (std::is_same_v<T, float>) {
                     if (root.ptr != o) copy_pixels(root.ptr, o, n);
                 } else {
                     for (int k = 0; k < n * 4; ++k) o[k] = float(root.ptr[k]);
@@ -266,15 +271,7 @@ NodeId Graph::clear() {
 
 NodeId Graph::input(const Image& image, std::string name) {
     const std::string label = name.empty() ? std::string("input ") + std::to_string(nodes_.size()) : "'" + name + "'";
-    if (!have_display_) {
-        display_ = image.display();
-        have_display_ = true;
-        first_input_ = label;
-    } else if (!(image.display() == display_)) {
-        throw Error("display windows differ: " + label + " has " + to_string(image.display()) + " but " +
-                    first_input_ + " has " + to_string(display_) +
-                    " (inputs to one composite must share a frame)");
-    }
+    check_display(image.display(), label);
     if (options_.simplify && image.empty()) return clear();
     Node n;
     n.kind = Kind::Input;
@@ -282,6 +279,29 @@ NodeId Graph::input(const Image& image, std::string name) {
     n.name = std::move(name);
     n.extent = image.data();
     return add(std::move(n));
+}
+
+NodeId Graph::input_band(const Image& band, const Box& data, std::string name) {
+    const std::string label = name.empty() ? std::string("input ") + std::to_string(nodes_.size()) : "'" + name + "'";
+    check_display(band.display(), label);
+    if (options_.simplify && data.empty()) return clear();
+    Node n;
+    n.kind = Kind::Input;
+    n.image = &band;
+    n.name = std::move(name);
+    n.extent = data;
+    return add(std::move(n));
+}
+
+void Graph::check_display(const Box& display, const std::string& label) {
+    if (!have_display_) {
+        display_ = display;
+        have_display_ = true;
+        first_input_ = label;
+    } else if (!(display == display_)) {
+        throw Error("display windows differ: " + label + " has " + to_string(display) + " but " + first_input_ +
+                    " has " + to_string(display_) + " (inputs to one composite must share a frame)");
+    }
 }
 
 void Graph::check_id(NodeId id) const {
@@ -371,7 +391,13 @@ std::string Graph::describe(NodeId root) const {
 Image Graph::evaluate(NodeId root, const EvalOptions& options) const {
     check_id(root);
     Image out(display_, extent(root), Init::Uninitialized);
-    if (out.empty()) return out;
+    evaluate_into(root, out, options);
+    return out;
+}
+
+void Graph::evaluate_into(NodeId root, Image& out, const EvalOptions& options) const {
+    check_id(root);
+    if (out.empty()) return;
     const bool wide = options.precision == Precision::Float64;
     const Program p = compile(*this, schedule(root), wide);
     auto run = [&] {
@@ -386,7 +412,6 @@ Image Graph::evaluate(NodeId root, const EvalOptions& options) const {
     } else {
         run();
     }
-    return out;
 }
 
 }  // namespace comp

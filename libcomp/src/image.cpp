@@ -50,6 +50,7 @@ Image::Buffer Image::allocate(std::size_t floats) {
 Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
     : display_(display), data_(data.empty() ? Box{} : data) {
     rgba_ = allocate(pixel_count() * channels);
+    capacity_ = pixel_count();
     if (init == Init::Zero && rgba_) std::memset(rgba_.get(), 0, pixel_count() * channels * sizeof(float));
     if (with_depth) add_depth();
 }
@@ -59,6 +60,7 @@ Image::Image(int width, int height, Init init, bool with_depth)
 
 Image::Image(const Image& other) : display_(other.display_), data_(other.data_) {
     rgba_ = allocate(pixel_count() * channels);
+    capacity_ = pixel_count();
     if (rgba_) std::memcpy(rgba_.get(), other.rgba_.get(), pixel_count() * channels * sizeof(float));
     if (other.depth_) {
         depth_ = allocate(pixel_count());
@@ -71,6 +73,16 @@ Image& Image::operator=(const Image& other) {
     return *this;
 }
 
+void Image::reset_data_window(const Box& data) {
+    const Box d = data.empty() ? Box{} : data;
+    if (std::size_t(d.area()) > capacity_) {
+        rgba_ = allocate(std::size_t(d.area()) * channels);
+        capacity_ = std::size_t(d.area());
+        if (depth_) depth_ = allocate(capacity_);
+    }
+    data_ = d;
+}
+
 Pixel Image::at(int x, int y) const {
     if (!data_.contains(x, y)) return {0.f, 0.f, 0.f, 0.f};
     const float* p = pixel(x, y);
@@ -81,7 +93,7 @@ void Image::set(int x, int y, const Pixel& p) { std::memcpy(pixel(x, y), p.data(
 
 void Image::add_depth() {
     if (depth_ || pixel_count() == 0) return;
-    depth_ = allocate(pixel_count());
+    depth_ = allocate(std::max(capacity_, pixel_count()));
     std::fill_n(depth_.get(), pixel_count(), std::numeric_limits<float>::infinity());
 }
 

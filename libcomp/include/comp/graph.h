@@ -60,6 +60,10 @@ class Graph {
     // An input image. The Graph keeps a pointer: the image must outlive the Graph.
     // Throws comp::Error if its display window differs from earlier inputs'.
     NodeId input(const Image& image, std::string name = {});
+    // A streamed input: `band` holds only the rows being evaluated (the caller refills it
+    // between evaluate_into calls); `data` is the input's whole data window, which fixes
+    // the node's extent. band.display() is the input's display window.
+    NodeId input_band(const Image& band, const Box& data, std::string name = {});
     NodeId clear();
     NodeId binary(BinaryOp op, NodeId a, NodeId b);
     // darken / dissolve / opaque. The parameter must be finite; values outside [0, 1] are
@@ -78,12 +82,17 @@ class Graph {
     // A readable listing of the DAG under root: one node a line, with extents.
     std::string describe(NodeId root) const;
 
+    // The value of root over its whole extent.
     Image evaluate(NodeId root, const EvalOptions& options = {}) const;
+    // The value of root over out.data() only (zero where that lies outside root's extent):
+    // a band of rows for streaming, or any region of interest. Every pixel of out is written.
+    void evaluate_into(NodeId root, Image& out, const EvalOptions& options = {}) const;
 
   private:
     NodeId add(Node n);
     NodeId find_shared(const Node& n) const;
     void check_id(NodeId id) const;
+    void check_display(const Box& display, const std::string& label);
 
     GraphOptions options_;
     std::vector<Node> nodes_;

@@ -74,6 +74,10 @@ class Image {
     Pixel at(int x, int y) const;
     void set(int x, int y, const Pixel& p);  // (x, y) must lie in the data window
 
+    // Gives the image a new data window, keeping the allocation when it is large enough
+    // (streaming reuses one band buffer per input). Pixel values are left unspecified.
+    void reset_data_window(const Box& data);
+
     float* pixels() { return rgba_.get(); }
     const float* pixels() const { return rgba_.get(); }
     std::size_t pixel_count() const { return std::size_t(data_.area()); }
@@ -99,6 +103,7 @@ class Image {
     static Buffer allocate(std::size_t floats);
 
     Box display_{}, data_{};
+    std::size_t capacity_ = 0;  // pixels allocated in rgba_
     Buffer rgba_{};
     Buffer depth_{};
 };

@@ -1,0 +1,140 @@
+// comp::expr — the library entry points: compile a script, then evaluate it.
+//
+//     comp::expr::Script s = comp::expr::compile("D = (A in C) over B", "-e", {.inputs = {"A", "B", "C"}});
+//     if (!s.ok()) { std::cerr << s.format_diagnostics(); return 2; }
+//     comp::Image d = comp::expr::evaluate(s, {{"A", &a}, {"B", &b}, {"C", &c}});
+//
+// compile() parses and checks: every name defined before use (so there are no cycles),
+// types (number / per-frame number / image; strings and lists only as arguments of load and
+// render), argument counts, keyword arguments, constant parameter ranges, and which
+// statements reach the result. evaluate() folds the numbers for one frame, lowers the
+// statements the result depends on into one comp::Graph (which shares, simplifies and runs
+// the fused, tiled evaluation), and reads or renders only the images that are needed.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "comp/error.h"
+#include "comp/expr/ast.h"
+#include "comp/expr/diagnostic.h"
+#include "comp/graph.h"
+#include "comp/image.h"
+
+namespace comp::expr {
+
+enum class Type { Error, Number, Image, String, List };
+std::string_view type_name(Type t);  // "a number", "an image", ...
+
+struct CompileOptions {
+    std::vector<std::string> inputs;  // names bound outside the script (NAME=FILE)
+    std::vector<std::string> saves;   // names the caller also wants (--save): they count as used
+    bool frames = false;              // a sequence is processed: `frame` is defined
+};
+
+// What the check phase learnt about one statement.
+struct StatementInfo {
+    Type type = Type::Error;
+    bool per_frame = false;  // a number that depends on `frame` (folded per frame)
+    double value = 0;        // a constant number, folded at compile time
+    bool live = false;       // the result or a saved value depends on it
+};
+
+// A compiled script. Read-only once compile() returns; evaluation never changes it.
+struct Script {
+    Source source;
+    Ast ast;
+    CompileOptions options;
+    std::string base_dir;                  // load() and render() paths are relative to it
+    std::vector<Diagnostic> diagnostics;   // errors and warnings, in source order
+    std::vector<StatementInfo> statements; // parallel to ast.statements
+    std::vector<bool> input_used;          // parallel to options.inputs
+    int result = -1;                       // the statement whose value is the result
+
+    bool ok() const { return !has_errors(diagnostics); }
+    std::string format_diagnostics() const { return format(diagnostics, source); }
+    // The statement defining `name`, or -1.
+    int find(std::string_view name) const;
+};
+
+// Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder
+// relative paths in load()/render() start from (empty: the working directory).
+Script compile(std::string text, std::string source_name, CompileOptions options = {},
+               std::string base_dir = {});
+// Reads the file (comp::IoError if it cannot) and compiles it relative to its folder.
+Script compile_file(const std::string& path, CompileOptions options = {});
+
+// A script error that only shows while evaluating (a per-frame parameter out of range at
+// some frame, or evaluating a script that did not compile). The CLI exits 2 for these and
+// 1 for every other comp::Error (unreadable files, mismatched windows, ...).
+class ScriptError : public comp::Error {
+  public:
+    ScriptError(const std::string& formatted, std::vector<Diagnostic> diagnostics)
+        : comp::Error(formatted), diagnostics_(std::move(diagnostics)) {}
+    const std::vector<Diagnostic>& diagnostics() const { return diagnostics_; }
+
+  private:
+    std::vector<Diagnostic> diagnostics_;
+};
+
+// Images bound to the script's inputs, by name. Not copied: they must outlive evaluation.
+using Inputs = std::map<std::string, const Image*, std::less<>>;
+
+struct EvaluateOptions {
+    EvalOptions eval;                 // threads, span length, precision
+    GraphOptions graph;               // sharing and simplification (on by default)
+    int render_threads = 0;           // for render(); 0: all
+    // Colour space overrides for `NAME = load(...)` statements, by statement name.
+    std::map<std::string, std::string> colorspaces;
+};
+
+struct Evaluation {
+    Image result;
+    std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
+    std::string description;             // the DAG (Graph::describe) of what was evaluated
+};
+
+// Evaluates a compiled script frame after frame. It keeps what does not change between
+// frames: each scene file is loaded once and each distinct render (scene, pass, objects,
+// lights, samples) is rendered once; load() files without a frame pattern are read once.
+class Evaluator {
+  public:
+    // Throws ScriptError if the script has errors.
+    explicit Evaluator(const Script& script, EvaluateOptions options = {});
+    ~Evaluator();
+    Evaluator(const Evaluator&) = delete;
+    Evaluator& operator=(const Evaluator&) = delete;
+
+    // Folds every live number at `frame` and checks parameter ranges; throws ScriptError.
+    // Cheap: the CLI calls it for every frame before rendering the first.
+    void check_frame(int frame) const;
+    // The value of number statement `index` at `frame` (for tests and -v).
+    double number(int index, int frame) const;
+    // The files a frame reads through load() and render() (patterns expanded).
+    std::vector<std::string> files(int frame) const;
+
+    Evaluation run(const Inputs& inputs, int frame = 0);
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// One-shot: the script's result at `frame`.
+Image evaluate(const Script& script, const Inputs& inputs, int frame = 0, const EvaluateOptions& options = {});
+
+// Frame-numbered file names: "####" (any run of '#') becomes the frame number padded to as
+// many digits; "%d" and "%0Nd" as in printf. Other text is kept as is.
+std::string expand_frame(std::string_view pattern, int frame);
+bool has_frame_pattern(std::string_view path);
+
+// Names the language reserves (operators, functions, `frame`): not usable as variables.
+bool is_reserved(std::string_view name);
+// Whether `name` is a valid variable name (letters, digits, '_', not starting with a digit).
+bool is_valid_name(std::string_view name);
+
+}  // namespace comp::expr

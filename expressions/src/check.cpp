@@ -1,0 +1,494 @@
+// comp::expr — the check phase: names, types, arities, keyword arguments, constant ranges
+// and liveness. Every value gets a type and a lifetime (constant number, per-frame number,
+// image), so the evaluator knows what to fold once and what to fold per frame.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "comp/expr/script.h"
+#include "comp/raster/render.h"
+#include "functions.h"
+
+namespace comp::expr {
+
+std::string_view type_name(Type t) {
+    switch (t) {
+        case Type::Error: return "an erroneous value";
+        case Type::Number: return "a number";
+        case Type::Image: return "an image";
+        case Type::String: return "a string";
+        case Type::List: return "a list";
+    }
+    return "?";
+}
+
+bool is_valid_name(std::string_view name) {
+    if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) return false;
+    return std::all_of(name.begin(), name.end(),
+                       [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+bool is_reserved(std::string_view name) {
+    return name == "frame" || detail::find_function(name).has_value() || infix_keyword(name).has_value();
+}
+
+int Script::find(std::string_view name) const {
+    for (std::size_t i = 0; i < ast.statements.size(); ++i)
+        if (ast.statements[i].name == name) return int(i);
+    return -1;
+}
+
+namespace {
+
+using detail::FunctionKind;
+
+struct Value {
+    Type type = Type::Error;
+    bool per_frame = false;
+    double constant = 0;  // when type == Number && !per_frame
+};
+
+class Checker {
+  public:
+    explicit Checker(Script& s) : s_(s), refs_(s.ast.statements.size()), input_refs_(s.ast.statements.size()) {
+        for (std::size_t i = 0; i < s.options.inputs.size(); ++i) inputs_.emplace(s.options.inputs[i], int(i));
+        for (std::size_t i = 0; i < s.ast.statements.size(); ++i) {
+            const std::string& n = s.ast.statements[i].name;
+            if (!n.empty()) all_names_.emplace(n, int(i));  // first definition wins
+        }
+    }
+
+    void run() {
+        check_inputs();
+        for (std::size_t i = 0; i < s_.ast.statements.size(); ++i) statement(int(i));
+        if (!s_.ast.statements.empty()) s_.result = int(s_.ast.statements.size()) - 1;
+        check_result_and_saves();
+        liveness();
+        if (!has_errors(s_.diagnostics)) warn_unused();
+    }
+
+  private:
+    void error(Code code, SourceRange range, std::string message, std::string note = {}) {
+        s_.diagnostics.push_back(make_diagnostic(s_.source, code, range, std::move(message), std::move(note)));
+    }
+    void command_line(Code code, std::string message, std::string note = {}) {
+        s_.diagnostics.push_back(make_command_line_diagnostic(code, std::move(message), std::move(note)));
+    }
+    static std::string did_you_mean(const std::string& guess) {
+        return guess.empty() ? std::string() : "did you mean '" + guess + "'?";
+    }
+
+    void check_inputs() {
+        for (const auto& name : s_.options.inputs) {
+            if (!is_valid_name(name))
+                command_line(Code::BadBindingName, "input name '" + name +
+                                                       "' is not a name (letters, digits and '_', not starting "
+                                                       "with a digit)");
+            else if (is_reserved(name))
+                command_line(Code::BadBindingName,
+                             "input name '" + name + "' is reserved by the language (an operator or function)");
+        }
+    }
+
+    // Names visible at statement `current`: the inputs and the statements before it.
+    std::vector<std::string> visible(int current) const {
+        std::vector<std::string> out(s_.options.inputs.begin(), s_.options.inputs.end());
+        for (int i = 0; i < current; ++i)
+            if (!s_.ast.statements[std::size_t(i)].name.empty()) out.push_back(s_.ast.statements[std::size_t(i)].name);
+        if (s_.options.frames) out.emplace_back("frame");
+        return out;
+    }
+
+    void statement(int index) {
+        const Statement& st = s_.ast.statements[std::size_t(index)];
+        StatementInfo& si = s_.statements[std::size_t(index)];
+        current_ = index;
+        if (st.expr >= 0) {
+            Value v = expr(st.expr);
+            si.type = v.type;
+            si.per_frame = v.per_frame;
+            si.value = v.constant;
+            if (v.type == Type::String || v.type == Type::List) {
+                error(Code::TypeMismatch, s_.ast.at(st.expr).range,
+                      "a statement's value must be an image or a number, found " + std::string(type_name(v.type)),
+                      "strings and lists are arguments of load() and render()");
+                si.type = Type::Error;
+            }
+        }
+        if (st.name.empty()) return;
+        if (is_reserved(st.name)) {
+            if (!infix_keyword(st.name))  // the parser has already reported operators
+                error(Code::ReservedName, st.name_range,
+                      "'" + st.name + "' is reserved by the language and cannot be used as a name");
+        } else if (auto it = all_names_.find(st.name); it != all_names_.end() && it->second != index) {
+            auto [line, col] = s_.source.line_column(s_.ast.statements[std::size_t(it->second)].name_range.begin);
+            error(Code::Redefinition, st.name_range,
+                  "'" + st.name + "' is already defined at line " + std::to_string(line),
+                  "a name is defined once; give the new value its own name");
+        } else if (inputs_.count(st.name)) {
+            error(Code::Redefinition, st.name_range, "'" + st.name + "' is already bound on the command line",
+                  "remove the binding " + st.name + "=FILE or rename the statement");
+        }
+        defined_.emplace(st.name, index);
+    }
+
+    Value expr(ExprId id) {
+        const Expr& e = s_.ast.at(id);
+        switch (e.kind) {
+            case ExprKind::Number: return {Type::Number, false, e.number};
+            case ExprKind::String: return {Type::String};
+            case ExprKind::List: {
+                for (ExprId c : e.children) expr(c);
+                return {Type::List};
+            }
+            case ExprKind::Keyword: return expr(e.children.at(0));  // reported by the call
+            case ExprKind::Name: return name(e);
+            case ExprKind::Negate: {
+                Value v = number_operand(e.children[0], "'-'", "");
+                if (v.type != Type::Number) return {};
+                return {Type::Number, v.per_frame, -v.constant};
+            }
+            case ExprKind::Arith: return arith(e);
+            case ExprKind::Binary: {
+                Value a = image_operand(e.children[0], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its left");
+                Value b = image_operand(e.children[1], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its right");
+                if (a.type != Type::Image || b.type != Type::Image) return {};
+                return {Type::Image};
+            }
+            case ExprKind::Call: return call(e);
+        }
+        return {};
+    }
+
+    Value name(const Expr& e) {
+        if (e.text == "frame") {
+            if (!s_.options.frames) {
+                error(Code::FrameWithoutSequence, e.range, "'frame' is only defined when processing a sequence",
+                      "give the frame range with --frames A-B");
+                return {};
+            }
+            return {Type::Number, true, 0};
+        }
+        if (auto it = defined_.find(e.text); it != defined_.end()) {
+            refs_[std::size_t(current_)].push_back(it->second);
+            const StatementInfo& si = s_.statements[std::size_t(it->second)];
+            return {si.type, si.per_frame, si.value};
+        }
+        if (auto it = inputs_.find(e.text); it != inputs_.end()) {
+            input_refs_[std::size_t(current_)].push_back(it->second);
+            return {Type::Image};
+        }
+        if (auto it = all_names_.find(e.text); it != all_names_.end()) {
+            auto [line, col] = s_.source.line_column(s_.ast.statements[std::size_t(it->second)].name_range.begin);
+            error(Code::UndefinedName, e.range,
+                  "'" + e.text + "' is used before it is defined (at line " + std::to_string(line) + ")",
+                  "statements run in order: define a name before using it");
+            return {};
+        }
+        if (detail::find_function(e.text) || infix_keyword(e.text)) {
+            error(Code::UndefinedName, e.range, "'" + e.text + "' is a function, not a value",
+                  "call it: " + e.text + "(...)");
+            return {};
+        }
+        error(Code::UndefinedName, e.range, "undefined name '" + e.text + "'",
+              did_you_mean(closest(e.text, visible(current_))));
+        return {};
+    }
+
+    Value number_operand(ExprId id, const std::string& what, const std::string& side) {
+        Value v = expr(id);
+        if (v.type == Type::Number || v.type == Type::Error) return v;
+        error(Code::TypeMismatch, s_.ast.at(id).range,
+              what + " needs a number" + side + ", found " + std::string(type_name(v.type)),
+              v.type == Type::Image ? "images combine with the compositing operators (over, plus, ...), and are "
+                                      "scaled by darken(), dissolve() and opaque()"
+                                    : "");
+        return {};
+    }
+
+    Value image_operand(ExprId id, const std::string& what, const std::string& side) {
+        Value v = expr(id);
+        if (v.type == Type::Image || v.type == Type::Error) return v;
+        error(Code::TypeMismatch, s_.ast.at(id).range,
+              what + " needs an image" + side + ", found " + std::string(type_name(v.type)));
+        return {};
+    }
+
+    Value arith(const Expr& e) {
+        std::string what = std::string("'") + e.arith + "'";
+        Value a = number_operand(e.children[0], what, " on its left");
+        Value b = number_operand(e.children[1], what, " on its right");
+        if (a.type != Type::Number || b.type != Type::Number) return {};
+        Value v{Type::Number, a.per_frame || b.per_frame, 0};
+        if (!v.per_frame) {
+            if (e.arith == '/' && b.constant == 0) {
+                error(Code::DivisionByZero, s_.ast.at(e.children[1]).range, "division by zero");
+                return {};
+            }
+            v.constant = e.arith == '+' ? a.constant + b.constant
+                       : e.arith == '-' ? a.constant - b.constant
+                       : e.arith == '*' ? a.constant * b.constant
+                                        : a.constant / b.constant;
+        }
+        return v;
+    }
+
+    Value call(const Expr& e) {
+        auto fn = detail::find_function(e.text);
+        if (!fn) {
+            for (ExprId c : e.children) expr(c);
+            std::string note = did_you_mean(closest(e.text, detail::function_names()));
+            if (defined_.count(e.text) || inputs_.count(e.text))
+                error(Code::UnknownFunction, e.op_range, "'" + e.text + "' is a value, not a function", note);
+            else
+                error(Code::UnknownFunction, e.op_range, "unknown function '" + e.text + "'", note);
+            return {};
+        }
+        // Positional arguments come first.
+        bool seen_keyword = false;
+        for (ExprId c : e.children) {
+            const Expr& a = s_.ast.at(c);
+            if (a.kind == ExprKind::Keyword) {
+                seen_keyword = true;
+            } else if (seen_keyword) {
+                error(Code::PositionalAfterKeyword, a.range, "positional argument after a keyword argument");
+                return {};
+            }
+        }
+        detail::Arguments args = detail::arguments(s_.ast, e);
+        const auto& specs = detail::keywords(fn->kind);
+        // Keyword names, duplicates.
+        for (std::size_t i = 0; i < args.keyword.size(); ++i) {
+            const std::string& k = args.keyword[i].first;
+            const Expr& kw = s_.ast.at(e.children[args.positional.size() + i]);
+            if (std::none_of(specs.begin(), specs.end(), [&](const auto& sp) { return sp.name == k; })) {
+                std::vector<std::string> names;
+                for (const auto& sp : specs) names.emplace_back(sp.name);
+                std::string takes = names.empty() ? e.text + "() takes no keyword arguments"
+                                                  : "unknown keyword argument '" + k + "' for " + e.text + "()";
+                std::string note = did_you_mean(closest(k, names));
+                if (note.empty() && !names.empty()) {
+                    note = e.text + "() takes";
+                    for (const auto& n : names) note += " " + n + "=";
+                }
+                error(Code::UnknownKeyword, kw.op_range, takes, note);
+                return {};
+            }
+            for (std::size_t j = 0; j < i; ++j)
+                if (args.keyword[j].first == k) {
+                    error(Code::DuplicateKeyword, kw.op_range, "keyword argument '" + k + "' is given twice");
+                    return {};
+                }
+        }
+        switch (fn->kind) {
+            case FunctionKind::Binary: return binary_call(e, args, fn->binary);
+            case FunctionKind::Unary: return unary_call(e, args, fn->unary);
+            case FunctionKind::Load:
+            case FunctionKind::Render: return file_call(e, args, fn->kind);
+        }
+        return {};
+    }
+
+    bool count(const Expr& e, const detail::Arguments& args, std::size_t n, const std::string& signature) {
+        if (args.positional.size() == n) return true;
+        SourceRange where = args.positional.size() > n ? s_.ast.at(args.positional[n]).range : e.range;
+        error(Code::ArgumentCount, where,
+              e.text + "() takes " + std::to_string(n) + (n == 1 ? " argument" : " arguments") + ", got " +
+                  std::to_string(args.positional.size()),
+              "write " + signature);
+        for (ExprId c : args.positional) expr(c);
+        return false;
+    }
+
+    Value binary_call(const Expr& e, const detail::Arguments& args, BinaryOp op) {
+        if (!count(e, args, 2, e.text + "(A, B): " + std::string(info(op).formula))) return {};
+        std::string what = e.text + "()";
+        Value a = image_operand(args.positional[0], what, " as its first argument");
+        Value b = image_operand(args.positional[1], what, " as its second argument");
+        if (a.type != Type::Image || b.type != Type::Image) return {};
+        return {Type::Image};
+    }
+
+    Value unary_call(const Expr& e, const detail::Arguments& args, UnaryOp op) {
+        const UnaryOpInfo& row = info(op);
+        if (!count(e, args, 2, e.text + "(X, " + std::string(row.parameter) + ")")) return {};
+        std::string what = e.text + "()";
+        Value x = image_operand(args.positional[0], what, " as its first argument");
+        Value p = number_operand(args.positional[1], what, " as its second argument (" + std::string(row.parameter) + ")");
+        if (x.type != Type::Image || p.type != Type::Number) return {};
+        if (!p.per_frame) {
+            std::string problem = detail::range_problem(op, p.constant);
+            if (!problem.empty()) {
+                error(Code::OutOfRange, s_.ast.at(args.positional[1]).range, problem);
+                return {};
+            }
+        }
+        return {Type::Image};
+    }
+
+    Value file_call(const Expr& e, const detail::Arguments& args, FunctionKind kind) {
+        const char* what = kind == FunctionKind::Load ? "load(\"file\", colorspace=\"sRGB\")"
+                                                      : "render(\"scene.json\", pass=\"color\", objects=[\"Name\"])";
+        if (!count(e, args, 1, what)) return {};
+        bool ok = true;
+        Value path = expr(args.positional[0]);
+        if (path.type != Type::String && path.type != Type::Error) {
+            error(Code::TypeMismatch, s_.ast.at(args.positional[0]).range,
+                  e.text + "() needs a file name in quotes, found " + std::string(type_name(path.type)));
+            ok = false;
+        }
+        for (const auto& [k, id] : args.keyword) {
+            const auto& specs = detail::keywords(kind);
+            auto spec = std::find_if(specs.begin(), specs.end(), [&](const auto& sp) { return sp.name == k; });
+            ok = keyword_value(e, k, spec->kind, id) && ok;
+        }
+        return ok ? Value{Type::Image} : Value{};
+    }
+
+    bool keyword_value(const Expr& call, const std::string& k, detail::KeywordSpec::Kind kind, ExprId id) {
+        using K = detail::KeywordSpec::Kind;
+        const Expr& v = s_.ast.at(id);
+        std::string where = k + "= of " + call.text + "()";
+        switch (kind) {
+            case K::String:
+                if (v.kind != ExprKind::String) {
+                    error(Code::TypeMismatch, v.range, where + " needs a string in quotes");
+                    return false;
+                }
+                if (k == "pass" && !raster::find_pass(v.text)) {
+                    std::vector<std::string> passes;
+                    for (auto p : {raster::Pass::Color, raster::Pass::Shadow, raster::Pass::Matte, raster::Pass::Depth})
+                        passes.emplace_back(raster::pass_name(p));
+                    std::string note = did_you_mean(closest(v.text, passes));
+                    if (note.empty()) {
+                        note = "passes:";
+                        for (const auto& p : passes) note += " " + p;
+                    }
+                    error(Code::BadArgumentValue, v.range, "unknown pass \"" + v.text + "\"", note);
+                    return false;
+                }
+                return true;
+            case K::StringList:
+                if (v.kind != ExprKind::List) {
+                    error(Code::TypeMismatch, v.range, where + " needs a list of names, e.g. [\"Planet\"]");
+                    return false;
+                }
+                for (ExprId item : v.children)
+                    if (s_.ast.at(item).kind != ExprKind::String) {
+                        error(Code::TypeMismatch, s_.ast.at(item).range, where + " needs names in quotes");
+                        return false;
+                    }
+                return true;
+            case K::Count: {
+                Value n = expr(id);
+                if (n.type != Type::Number) {
+                    if (n.type != Type::Error)
+                        error(Code::TypeMismatch, v.range, where + " needs a number, found " + std::string(type_name(n.type)));
+                    return false;
+                }
+                if (n.per_frame || n.constant < 1 || n.constant > 4096 || n.constant != std::floor(n.constant)) {
+                    error(Code::BadArgumentValue, v.range, where + " must be a whole number from 1 to 4096 (not per frame)");
+                    return false;
+                }
+                return true;
+            }
+        }
+        return false;
+    }
+
+    void check_result_and_saves() {
+        if (s_.result >= 0) {
+            const auto& si = s_.statements[std::size_t(s_.result)];
+            const auto& st = s_.ast.statements[std::size_t(s_.result)];
+            if (si.type == Type::Number)
+                error(Code::ResultNotImage, st.range, "the script's result (its last statement) is a number",
+                      "the last statement must be an image; numbers are parameters");
+        }
+        for (const auto& name : s_.options.saves) {
+            int i = s_.find(name);
+            if (i >= 0) {
+                if (s_.statements[std::size_t(i)].type == Type::Number)
+                    command_line(Code::ResultNotImage, "--save " + name + ": '" + name + "' is a number, not an image");
+                continue;
+            }
+            if (inputs_.count(name)) continue;
+            std::vector<std::string> names = visible(int(s_.ast.statements.size()));
+            command_line(Code::UnknownCommandLineName, "--save " + name + ": the script defines no '" + name + "'",
+                         did_you_mean(closest(name, names)));
+        }
+    }
+
+    void liveness() {
+        std::vector<bool>& used = s_.input_used;
+        used.assign(s_.options.inputs.size(), false);
+        if (s_.result >= 0) s_.statements[std::size_t(s_.result)].live = true;
+        for (const auto& name : s_.options.saves) {
+            int i = s_.find(name);
+            if (i >= 0) s_.statements[std::size_t(i)].live = true;
+            if (auto it = inputs_.find(name); it != inputs_.end()) used[std::size_t(it->second)] = true;
+        }
+        // Names are defined before use, so one backward pass settles it.
+        for (std::size_t i = s_.ast.statements.size(); i-- > 0;) {
+            if (!s_.statements[i].live) continue;
+            for (int r : refs_[i]) s_.statements[std::size_t(r)].live = true;
+            for (int r : input_refs_[i]) used[std::size_t(r)] = true;
+        }
+    }
+
+    void warn_unused() {
+        for (std::size_t i = 0; i < s_.ast.statements.size(); ++i) {
+            if (s_.statements[i].live) continue;
+            const Statement& st = s_.ast.statements[i];
+            if (st.name.empty())
+                error(Code::UnusedStatement, st.range, "this statement's value is never used",
+                      "only the last statement is the script's result");
+            else
+                error(Code::UnusedStatement, st.name_range, "'" + st.name + "' is defined but never used",
+                      "use it, --save it, or remove it");
+        }
+        for (std::size_t i = 0; i < s_.options.inputs.size(); ++i)
+            if (!s_.input_used[i])
+                command_line(Code::UnusedInput, "input '" + s_.options.inputs[i] + "' is never used by the script");
+    }
+
+    Script& s_;
+    int current_ = 0;
+    std::map<std::string, int, std::less<>> inputs_;
+    std::map<std::string, int, std::less<>> defined_;    // statements so far
+    std::map<std::string, int, std::less<>> all_names_;  // every statement, for "used before defined"
+    std::vector<std::vector<int>> refs_;        // statement -> statements it names
+    std::vector<std::vector<int>> input_refs_;  // statement -> inputs it names
+};
+
+}  // namespace
+
+Script compile(std::string text, std::string source_name, CompileOptions options, std::string base_dir) {
+    Script s;
+    s.source = Source(std::move(text), std::move(source_name));
+    s.options = std::move(options);
+    s.base_dir = std::move(base_dir);
+    s.ast = parse(s.source, s.diagnostics);
+    s.statements.resize(s.ast.statements.size());
+    Checker(s).run();
+    // Source order; command-line diagnostics last.
+    std::stable_sort(s.diagnostics.begin(), s.diagnostics.end(), [](const Diagnostic& a, const Diagnostic& b) {
+        if (a.has_range != b.has_range) return a.has_range;
+        return a.has_range && a.range.begin < b.range.begin;
+    });
+    return s;
+}
+
+Script compile_file(const std::string& path, CompileOptions options) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path, "cannot open the script");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw IoError(path, "cannot read the script");
+    std::string dir = std::filesystem::path(path).parent_path().string();
+    return compile(text.str(), path, std::move(options), dir);
+}
+
+}  // namespace comp::expr

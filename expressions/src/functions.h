@@ -1,0 +1,53 @@
+// comp::expr (internal) — what a call can name, and the parameter range policy. The check
+// phase and the evaluator both use these, so each rule is written once.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "comp/expr/ast.h"
+#include "comp/ops.h"
+
+namespace comp::expr::detail {
+
+enum class FunctionKind { Binary, Unary, Load, Render };
+
+struct Function {
+    FunctionKind kind;
+    BinaryOp binary = BinaryOp::Over;
+    UnaryOp unary = UnaryOp::Darken;
+};
+
+// The function a call names, from the operator table plus load and render. Case-sensitive.
+std::optional<Function> find_function(std::string_view name);
+// Every callable name, for suggestions.
+std::vector<std::string> function_names();
+
+// Keyword arguments of load() and render(), and what each must be.
+struct KeywordSpec {
+    std::string_view name;
+    enum class Kind { String, StringList, Count } kind;
+};
+const std::vector<KeywordSpec>& keywords(FunctionKind kind);
+
+// The range policy for unary parameters, from the table: every parameter must be finite
+// and >= 0; one that scales alpha (dissolve's sigma, opaque's omega) must be <= 1, since
+// alpha above 1 has no meaning as coverage; darken's phi, which scales only colour, may
+// exceed 1 (a brightening). Returns an empty string when `value` is acceptable.
+std::string range_problem(UnaryOp op, double value);
+
+// The call's arguments, split: positional ones in order, keyword ones by name.
+struct Arguments {
+    std::vector<ExprId> positional;
+    std::vector<std::pair<std::string, ExprId>> keyword;  // (name, value expression)
+    ExprId find(std::string_view name) const {
+        for (const auto& [k, v] : keyword)
+            if (k == name) return v;
+        return -1;
+    }
+};
+Arguments arguments(const Ast& ast, const Expr& call);
+
+}  // namespace comp::expr::detail

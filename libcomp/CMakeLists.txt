@@ -24,3 +24,8 @@ set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PRO
 
 install(TARGETS comp EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/comp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The span kernels are compiled once per instruction set and picked at run time by CPU
+# (ops.cpp), so a portable build still runs AVX-512 code where it exists.
+set_source_files_properties(src/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+set_source_files_properties(src/kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mprefer-vector-width=512")

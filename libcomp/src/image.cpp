@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <new>
+#include <sstream>
 
 namespace comp {
 
@@ -24,8 +25,9 @@ Box hull(const Box& a, const Box& b) {
 
 std::string to_string(const Box& b) {
     if (b.empty()) return "(empty)";
-    return "[" + std::to_string(b.x0) + "," + std::to_string(b.x1) + ")x[" + std::to_string(b.y0) +
-           "," + std::to_string(b.y1) + ")";
+    std::ostringstream s;
+    s << "[" << b.x0 << "," << b.x1 << ")x[" << b.y0 << "," << b.y1 << ")";
+    return s.str();
 }
 
 void Image::FreeDeleter::operator()(float* p) const { std::free(p); }

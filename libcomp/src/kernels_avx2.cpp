@@ -1,0 +1,6 @@
+// comp — the span kernels compiled for the avx2 instruction set (see kernels.h;
+// libcomp/CMakeLists.txt sets this file's target flags).
+#define COMP_KERNEL_BODY
+#include "kernels.h"
+
+const comp::detail::KernelSet& comp::detail::kernels_avx2() { return build_set(); }

@@ -1,0 +1,291 @@
+// comp — the command: bind files to a script's names, evaluate, write the result.
+//
+//     comp [options] SCRIPT_FILE [NAME=FILE ...]
+//     comp [options] -e 'TEXT' [NAME=FILE ...]
+//
+// Exit status: 0 success; 2 usage or script error (nothing is written); 1 runtime error
+// (unreadable input, mismatched windows, a failed write). A failing frame writes nothing,
+// and an existing output is left as it was (comp::write renames a finished temporary).
+#include <CLI/CLI.hpp>
+#include <oneapi/tbb/global_control.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "comp/error.h"
+#include "comp/expr/reference.h"
+#include "comp/expr/script.h"
+#include "comp/io.h"
+
+namespace {
+
+namespace expr = comp::expr;
+
+constexpr int exit_runtime = 1;
+constexpr int exit_usage = 2;
+
+// A usage error (bad option value, malformed binding): exit 2 with the message.
+struct UsageError {
+    std::string message;
+};
+
+struct Binding {
+    std::string name, file;
+};
+
+Binding split_binding(const std::string& text, const char* what) {
+    auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
+        throw UsageError{std::string("expected ") + what + ", got '" + text + "'"};
+    return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+struct FrameRange {
+    int first = 0, last = 0;
+};
+
+FrameRange parse_frames(const std::string& text) {
+    // "A-B" or "N"; frame numbers are non-negative, so the '-' is unambiguous.
+    auto dash = text.find('-', 1);
+    auto number = [&](const std::string& s) {
+        std::size_t used = 0;
+        int v = 0;
+        try {
+            v = std::stoi(s, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != s.size() || s.empty() || v < 0)
+            throw UsageError{"--frames: expected A-B (e.g. 1-48), got '" + text + "'"};
+        return v;
+    };
+    FrameRange r;
+    r.first = number(text.substr(0, dash));
+    r.last = dash == std::string::npos ? r.first : number(text.substr(dash + 1));
+    if (r.last < r.first) throw UsageError{"--frames: the range " + text + " runs backwards"};
+    return r;
+}
+
+bool readable_file(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) return false;
+    std::ifstream in(path, std::ios::binary);
+    return bool(in);
+}
+
+struct Options {
+    std::string script_file, text, output, output_colorspace, data_type, compression, frames;
+    std::vector<std::string> positional, saves, colorspaces;
+    int threads = 0;
+    bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
+};
+
+std::string help_footer() {
+    return "\nThe language:\n" + expr::language_summary() + "\n" + expr::operator_reference(false) +
+           "\nExit status: 0 success, 2 usage or script error, 1 runtime error. See docs/cli.md.\n";
+}
+
+int run(const Options& o) {
+    // ---- what to run, with which bindings ----
+    std::vector<std::string> binding_args = o.positional;
+    std::string script_path;
+    if (!o.text_given) {
+        if (binding_args.empty()) throw UsageError{"no script: give SCRIPT_FILE or -e 'TEXT'"};
+        script_path = binding_args.front();
+        binding_args.erase(binding_args.begin());
+    }
+    std::vector<Binding> bindings;
+    std::map<std::string, std::string> read_colorspace;
+    for (const auto& b : binding_args) {
+        Binding bd = split_binding(b, "NAME=FILE");
+        for (const auto& other : bindings)
+            if (other.name == bd.name) throw UsageError{"'" + bd.name + "' is bound twice"};
+        bindings.push_back(bd);
+    }
+    std::vector<Binding> saves;
+    for (const auto& s : o.saves) saves.push_back(split_binding(s, "--save NAME=FILE"));
+    bool sequence = !o.frames.empty();
+    FrameRange range = sequence ? parse_frames(o.frames) : FrameRange{};
+    if (!o.check && o.output.empty()) throw UsageError{"no output: give -o FILE (or --check)"};
+    if (sequence && range.last > range.first) {
+        for (const auto& path : [&] {
+                 std::vector<std::string> outs{o.output};
+                 for (const auto& s : saves) outs.push_back(s.file);
+                 return outs;
+             }())
+            if (!path.empty() && !expr::has_frame_pattern(path))
+                throw UsageError{"'" + path + "' has no #### or %04d: every frame would overwrite it"};
+    }
+
+    // ---- compile ----
+    expr::CompileOptions co;
+    for (const auto& b : bindings) co.inputs.push_back(b.name);
+    for (const auto& s : saves) co.saves.push_back(s.name);
+    co.frames = sequence;
+    expr::Script script = o.text_given ? expr::compile(o.text, "-e", co) : expr::compile_file(script_path, co);
+
+    // --colorspace NAME=CS: a bound input, or a `NAME = load(...)` statement.
+    expr::EvaluateOptions eo;
+    for (const auto& c : o.colorspaces) {
+        Binding cs = split_binding(c, "--colorspace NAME=COLORSPACE");
+        bool bound = std::any_of(bindings.begin(), bindings.end(), [&](const Binding& b) { return b.name == cs.name; });
+        int statement = script.find(cs.name);
+        bool loads = statement >= 0 && script.ast.statements[std::size_t(statement)].expr >= 0 &&
+                     script.ast.at(script.ast.statements[std::size_t(statement)].expr).kind == expr::ExprKind::Call &&
+                     script.ast.at(script.ast.statements[std::size_t(statement)].expr).text == "load";
+        if (bound)
+            read_colorspace[cs.name] = cs.file;
+        else if (loads)
+            eo.colorspaces[cs.name] = cs.file;
+        else
+            script.diagnostics.push_back(expr::make_command_line_diagnostic(
+                expr::Code::UnknownCommandLineName,
+                "--colorspace " + c + ": '" + cs.name + "' is neither a bound input nor a NAME = load(...) statement"));
+    }
+    std::cerr << script.format_diagnostics();
+    if (!script.ok()) return exit_usage;
+
+    eo.eval.threads = o.threads;
+    eo.render_threads = o.threads;
+    expr::Evaluator evaluator(script, eo);
+    std::vector<int> frames;
+    for (int f = range.first; f <= range.last; ++f) frames.push_back(f);
+    // Every frame's parameters are checked before the first is rendered: a transition whose
+    // dissolve leaves [0, 1] at frame 40 fails now, not after 39 frames were written.
+    for (int f : frames) evaluator.check_frame(f);
+
+    auto input_path = [&](const Binding& b, int f) { return sequence ? expr::expand_frame(b.file, f) : b.file; };
+    if (o.check) {
+        for (int f : frames) {
+            std::vector<std::string> files;
+            for (std::size_t i = 0; i < bindings.size(); ++i)
+                if (script.input_used[i]) files.push_back(input_path(bindings[i], f));
+            for (const auto& p : evaluator.files(f)) files.push_back(p);
+            for (const auto& p : files)
+                if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
+        }
+        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : script_path) << " is valid\n";
+        return 0;
+    }
+
+    comp::WriteOptions wo;
+    wo.colorspace = o.output_colorspace;
+    wo.data_type = o.data_type;
+    wo.compression = o.compression;
+    bool progress = sequence && frames.size() > 1 && isatty(2) && !o.verbose;
+    std::map<std::string, comp::Image> images;  // by path: unchanged paths are read once
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        int f = frames[k];
+        auto start = std::chrono::steady_clock::now();
+        expr::Inputs inputs;
+        std::map<std::string, comp::Image> next;
+        for (std::size_t i = 0; i < bindings.size(); ++i) {
+            if (!script.input_used[i]) continue;
+            std::string path = input_path(bindings[i], f);
+            auto cs = read_colorspace.find(bindings[i].name);
+            std::string key = path + "\n" + (cs == read_colorspace.end() ? "" : cs->second);
+            if (auto it = images.find(key); it != images.end()) {
+                next.emplace(key, std::move(it->second));
+            } else if (!next.count(key)) {
+                comp::ReadOptions ro;
+                if (cs != read_colorspace.end()) ro.colorspace = cs->second;
+                next.emplace(key, comp::read(path, ro));
+            }
+            inputs[bindings[i].name] = &next.at(key);
+        }
+        images = std::move(next);
+        auto read_done = std::chrono::steady_clock::now();
+        expr::Evaluation result = evaluator.run(inputs, f);
+        auto eval_done = std::chrono::steady_clock::now();
+        // Everything is evaluated: now write, saves first, the output last.
+        for (const auto& s : saves) comp::write(result.saved.at(s.name), sequence ? expr::expand_frame(s.file, f) : s.file, wo);
+        std::string out_path = sequence ? expr::expand_frame(o.output, f) : o.output;
+        comp::write(result.result, out_path, wo);
+        auto done = std::chrono::steady_clock::now();
+        auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+        if (o.verbose) {
+            if (sequence) std::cerr << "frame " << f << ":\n";
+            std::cerr << result.description;
+            std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
+                      << comp::to_string(result.result.data()) << "\n";
+            std::fprintf(stderr, "time: read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n", ms(start, read_done),
+                         ms(read_done, eval_done), ms(eval_done, done), out_path.c_str());
+        } else if (progress) {
+            std::fprintf(stderr, "\rcomp: frame %d (%zu/%zu)", f, k + 1, frames.size());
+            if (k + 1 == frames.size()) std::fputc('\n', stderr);
+        }
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    CLI::App app{"comp: composite images with Porter-Duff expressions.\n\n"
+                 "  comp [options] SCRIPT_FILE [NAME=FILE ...]\n"
+                 "  comp [options] -e 'TEXT' [NAME=FILE ...]\n",
+                 "comp"};
+    app.footer(help_footer());
+    app.add_option("args", o.positional, "the script file (unless -e), then NAME=FILE bindings");
+    auto* text = app.add_option("-e,--expression", o.text, "the script text itself instead of a file");
+    app.add_option("-o,--output", o.output, "write the result here (required unless --check)");
+    app.add_option("--save", o.saves, "also write the named intermediate value (repeatable)")->type_name("NAME=FILE");
+    app.add_option("--colorspace", o.colorspaces, "read input NAME as colour space CS (repeatable)")
+        ->type_name("NAME=CS");
+    app.add_option("--output-colorspace", o.output_colorspace, "colour space of the written files");
+    app.add_option("--data-type", o.data_type, "pixel type of the written files")
+        ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
+    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none)");
+    app.add_option("--threads", o.threads, "threads to use; 0: all")->check(CLI::NonNegativeNumber);
+    app.add_option("--frames", o.frames, "process frames A to B: #### or %04d in file names, `frame` in scripts")
+        ->type_name("A-B");
+    app.add_flag("-v,--verbose", o.verbose, "print the DAG, extents and times on stderr");
+    app.add_flag("--check", o.check, "parse and validate (inputs exist and are readable) without rendering");
+    app.add_flag("--list-operators", o.list_operators, "print every operator with its formula and extent");
+    app.add_flag("--markdown", o.markdown, "with --list-operators: as Markdown tables");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return exit_usage;
+    }
+    if (o.list_operators) {
+        std::cout << comp::expr::operator_reference(o.markdown);
+        return 0;
+    }
+    o.text_given = text->count() > 0;
+    if (!o.text_given && o.positional.empty()) {
+        std::cerr << app.help();
+        return exit_usage;
+    }
+    std::optional<tbb::global_control> limit;
+    if (o.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(o.threads));
+    try {
+        return run(o);
+    } catch (const UsageError& e) {
+        std::cerr << "comp: " << e.message << "\n";
+        return exit_usage;
+    } catch (const comp::expr::ScriptError& e) {
+        std::cerr << e.what();
+        return exit_usage;
+    } catch (const comp::Error& e) {
+        std::cerr << "comp: " << e.what() << "\n";
+        return exit_runtime;
+    } catch (const std::exception& e) {
+        std::cerr << "comp: " << e.what() << "\n";
+        return exit_runtime;
+    }
+}

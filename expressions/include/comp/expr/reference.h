@@ -1,0 +1,15 @@
+// comp::expr — the language reference generated from the operator table, for `comp --help`,
+// `comp --list-operators [--markdown]` and docs/language.md (a test keeps the doc in step).
+#pragma once
+
+#include <string>
+
+namespace comp::expr {
+
+// A few lines on the language with an example, for --help.
+std::string language_summary();
+// Every binary and unary operator with its formula and extent rule: plain text, or the
+// Markdown tables that docs/language.md contains verbatim.
+std::string operator_reference(bool markdown);
+
+}  // namespace comp::expr

@@ -1,0 +1,383 @@
+// comp::expr — evaluation: fold numbers per frame, lower the live statements into one
+// comp::Graph, read and render only what the result needs, run the fused evaluation.
+#include <filesystem>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "comp/expr/script.h"
+#include "comp/io.h"
+#include "comp/raster/render.h"
+#include "functions.h"
+
+namespace comp::expr {
+
+std::string expand_frame(std::string_view pattern, int frame) {
+    std::string out;
+    for (std::size_t i = 0; i < pattern.size();) {
+        if (pattern[i] == '#') {
+            std::size_t j = i;
+            while (j < pattern.size() && pattern[j] == '#') ++j;
+            std::string digits = std::to_string(frame < 0 ? -frame : frame);
+            if (digits.size() < j - i) digits.insert(0, j - i - digits.size(), '0');
+            out += (frame < 0 ? "-" : "") + digits;
+            i = j;
+            continue;
+        }
+        if (pattern[i] == '%') {
+            // %d or %0Nd (N: one or two digits)
+            std::size_t j = i + 1;
+            int width = 0;
+            if (j < pattern.size() && pattern[j] == '0') {
+                ++j;
+                std::size_t start = j;
+                while (j < pattern.size() && j - start < 2 && std::isdigit(static_cast<unsigned char>(pattern[j])))
+                    width = width * 10 + (pattern[j++] - '0');
+                if (j == start) width = 0;
+            }
+            if (j < pattern.size() && pattern[j] == 'd') {
+                std::string digits = std::to_string(frame < 0 ? -frame : frame);
+                if (int(digits.size()) < width) digits.insert(0, std::size_t(width) - digits.size(), '0');
+                out += (frame < 0 ? "-" : "") + digits;
+                i = j + 1;
+                continue;
+            }
+        }
+        out += pattern[i++];
+    }
+    return out;
+}
+
+bool has_frame_pattern(std::string_view path) { return expand_frame(path, 1) != expand_frame(path, 2); }
+
+namespace {
+
+using detail::FunctionKind;
+
+std::string quoted_location(const Script& s, SourceRange r) {
+    auto [line, col] = s.source.line_column(r.begin);
+    return s.source.name() + ": line " + std::to_string(line) + ", col " + std::to_string(col);
+}
+
+// Which expressions each statement's evaluation reaches, without recursion through names.
+void collect_calls(const Ast& ast, ExprId id, std::vector<ExprId>& calls) {
+    if (id < 0) return;
+    const Expr& e = ast.at(id);
+    if (e.kind == ExprKind::Call) calls.push_back(id);
+    for (ExprId c : e.children) collect_calls(ast, c, calls);
+}
+
+}  // namespace
+
+struct Evaluator::Impl {
+    const Script& script;
+    EvaluateOptions options;
+    // Kept across frames: what does not depend on the frame number.
+    std::map<std::string, std::shared_ptr<const raster::Scene>> scenes;
+    using RenderKey = std::tuple<std::string, int, std::vector<std::string>, std::vector<std::string>, int>;
+    std::map<RenderKey, Image> renders;
+    struct Loaded {
+        Image image;
+        bool per_frame;
+    };
+    std::map<std::pair<std::string, std::string>, Loaded> loads;  // (path, colour space)
+
+    Impl(const Script& s, EvaluateOptions o) : script(s), options(std::move(o)) {}
+
+    const Ast& ast() const { return script.ast; }
+
+    std::string resolve(const std::string& path) const {
+        if (script.base_dir.empty() || std::filesystem::path(path).is_absolute()) return path;
+        return (std::filesystem::path(script.base_dir) / path).string();
+    }
+
+    // ---- numbers ----
+    double fold(ExprId id, int frame, const std::vector<double>& values) const {
+        const Expr& e = ast().at(id);
+        switch (e.kind) {
+            case ExprKind::Number: return e.number;
+            case ExprKind::Name: {
+                if (e.text == "frame") return frame;
+                return values.at(std::size_t(script.find(e.text)));
+            }
+            case ExprKind::Negate: return -fold(e.children[0], frame, values);
+            case ExprKind::Arith: {
+                double a = fold(e.children[0], frame, values), b = fold(e.children[1], frame, values);
+                switch (e.arith) {
+                    case '+': return a + b;
+                    case '-': return a - b;
+                    case '*': return a * b;
+                    default: return a / b;  // a per-frame zero gives inf or nan: caught as out of range
+                }
+            }
+            default: return 0;
+        }
+    }
+
+    // The value of every live number statement at `frame`, in statement order.
+    std::vector<double> numbers(int frame) const {
+        std::vector<double> values(script.statements.size(), 0.0);
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            const StatementInfo& si = script.statements[i];
+            if (si.type != Type::Number) continue;
+            values[i] = si.per_frame ? fold(ast().statements[i].expr, frame, values) : si.value;
+        }
+        return values;
+    }
+
+    // Parameter ranges at `frame`, for the live statements.
+    void check(int frame, const std::vector<double>& values) const {
+        std::vector<Diagnostic> problems;
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
+            std::vector<ExprId> calls;
+            collect_calls(ast(), ast().statements[i].expr, calls);
+            for (ExprId c : calls) {
+                const Expr& e = ast().at(c);
+                auto fn = detail::find_function(e.text);
+                if (!fn || fn->kind != FunctionKind::Unary) continue;
+                ExprId p = detail::arguments(ast(), e).positional.at(1);
+                std::string problem = detail::range_problem(fn->unary, fold(p, frame, values));
+                if (!problem.empty())
+                    problems.push_back(make_diagnostic(script.source, Code::OutOfRange, ast().at(p).range,
+                                                       problem + " at frame " + std::to_string(frame)));
+            }
+        }
+        if (!problems.empty()) throw ScriptError(format(problems, script.source), problems);
+    }
+
+    std::vector<std::string> strings(ExprId list) const {
+        std::vector<std::string> out;
+        if (list < 0) return out;
+        for (ExprId item : ast().at(list).children) out.push_back(ast().at(item).text);
+        return out;
+    }
+
+    std::string load_colorspace(const detail::Arguments& args, const std::string& statement) const {
+        if (auto it = options.colorspaces.find(statement); it != options.colorspaces.end()) return it->second;
+        ExprId cs = args.find("colorspace");
+        return cs >= 0 ? ast().at(cs).text : std::string();
+    }
+
+    const Image& load(const Expr& call, int frame, const std::string& statement) {
+        detail::Arguments args = detail::arguments(ast(), call);
+        const std::string& pattern = ast().at(args.positional.at(0)).text;
+        std::string path = resolve(expand_frame(pattern, frame));
+        std::string cs = load_colorspace(args, statement);
+        auto key = std::make_pair(path, cs);
+        auto it = loads.find(key);
+        if (it == loads.end()) {
+            ReadOptions ro;
+            ro.colorspace = cs;
+            it = loads.emplace(key, Loaded{read(path, ro), has_frame_pattern(pattern)}).first;
+        }
+        return it->second.image;
+    }
+
+    const Image& render(const Expr& call) {
+        detail::Arguments args = detail::arguments(ast(), call);
+        std::string path = resolve(ast().at(args.positional.at(0)).text);
+        raster::RenderRequest request;
+        if (ExprId p = args.find("pass"); p >= 0) request.pass = *raster::find_pass(ast().at(p).text);
+        request.objects = strings(args.find("objects"));
+        request.lights = strings(args.find("lights"));
+        if (ExprId n = args.find("samples"); n >= 0) request.samples = int(fold(n, 0, numbers(0)));
+        request.threads = options.render_threads;
+        RenderKey key{path, int(request.pass), request.objects, request.lights, request.samples};
+        if (auto it = renders.find(key); it != renders.end()) return it->second;
+        auto& scene = scenes[path];
+        if (!scene) scene = raster::load_scene(path);
+        return renders.emplace(key, raster::render(*scene, request)).first->second;
+    }
+
+    // ---- lowering ----
+    struct Lowering {
+        Graph graph;
+        std::vector<NodeId> statement_nodes;
+        std::map<std::string, NodeId, std::less<>> input_nodes;
+    };
+
+    NodeId lower(Lowering& l, ExprId id, int frame, const std::vector<double>& values, const Inputs& inputs,
+                 const std::string& label) {
+        const Expr& e = ast().at(id);
+        switch (e.kind) {
+            case ExprKind::Name: {
+                int s = script.find(e.text);
+                // Statements shadow nothing (redefinition is an error), so a name is either.
+                if (s >= 0) return l.statement_nodes.at(std::size_t(s));
+                if (auto it = l.input_nodes.find(e.text); it != l.input_nodes.end()) return it->second;
+                auto in = inputs.find(e.text);
+                if (in == inputs.end() || !in->second)
+                    throw Error("input '" + e.text + "' has no image (bind it: " + e.text + "=FILE)");
+                NodeId n = l.graph.input(*in->second, e.text);
+                l.input_nodes.emplace(e.text, n);
+                return n;
+            }
+            case ExprKind::Binary:
+                return l.graph.binary(e.op, lower(l, e.children[0], frame, values, inputs, {}),
+                                      lower(l, e.children[1], frame, values, inputs, {}));
+            case ExprKind::Call: {
+                auto fn = detail::find_function(e.text);
+                detail::Arguments args = detail::arguments(ast(), e);
+                switch (fn->kind) {
+                    case FunctionKind::Binary:
+                        return l.graph.binary(fn->binary, lower(l, args.positional[0], frame, values, inputs, {}),
+                                              lower(l, args.positional[1], frame, values, inputs, {}));
+                    case FunctionKind::Unary: {
+                        // Numbers are folded in double and rounded to float once, here.
+                        float p = float(fold(args.positional[1], frame, values));
+                        return l.graph.unary(fn->unary, lower(l, args.positional[0], frame, values, inputs, {}), p);
+                    }
+                    case FunctionKind::Load: {
+                        const Image& img = load(e, frame, label);
+                        return l.graph.input(img, label.empty() ? "load(\"" + ast().at(args.positional[0]).text + "\")" : label);
+                    }
+                    case FunctionKind::Render: {
+                        const Image& img = render(e);
+                        return l.graph.input(img, label.empty() ? std::string(script.source.slice(e.range)) : label);
+                    }
+                }
+                break;
+            }
+            default: break;
+        }
+        throw Error("comp::expr: cannot lower " + to_string(ast(), id));  // the checker rules this out
+    }
+
+    Evaluation run(const Inputs& inputs, int frame) {
+        std::vector<double> values = numbers(frame);
+        check(frame, values);
+        // load() files named by a frame pattern are re-read every frame; the rest stay.
+        for (auto it = loads.begin(); it != loads.end();)
+            it = it->second.per_frame ? loads.erase(it) : std::next(it);
+
+        Lowering l{Graph(options.graph), std::vector<NodeId>(script.statements.size(), -1), {}};
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            const StatementInfo& si = script.statements[i];
+            if (!si.live || si.type != Type::Image) continue;
+            const Statement& st = ast().statements[i];
+            try {
+                l.statement_nodes[i] = lower(l, st.expr, frame, values, inputs, st.name);
+            } catch (const ScriptError&) {
+                throw;
+            } catch (const IoError&) {
+                throw;
+            } catch (const Error& e) {
+                // Say which statement it was: "shot.comp: line 3, col 5: display windows differ ..."
+                throw Error(quoted_location(script, st.range) + ": " + e.what());
+            }
+        }
+
+        auto node_of = [&](const std::string& name) {
+            int s = script.find(name);
+            if (s >= 0) return l.statement_nodes.at(std::size_t(s));
+            auto it = l.input_nodes.find(name);
+            if (it != l.input_nodes.end()) return it->second;
+            auto in = inputs.find(name);
+            if (in == inputs.end() || !in->second) throw Error("input '" + name + "' has no image");
+            NodeId n = l.graph.input(*in->second, name);
+            l.input_nodes.emplace(name, n);
+            return n;
+        };
+
+        Evaluation out;
+        NodeId root = l.statement_nodes.at(std::size_t(script.result));
+        // Saved values first. Where the result depends on one, it reads the saved image instead
+        // of computing it again: exact in float32, where an intermediate is rounded to float
+        // either way; in float64 mode the result is computed whole, so it rounds once.
+        std::map<NodeId, const Image*> done;
+        for (const auto& name : script.options.saves) {
+            NodeId n = node_of(name);
+            auto [it, fresh] = out.saved.emplace(name, Image());
+            if (auto d = done.find(n); d != done.end()) {
+                it->second = *d->second;
+            } else {
+                it->second = l.graph.evaluate(n, options.eval);
+                done.emplace(n, &it->second);
+            }
+            out.description += "# " + name + "\n" + l.graph.describe(n);
+        }
+        out.description += "# result\n" + l.graph.describe(root);
+        bool reuse = options.eval.precision == Precision::Float32 && !done.empty();
+        if (auto d = done.find(root); d != done.end()) {
+            out.result = *d->second;
+        } else if (reuse && reuses(l.graph, root, done)) {
+            Graph g(options.graph);
+            NodeId r = substitute(l.graph, root, done, g);
+            out.result = g.evaluate(r, options.eval);
+        } else {
+            out.result = l.graph.evaluate(root, options.eval);
+        }
+        return out;
+    }
+
+    static bool reuses(const Graph& g, NodeId root, const std::map<NodeId, const Image*>& done) {
+        for (NodeId n : g.schedule(root))
+            if (done.count(n) && g.node(n).kind != Graph::Kind::Input) return true;
+        return false;
+    }
+
+    // A copy of the DAG under root into `to`, with the nodes in `done` replaced by their images.
+    static NodeId substitute(const Graph& from, NodeId root, const std::map<NodeId, const Image*>& done, Graph& to) {
+        std::map<NodeId, NodeId> map;
+        for (NodeId id : from.schedule(root)) {
+            const Graph::Node& n = from.node(id);
+            NodeId m;
+            if (auto d = done.find(id); d != done.end() && n.kind != Graph::Kind::Input) {
+                m = to.input(*d->second, "saved %" + std::to_string(id));
+            } else {
+                switch (n.kind) {
+                    case Graph::Kind::Clear: m = to.clear(); break;
+                    case Graph::Kind::Input: m = to.input(*n.image, n.name); break;
+                    case Graph::Kind::Binary: m = to.binary(n.binary, map.at(n.a), map.at(n.b)); break;
+                    case Graph::Kind::Unary: m = to.unary(n.unary, map.at(n.a), n.parameter); break;
+                    default: m = to.clear(); break;
+                }
+            }
+            map[id] = m;
+        }
+        return map.at(root);
+    }
+
+    std::vector<std::string> files(int frame) const {
+        std::vector<std::string> out;
+        std::set<std::string> seen;
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
+            std::vector<ExprId> calls;
+            collect_calls(ast(), ast().statements[i].expr, calls);
+            for (ExprId c : calls) {
+                const Expr& e = ast().at(c);
+                auto fn = detail::find_function(e.text);
+                if (!fn || (fn->kind != FunctionKind::Load && fn->kind != FunctionKind::Render)) continue;
+                std::string path = ast().at(detail::arguments(ast(), e).positional.at(0)).text;
+                if (fn->kind == FunctionKind::Load) path = expand_frame(path, frame);
+                path = resolve(path);
+                if (seen.insert(path).second) out.push_back(path);
+            }
+        }
+        return out;
+    }
+};
+
+Evaluator::Evaluator(const Script& script, EvaluateOptions options) {
+    if (!script.ok()) throw ScriptError(script.format_diagnostics(), script.diagnostics);
+    impl_ = std::make_unique<Impl>(script, std::move(options));
+}
+
+Evaluator::~Evaluator() = default;
+
+void Evaluator::check_frame(int frame) const { impl_->check(frame, impl_->numbers(frame)); }
+
+double Evaluator::number(int index, int frame) const { return impl_->numbers(frame).at(std::size_t(index)); }
+
+std::vector<std::string> Evaluator::files(int frame) const { return impl_->files(frame); }
+
+Evaluation Evaluator::run(const Inputs& inputs, int frame) { return impl_->run(inputs, frame); }
+
+Image evaluate(const Script& script, const Inputs& inputs, int frame, const EvaluateOptions& options) {
+    Evaluator e(script, options);
+    return std::move(e.run(inputs, frame).result);
+}
+
+}  // namespace comp::expr

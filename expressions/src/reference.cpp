@@ -1,0 +1,97 @@
+// comp::expr — operator reference text, generated from the table in ops.h.
+#include "comp/expr/reference.h"
+
+#include <sstream>
+
+#include "comp/expr/ast.h"
+#include "comp/ops.h"
+
+namespace comp::expr {
+
+namespace {
+
+std::string factor_text(Factor f, const char* other) {
+    switch (f) {
+        case Factor::Zero: return "0";
+        case Factor::One: return "1";
+        case Factor::OtherAlpha: return std::string("a") + other;
+        case Factor::OneMinusOtherAlpha: return std::string("1-a") + other;
+    }
+    return "?";
+}
+
+// The extent rule of ops.h in words, per row.
+std::string extent_text(const BinaryOpInfo& row) {
+    auto part = [](Factor f, const char* self) -> std::string {
+        switch (f) {
+            case Factor::Zero: return "";
+            case Factor::OtherAlpha: return "A∩B";
+            default: return self;
+        }
+    };
+    std::string a = part(row.fa, "A"), b = part(row.fb, "B");
+    if (a.empty() && b.empty()) return "nothing";
+    if (a.empty()) return b;
+    if (b.empty()) return a;
+    if (a == b) return a;
+    if (a == "A∩B") return b;
+    if (b == "A∩B") return a;
+    return "A∪B";
+}
+
+std::string spellings(const BinaryOpInfo& row) {
+    std::string out;
+    for (const auto& w : infix_keywords())
+        if (infix_keyword(w) == row.op) out += (out.empty() ? "" : ", ") + std::string("A ") + w + " B";
+    return out;
+}
+
+}  // namespace
+
+std::string language_summary() {
+    return "A script is statements, one a line or separated by ';': NAME = expression, or a bare\n"
+           "expression. The last statement is the result; '#' starts a comment. Images come from\n"
+           "NAME=FILE bindings, load(\"file.exr\"), render(\"scene.json\", pass=\"color\") and earlier\n"
+           "statements. All compositing operators share one precedence and associate to the left;\n"
+           "parentheses group. Numbers (+ - * /, `frame` with --frames) parameterize darken, dissolve\n"
+           "and opaque. Example:\n\n"
+           "    comp -e 'Image2 = (FFire plus (BFire out Planet)) over darken(Planet, .8) over Stars' \\\n"
+           "         FFire=ffire.exr BFire=bfire.exr Planet=planet.exr Stars=stars.exr -o image2.exr\n";
+}
+
+std::string operator_reference(bool markdown) {
+    std::ostringstream s;
+    if (markdown) {
+        s << "| function | infix | Porter & Duff | Fa | Fb | result | extent |\n";
+        s << "|---|---|---|---|---|---|---|\n";
+        for (const auto& row : binary_ops()) {
+            std::string infix = spellings(row);
+            s << "| `" << row.name << "(A, B)` | " << (infix.empty() ? "—" : "`" + infix + "`") << " | " << row.paper
+              << " | " << factor_text(row.fa, "B") << " | " << factor_text(row.fb, "A") << " | " << row.formula
+              << " | " << extent_text(row) << " |\n";
+        }
+        s << "\n| function | parameter | result |\n|---|---|---|\n";
+        for (const auto& row : unary_ops())
+            s << "| `" << row.name << "(X, " << row.parameter << ")` | " << row.parameter << " | " << row.formula
+              << " |\n";
+        return s.str();
+    }
+    s << "Binary operators (O = Fa*A + Fb*B; aA, aB: the operands' alphas):\n";
+    for (const auto& row : binary_ops()) {
+        std::string call = std::string(row.name) + "(A, B)";
+        std::string infix = spellings(row);
+        s << "  " << call << std::string(call.size() < 16 ? 16 - call.size() : 1, ' ') << row.formula;
+        std::string formula(row.formula);
+        s << std::string(formula.size() < 22 ? 22 - formula.size() : 1, ' ') << "extent " << extent_text(row);
+        if (!infix.empty()) s << "; infix: " << infix;
+        s << "\n";
+    }
+    s << "Unary operators:\n";
+    for (const auto& row : unary_ops()) {
+        std::string call = std::string(row.name) + "(X, " + std::string(row.parameter) + ")";
+        s << "  " << call << std::string(call.size() < 20 ? 20 - call.size() : 1, ' ') << row.formula << "\n";
+    }
+    return s.str();
+}
+
+}  // namespace comp::expr

@@ -8,6 +8,7 @@
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 #include <ImfThreading.h>
+#include <Imath/half.h>
 #include <openexr.h>
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
@@ -18,7 +19,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
-#include <thread>
+#include <memory>
 
 #include "comp/error.h"
 
@@ -50,20 +51,17 @@ struct Context {
 // Where each file channel goes in the Image. Slots 0..3 are R,G,B,A; slot 4 is depth.
 enum Slot { R = 0, G = 1, B = 2, A = 3, Z = 4, Skip = -1 };
 
-Slot slot_of(const char* name) {
-    if (!std::strcmp(name, "R")) return R;
-    if (!std::strcmp(name, "G")) return G;
-    if (!std::strcmp(name, "B")) return B;
-    if (!std::strcmp(name, "A")) return A;
-    if (!std::strcmp(name, "Y")) return R;  // grey: decoded into R, copied to G and B
-    if (!std::strcmp(name, "Z")) return Z;
-    return Skip;
-}
-
 struct Layout {
     bool grey = false;      // Y instead of R,G,B
     bool has_alpha = false;
     bool has_depth = false;
+    std::vector<std::pair<std::string, Slot>> slots;  // file channel name -> slot
+
+    Slot slot_of(const char* name) const {
+        for (const auto& [n, s] : slots)
+            if (n == name) return s;
+        return Skip;
+    }
 };
 
 // A chunk's pixel rectangle in image coordinates.
@@ -71,11 +69,23 @@ struct ChunkBox {
     int x, y, w, h;
 };
 
+float half_to_float(uint16_t bits) {
+    Imath::half h;
+    h.setBits(bits);
+    return float(h);
+}
+
 // Per-thread decoding state: OpenEXRCore's pipeline owns scratch buffers that are reused
 // from one chunk to the next.
 struct Decoder {
-    exr_decode_pipeline_t pipe = EXR_DECODE_PIPELINE_INITIALIZER;
+    exr_decode_pipeline_t pipe{};  // zeroed, as EXR_DECODE_PIPELINE_INITIALIZER
     bool initialized = false;
+    std::vector<uint16_t> halves;  // planar half channels of the current chunk
+    struct HalfPlane {
+        Slot slot;
+        std::size_t offset;  // into halves
+    };
+    std::vector<HalfPlane> planes;
     exr_const_context_t ctx;
     explicit Decoder(exr_const_context_t c) : ctx(c) {}
     ~Decoder() {
@@ -84,6 +94,18 @@ struct Decoder {
 };
 
 }  // namespace
+
+Role channel_role(const std::string& name) {
+    std::string n;
+    for (char ch : name) n += char(std::tolower(static_cast<unsigned char>(ch)));
+    if (n == "r" || n == "red") return Role::R;
+    if (n == "g" || n == "green") return Role::G;
+    if (n == "b" || n == "blue") return Role::B;
+    if (n == "a" || n == "alpha") return Role::A;
+    if (n == "y" || n == "grey" || n == "gray" || n == "luminance") return Role::Y;
+    if (n == "z" || n == "depth") return Role::Z;
+    return Role::None;
+}
 
 bool is_exr(const std::string& path) {
     std::FILE* f = std::fopen(path.c_str(), "rb");
@@ -107,23 +129,30 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
 
     const exr_attr_chlist_t* chlist = nullptr;
     if (exr_get_channels(c.ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist) return std::nullopt;
+    // The first channel of each role, as the general path picks them.
     Layout layout;
-    bool seen[5] = {};
-    bool has_y = false;
+    int first[6] = {-1, -1, -1, -1, -1, -1};  // by Role
     for (int i = 0; i < chlist->num_channels; ++i) {
-        const exr_attr_chlist_entry_t& e = chlist->entries[i];
-        Slot s = slot_of(e.name.str);
-        if (s == Skip) continue;
-        if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return std::nullopt;
-        if (e.x_sampling != 1 || e.y_sampling != 1) return std::nullopt;
-        if (!std::strcmp(e.name.str, "Y")) has_y = true;
-        else seen[s] = true;
+        Role r = channel_role(chlist->entries[i].name.str);
+        if (r != Role::None && first[int(r)] < 0) first[int(r)] = i;
     }
-    bool rgb = seen[R] && seen[G] && seen[B];
-    if (!rgb && !(has_y && !seen[R] && !seen[G] && !seen[B])) return std::nullopt;
+    const bool rgb = first[int(Role::R)] >= 0 && first[int(Role::G)] >= 0 && first[int(Role::B)] >= 0;
+    if (!rgb && first[int(Role::Y)] < 0) return std::nullopt;
     layout.grey = !rgb;
-    layout.has_alpha = seen[A];
-    layout.has_depth = seen[Z];
+    layout.has_alpha = first[int(Role::A)] >= 0;
+    layout.has_depth = first[int(Role::Z)] >= 0;
+    auto use = [&](Role role, Slot slot) -> bool {
+        int i = first[int(role)];
+        if (i < 0) return true;
+        const exr_attr_chlist_entry_t& e = chlist->entries[i];
+        if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return false;
+        if (e.x_sampling != 1 || e.y_sampling != 1) return false;
+        layout.slots.emplace_back(e.name.str, slot);
+        return true;
+    };
+    bool ok = rgb ? use(Role::R, R) && use(Role::G, G) && use(Role::B, B) : use(Role::Y, R);
+    ok = ok && use(Role::A, A) && use(Role::Z, Z);
+    if (!ok) return std::nullopt;  // uint or subsampled channels: the general path converts them
     report.channels.clear();
     for (int i = 0; i < chlist->num_channels; ++i) report.channels.emplace_back(chlist->entries[i].name.str);
     report.had_alpha = layout.has_alpha;
@@ -186,11 +215,28 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                 }
             }
             if (rv == EXR_ERR_SUCCESS) {
+                // Float channels decode straight into the image. Half channels decode, as
+                // half, to a planar per-thread buffer and are widened below: OpenEXRCore
+                // 3.1's specialised half->float interleaving routines store the channels
+                // in reversed order, so comp does not let it pick them.
+                const std::size_t plane = std::size_t(cb.w) * cb.h;
+                d.planes.clear();
                 for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
                     exr_coding_channel_info_t& info = d.pipe.channels[ch];
-                    Slot s = slot_of(info.channel_name);
+                    Slot s = layout.slot_of(info.channel_name);
                     if (s == Skip) {
                         info.decode_to_ptr = nullptr;
+                        continue;
+                    }
+                    if (info.data_type == EXR_PIXEL_HALF) {
+                        std::size_t offset = d.planes.size() * plane;
+                        d.planes.push_back({s, offset});
+                        if (d.halves.size() < offset + plane) d.halves.resize(offset + plane);
+                        info.user_bytes_per_element = 2;
+                        info.user_data_type = EXR_PIXEL_HALF;
+                        info.user_pixel_stride = 2;
+                        info.user_line_stride = int32_t(2 * cb.w);
+                        info.decode_to_ptr = nullptr;  // set below, once halves stops growing
                         continue;
                     }
                     info.user_bytes_per_element = 4;
@@ -205,6 +251,11 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                         info.user_line_stride = int32_t(row_bytes);
                     }
                 }
+                for (int ch = 0, k = 0; ch < d.pipe.channel_count; ++ch) {
+                    exr_coding_channel_info_t& info = d.pipe.channels[ch];
+                    if (info.data_type == EXR_PIXEL_HALF && layout.slot_of(info.channel_name) != Skip)
+                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[k++].offset);
+                }
                 // The unpack routine is chosen from the pointer pattern, so choose per chunk.
                 rv = exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
             }
@@ -214,6 +265,19 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                 if (error.empty())
                     error = "chunk at y=" + std::to_string(cb.y) + " x=" + std::to_string(cb.x) + ": " + core_error(rv);
                 return;
+            }
+            // Widen half planes (exactly: every half is a float).
+            for (const Decoder::HalfPlane& hp : d.planes) {
+                const uint16_t* src = d.halves.data() + hp.offset;
+                for (int y = cb.y; y < cb.y + cb.h; ++y, src += cb.w) {
+                    if (hp.slot == Z) {
+                        float* out = img.depth_row(y) + (cb.x - data.x0);
+                        for (int x = 0; x < cb.w; ++x) out[x] = half_to_float(src[x]);
+                    } else {
+                        float* out = img.pixel(cb.x, y) + hp.slot;
+                        for (int x = 0; x < cb.w; ++x) out[std::size_t(x) * 4] = half_to_float(src[x]);
+                    }
+                }
             }
             // Finish the chunk while it is in cache: fill what the file lacks, count non-finite.
             for (int y = cb.y; y < cb.y + cb.h; ++y) {
@@ -333,14 +397,34 @@ void write(const Image& image, const std::string& path, PixelType type, const st
     // the base is the buffer moved back by the data window's origin (pointer arithmetic
     // done on integers: the moved pointer may lie outside the buffer).
     const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(data.width());
-    auto base = [&](const float* first, std::size_t xstride, std::size_t ystride) {
+    auto base = [&](const void* first, std::size_t xstride, std::size_t ystride) {
         std::intptr_t p = reinterpret_cast<std::intptr_t>(first) - std::intptr_t(data.x0) * std::intptr_t(xstride) -
                           std::intptr_t(data.y0) * std::intptr_t(ystride);
         return reinterpret_cast<char*>(p);
     };
+    // OpenEXR converts pixel types when reading but not when writing, so half output is
+    // converted here first (Imath's float->half: round to nearest, ties to even).
+    std::unique_ptr<Imath::half[]> halves;
+    const std::size_t floats = src->pixel_count() * 4;
+    if (type == PixelType::Half) {
+        halves.reset(new Imath::half[floats]);
+        const float* in = src->pixels();
+        Imath::half* out = halves.get();
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, floats, 1 << 16),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t i = r.begin(); i != r.end(); ++i) out[i] = Imath::half(in[i]);
+                          });
+    }
     Imf::FrameBuffer fb;
-    for (int c = 0; c < 4; ++c)
-        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
+    if (halves) {
+        const std::size_t hxs = 4 * sizeof(Imath::half), hys = hxs * std::size_t(data.width());
+        for (int c = 0; c < 4; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::HALF, base(reinterpret_cast<const float*>(halves.get() + c), hxs, hys),
+                                           hxs, hys));
+    } else {
+        for (int c = 0; c < 4; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
+    }
     if (src->has_depth())
         fb.insert("Z", Imf::Slice(Imf::FLOAT, base(src->depth_row(data.y0), sizeof(float), sizeof(float) * data.width()),
                                   sizeof(float), sizeof(float) * data.width()));

@@ -9,11 +9,18 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "comp/image.h"
 #include "comp/io.h"
 
 namespace comp::exr {
+
+// How comp reads a channel name, case-insensitively: R/red, G/green, B/blue, A/alpha,
+// Y/grey/gray/luminance, Z/depth. Shared by the fast path and the general path in io.cpp,
+// so both pick the same channels from the same file.
+enum class Role { R, G, B, A, Y, Z, None };
+Role channel_role(const std::string& name);
 
 // True when the file starts with the OpenEXR magic number.
 bool is_exr(const std::string& path);

@@ -70,15 +70,17 @@ std::int64_t count_nonfinite(const Image& img) {
 // The file's colour space: the caller's choice, else by the kind of values it stores.
 std::string colorspace_for(const std::string& path, const std::string& requested, bool float_values) {
     try {
-        return color::canonical(requested.empty() ? (float_values ? "linear" : "sRGB") : requested);
+        return color::canonical(requested.empty() ? (float_values ? "scene_linear" : "sRGB") : requested);
     } catch (const Error& e) {
         throw IoError(path, e.what());
     }
 }
 
+// comp's working space is the config's scene_linear role ("linear" in the built-in
+// config), so a $OCIO config with other names (ACES, ...) works too.
 const std::string& working_space() {
-    static const std::string linear = "linear";
-    return linear;
+    static const std::string role = "scene_linear";
+    return role;
 }
 
 // Converts premultiplied pixels whose colour is in `from` to `to`. Colour conversions are
@@ -98,21 +100,20 @@ struct ChannelMap {
     int r = -1, g = -1, b = -1, a = -1, z = -1;
 };
 
-int find_channel(const OIIO::ImageSpec& spec, std::initializer_list<const char*> names) {
-    for (const char* name : names)
-        for (int i = 0; i < spec.nchannels; ++i)
-            if (lower(spec.channelnames[i]) == lower(name)) return i;
-    return -1;
-}
-
 ChannelMap map_channels(const std::string& path, const OIIO::ImageSpec& spec) {
+    // The first channel of each role (exr::channel_role), as the fast EXR path picks them.
+    int first[6] = {-1, -1, -1, -1, -1, -1};
+    for (int i = 0; i < spec.nchannels; ++i) {
+        exr::Role r = exr::channel_role(spec.channelnames[i]);
+        if (r != exr::Role::None && first[int(r)] < 0) first[int(r)] = i;
+    }
     ChannelMap m;
-    m.a = find_channel(spec, {"A", "alpha"});
+    m.a = first[int(exr::Role::A)];
     if (m.a < 0 && spec.alpha_channel >= 0 && spec.alpha_channel < spec.nchannels) m.a = spec.alpha_channel;
-    m.z = find_channel(spec, {"Z", "depth"});
+    m.z = first[int(exr::Role::Z)];
     if (m.z < 0 && spec.z_channel >= 0 && spec.z_channel < spec.nchannels) m.z = spec.z_channel;
-    int r = find_channel(spec, {"R", "red"}), g = find_channel(spec, {"G", "green"}),
-        b = find_channel(spec, {"B", "blue"}), y = find_channel(spec, {"Y", "grey", "gray", "luminance"});
+    int r = first[int(exr::Role::R)], g = first[int(exr::Role::G)], b = first[int(exr::Role::B)],
+        y = first[int(exr::Role::Y)];
     if (r >= 0 && g >= 0 && b >= 0) {
         m.r = r, m.g = g, m.b = b;
         return m;

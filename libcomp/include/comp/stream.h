@@ -1,0 +1,88 @@
+// comp — streaming evaluation: inputs read band by band, the fused DAG run on each band,
+// the output written band by band, so peak memory is a few bands per input rather than
+// whole images (and no whole-image buffer is ever first-touched).
+//
+//     std::vector<std::unique_ptr<comp::BandSource>> sources = ...;   // open_band_source()
+//     std::vector<comp::Image> bands(n);                              // one band image each
+//     comp::Graph g;  ... g.input_band(bands[i], sources[i]->data(), name) ...
+//     auto sink = comp::open_band_sink("out.exr", g.display(), g.extent(root), {});
+//     comp::StreamStats s = comp::stream(g, root, {{sources[0].get(), &bands[0]}, ...}, *sink);
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "comp/graph.h"
+#include "comp/image.h"
+#include "comp/io.h"
+
+namespace comp {
+
+// Supplies one input's pixels, a band of rows at a time, already premultiplied linear float.
+class BandSource {
+  public:
+    virtual ~BandSource() = default;
+    virtual Box display() const = 0;
+    virtual Box data() const = 0;
+    // Fills band over band.data(), which the caller sets to a slice of rows of data().
+    // Bands are requested in increasing y.
+    virtual void read(Image& band) = 0;
+    // Bytes this source holds besides the band (decode buffers, or a whole decoded image).
+    virtual std::size_t resident_bytes() const { return 0; }
+};
+
+// Receives the output band by band (increasing y) and publishes it on commit(); destroyed
+// without commit(), it leaves no file behind and any existing file untouched.
+class BandSink {
+  public:
+    virtual ~BandSink() = default;
+    virtual void write(const Image& band) = 0;
+    virtual void commit() = 0;
+    virtual std::size_t resident_bytes() const { return 0; }
+};
+
+// An image already in memory, served band by band (for tests, and formats read whole).
+class ImageSource : public BandSource {
+  public:
+    explicit ImageSource(Image image) : image_(std::move(image)) {}
+    Box display() const override { return image_.display(); }
+    Box data() const override { return image_.data(); }
+    void read(Image& band) override;
+    std::size_t resident_bytes() const override { return image_.pixel_count() * 16; }
+
+  private:
+    Image image_;
+};
+
+// Opens `path` for band reading. For now every file is read whole through comp::read (so
+// the same alpha and colour policy applies) and served from memory; band-by-band decoding
+// of scanline EXR is the next step.
+std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options = {});
+
+// Opens `path` for band writing. For now the bands are collected and written with
+// comp::write on commit (a temporary beside `path`, renamed on success).
+std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
+                                         const WriteOptions& options = {});
+
+struct StreamInput {
+    BandSource* source;
+    Image* band;  // the Image the Graph reads this input from (Graph::input_band)
+};
+
+struct StreamStats {
+    int bands = 0;
+    int band_rows = 0;
+    std::size_t peak_bytes = 0;  // band buffers + output band + what sources and sink hold
+    double read_seconds = 0, eval_seconds = 0, write_seconds = 0;
+};
+
+// Evaluates root over its extent band by band: each input's band is read, the DAG runs
+// over the band (evaluate_into), and the band goes to the sink; then the sink is committed.
+// band_rows: 0 picks a height that keeps each input's band near 1 MiB (and a multiple of 32,
+// OpenEXR's largest scanline chunk).
+StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, BandSink& sink,
+                   const EvalOptions& options = {}, int band_rows = 0);
+
+}  // namespace comp

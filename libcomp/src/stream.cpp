@@ -1,0 +1,101 @@
+// comp — the band loop of streaming evaluation, and the generic sources and sinks.
+#include "comp/stream.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "comp/error.h"
+
+namespace comp {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Collects the bands into one image and writes it with comp::write on commit: the path for
+// formats that are not written band by band. comp::write does the temporary-and-rename.
+class ImageSink : public BandSink {
+  public:
+    ImageSink(std::string path, const Box& display, const Box& data, WriteOptions options)
+        : path_(std::move(path)), image_(display, data, Init::Uninitialized), options_(std::move(options)) {}
+    void write(const Image& band) override {
+        for (int y = band.data().y0; y < band.data().y1; ++y)
+            std::memcpy(image_.pixel(band.data().x0, y), band.row(y), std::size_t(band.data().width()) * 16);
+    }
+    void commit() override { comp::write(image_, path_, options_); }
+    std::size_t resident_bytes() const override { return image_.pixel_count() * 16; }
+
+  private:
+    std::string path_;
+    Image image_;
+    WriteOptions options_;
+};
+
+}  // namespace
+
+void ImageSource::read(Image& band) {
+    const Box& b = band.data();
+    if (b.empty()) return;
+    if (!image_.data().contains(b)) throw Error("ImageSource: band " + to_string(b) + " is outside the image");
+    for (int y = b.y0; y < b.y1; ++y)
+        std::memcpy(band.row(y), image_.pixel(b.x0, y), std::size_t(b.width()) * 16);
+}
+
+std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options) {
+    return std::make_unique<ImageSource>(comp::read(path, options));
+}
+
+std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
+                                         const WriteOptions& options) {
+    return std::make_unique<ImageSink>(path, display, data, options);
+}
+
+StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, BandSink& sink,
+                   const EvalOptions& options, int band_rows) {
+    StreamStats stats;
+    const Box e = graph.extent(root);
+    if (band_rows <= 0) {
+        // About 1 MiB per input band: small enough to stay near the caches, large enough
+        // that the per-band overhead (threads, OpenEXR calls) is amortized.
+        const std::size_t row_bytes = std::max<std::size_t>(1, std::size_t(std::max(1, e.width())) * 16);
+        band_rows = int(std::clamp<std::size_t>((std::size_t(1) << 20) / row_bytes / 32 * 32, 32, 1024));
+    }
+    stats.band_rows = band_rows;
+    Image out(graph.display(), Box{}, Init::Uninitialized);
+    std::size_t peak_bands = 0;
+    for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {
+        const int y1 = std::min(y0 + band_rows, e.y1);
+        auto t0 = std::chrono::steady_clock::now();
+        std::size_t band_bytes = 0;
+        for (const StreamInput& in : inputs) {
+            const Box rows = intersect(in.source->data(), Box{in.source->data().x0, y0, in.source->data().x1, y1});
+            in.band->reset_data_window(rows);
+            in.source->read(*in.band);
+            band_bytes += std::size_t(in.source->data().width()) * std::size_t(band_rows) * 16;
+        }
+        stats.read_seconds += seconds_since(t0);
+
+        t0 = std::chrono::steady_clock::now();
+        out.reset_data_window(Box{e.x0, y0, e.x1, y1});
+        graph.evaluate_into(root, out, options);
+        stats.eval_seconds += seconds_since(t0);
+
+        t0 = std::chrono::steady_clock::now();
+        sink.write(out);
+        stats.write_seconds += seconds_since(t0);
+        band_bytes += std::size_t(e.width()) * std::size_t(band_rows) * 16;
+        peak_bands = std::max(peak_bands, band_bytes);
+        ++stats.bands;
+    }
+    std::size_t resident = sink.resident_bytes();
+    for (const StreamInput& in : inputs) resident += in.source->resident_bytes();
+    auto t0 = std::chrono::steady_clock::now();
+    sink.commit();
+    stats.write_seconds += seconds_since(t0);
+    stats.peak_bytes = peak_bands + resident;
+    return stats;
+}
+
+}  // namespace comp

@@ -10,6 +10,9 @@
 #include <ImfThreading.h>
 #include <Imath/half.h>
 #include <openexr.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -345,6 +348,26 @@ ParsedCompression parse_compression(const std::string& text) {
     return out;
 }
 
+// float -> half, round to nearest even. F16C's conversion rounds the same way as Imath's
+// (both IEEE round-to-nearest-even, overflow to infinity) and is ~10x faster.
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx,f16c"))) void to_half_f16c(const float* in, uint16_t* out, std::size_t n) {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8)
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i),
+                         _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT));
+    for (; i < n; ++i) out[i] = Imath::half(in[i]).bits();
+}
+#endif
+
+void to_half(const float* in, uint16_t* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+    if (f16c) return to_half_f16c(in, out, n);
+#endif
+    for (std::size_t i = 0; i < n; ++i) out[i] = Imath::half(in[i]).bits();
+}
+
 int exr_threads() {
     // OpenEXR compresses lines on its global thread pool; size it once to the machine.
     static int n = [] {
@@ -402,36 +425,41 @@ void write(const Image& image, const std::string& path, PixelType type, const st
                           std::intptr_t(data.y0) * std::intptr_t(ystride);
         return reinterpret_cast<char*>(p);
     };
-    // OpenEXR converts pixel types when reading but not when writing, so half output is
-    // converted here first (Imath's float->half: round to nearest, ties to even).
-    std::unique_ptr<Imath::half[]> halves;
-    const std::size_t floats = src->pixel_count() * 4;
-    if (type == PixelType::Half) {
-        halves.reset(new Imath::half[floats]);
-        const float* in = src->pixels();
-        Imath::half* out = halves.get();
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, floats, 1 << 16),
-                          [&](const tbb::blocked_range<std::size_t>& r) {
-                              for (std::size_t i = r.begin(); i != r.end(); ++i) out[i] = Imath::half(in[i]);
-                          });
-    }
     Imf::FrameBuffer fb;
-    if (halves) {
-        const std::size_t hxs = 4 * sizeof(Imath::half), hys = hxs * std::size_t(data.width());
-        for (int c = 0; c < 4; ++c)
-            fb.insert(names[c], Imf::Slice(Imf::HALF, base(reinterpret_cast<const float*>(halves.get() + c), hxs, hys),
-                                           hxs, hys));
-    } else {
-        for (int c = 0; c < 4; ++c)
-            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
-    }
     if (src->has_depth())
         fb.insert("Z", Imf::Slice(Imf::FLOAT, base(src->depth_row(data.y0), sizeof(float), sizeof(float) * data.width()),
                                   sizeof(float), sizeof(float) * data.width()));
     try {
         Imf::OutputFile out(path.c_str(), header, exr_threads());
-        out.setFrameBuffer(fb);
-        out.writePixels(data.height());
+        if (type == PixelType::Float) {
+            for (int c = 0; c < 4; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
+            out.setFrameBuffer(fb);
+            out.writePixels(data.height());
+            return;
+        }
+        // OpenEXR converts pixel types when reading but not when writing, so half output
+        // is converted here, a strip at a time into one reused buffer (a whole-image half
+        // copy would cost its first-touch page faults). 256 rows is a whole number of
+        // every compression's line blocks, so OpenEXR still compresses blocks in parallel.
+        const int strip = std::min(256, data.height());
+        const std::size_t hxs = 4 * sizeof(uint16_t), hys = hxs * std::size_t(data.width());
+        std::unique_ptr<uint16_t[]> halves(new uint16_t[std::size_t(strip) * data.width() * 4]);
+        for (int y0 = data.y0; y0 < data.y1; y0 += strip) {
+            const int rows = std::min(strip, data.y1 - y0);
+            tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& r) {
+                for (int y = r.begin(); y != r.end(); ++y)
+                    to_half(src->row(y0 + y), halves.get() + std::size_t(y) * data.width() * 4,
+                            std::size_t(data.width()) * 4);
+            });
+            // The strip buffer holds rows y0.., so its slice base is moved back by y0 rows.
+            std::intptr_t first = reinterpret_cast<std::intptr_t>(halves.get()) - std::intptr_t(data.x0) * std::intptr_t(hxs) -
+                                  std::intptr_t(y0) * std::intptr_t(hys);
+            for (int c = 0; c < 4; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(first + c * sizeof(uint16_t)), hxs, hys));
+            out.setFrameBuffer(fb);
+            out.writePixels(rows);
+        }
     } catch (const std::exception& e) {
         throw IoError(path, std::string("cannot write EXR: ") + e.what());
     }

@@ -234,6 +234,16 @@ T quantize(float v, double max) {
     return T(std::floor(double(v) * max + 0.5));
 }
 
+// The process umask, read without changing it (umask() can only be read by setting it,
+// which would race with other threads creating files).
+mode_t current_umask() {
+    std::ifstream status("/proc/self/status");
+    std::string line;
+    while (std::getline(status, line))
+        if (line.rfind("Umask:", 0) == 0) return mode_t(std::stoul(line.substr(6), nullptr, 8));
+    return 022;
+}
+
 // A temporary file beside `target`, same extension so writers choose the same format.
 // Created (so the name is ours) with the mode a new file would get under the umask.
 std::string make_temp(const std::string& target) {
@@ -245,9 +255,7 @@ std::string make_temp(const std::string& target) {
     tmpl.push_back('\0');
     int fd = mkstemps(tmpl.data(), int(ext.size()));
     if (fd < 0) throw IoError(target, "cannot create a file in folder '" + dir.string() + "': " + std::strerror(errno));
-    mode_t mask = umask(0);  // read the umask (and put it back at once)
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
+    fchmod(fd, 0666 & ~current_umask());
     close(fd);
     return std::string(tmpl.data());
 }

@@ -1,0 +1,241 @@
+// Evaluation: a script's result equals chaining the eager composite.h calls, bit for bit,
+// on random scripts over random images (offset data windows, alpha 0 and 1); --save values;
+// load() relative to the script; per-frame numbers.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "comp/composite.h"
+#include "comp/expr/script.h"
+#include "comp/io.h"
+
+namespace expr = comp::expr;
+
+namespace {
+
+bool same_bits(const comp::Image& a, const comp::Image& b) {
+    if (!(a.display() == b.display()) || !(a.data() == b.data())) return false;
+    return a.pixel_count() == 0 ||
+           std::memcmp(a.pixels(), b.pixels(), a.pixel_count() * comp::Image::channels * sizeof(float)) == 0;
+}
+
+std::string describe(const comp::Image& im) {
+    return "display " + comp::to_string(im.display()) + " data " + comp::to_string(im.data());
+}
+
+comp::Image random_image(std::mt19937& rng, const comp::Box& display) {
+    std::uniform_int_distribution<int> coord(-4, 12);
+    comp::Box data{display.x0 + coord(rng), display.y0 + coord(rng), 0, 0};
+    data.x1 = data.x0 + std::uniform_int_distribution<int>(0, display.width())(rng);
+    data.y1 = data.y0 + std::uniform_int_distribution<int>(0, display.height())(rng);
+    comp::Image im(display, data);
+    std::uniform_real_distribution<float> unit(0.f, 1.f);
+    std::uniform_int_distribution<int> kind(0, 3);
+    for (int y = data.y0; y < data.y1; ++y)
+        for (int x = data.x0; x < data.x1; ++x) {
+            int k = kind(rng);
+            float a = k == 0 ? 0.f : k == 1 ? 1.f : unit(rng);
+            im.set(x, y, {a * unit(rng), a * unit(rng), a * unit(rng), a});
+        }
+    return im;
+}
+
+// A random expression as script text and, alongside, its value computed eagerly.
+struct Term {
+    std::string text;
+    comp::Image value;
+};
+
+struct Generator {
+    std::mt19937& rng;
+    std::vector<std::pair<std::string, const comp::Image*>> names;  // visible names
+
+    int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); }
+
+    Term leaf() {
+        auto& [name, image] = names[std::size_t(pick(int(names.size())))];
+        return {name, *image};
+    }
+
+    // Parameter literals as a script writes them, with their value as the language folds it
+    // (in double, rounded to float once).
+    std::pair<std::string, float> parameter(bool may_exceed_one) {
+        static const std::vector<std::pair<std::string, double>> common = {
+            {"0", 0.0}, {"1", 1.0}, {".5", 0.5}, {"0.8", 0.8}, {"1 - 0.3", 1.0 - 0.3},
+            {"(3 - 1) / 7", 2.0 / 7.0}, {"1e-3", 1e-3}, {"0.25 * 2", 0.5}};
+        if (may_exceed_one && pick(4) == 0) return {"1.5", 1.5f};
+        auto& [t, v] = common[std::size_t(pick(int(common.size())))];
+        return {t, float(v)};
+    }
+
+    Term term(int depth) {
+        if (depth == 0 || pick(4) == 0) return leaf();
+        if (pick(4) == 0) {
+            const auto& row = comp::unary_ops()[std::size_t(pick(comp::unary_op_count))];
+            Term x = term(depth - 1);
+            auto [p, v] = parameter(!row.scales_alpha);
+            return {std::string(row.name) + "(" + x.text + ", " + p + ")", comp::apply(row.op, x.value, v)};
+        }
+        const auto& row = comp::binary_ops()[std::size_t(pick(comp::binary_op_count))];
+        Term a = term(depth - 1), b = term(depth - 1);
+        comp::Image v = comp::composite(row.op, a.value, b.value);
+        if (!row.infix.empty() && pick(3) != 0)
+            return {"(" + a.text + " " + std::string(row.infix) + " " + b.text + ")", std::move(v)};
+        return {std::string(row.name) + "(" + a.text + ", " + b.text + ")", std::move(v)};
+    }
+};
+
+}  // namespace
+
+TEST(ExprEval, RandomScriptsEqualEagerChainsBitForBit) {
+    std::mt19937 rng(20261213);
+    for (int trial = 0; trial < 150; ++trial) {
+        comp::Box display{std::uniform_int_distribution<int>(-3, 3)(rng), 0, 0, 0};
+        display.x1 = display.x0 + std::uniform_int_distribution<int>(1, 40)(rng);
+        display.y1 = display.y0 + std::uniform_int_distribution<int>(1, 12)(rng);
+        std::vector<comp::Image> images;
+        for (int i = 0; i < 4; ++i) images.push_back(random_image(rng, display));
+        std::vector<std::string> input_names = {"A", "B", "C", "Layer_3"};
+        expr::Inputs inputs;
+        Generator gen{rng, {}};
+        for (int i = 0; i < 4; ++i) {
+            inputs[input_names[std::size_t(i)]] = &images[std::size_t(i)];
+            gen.names.emplace_back(input_names[std::size_t(i)], &images[std::size_t(i)]);
+        }
+        // A few statements, each free to use the inputs and the statements before it.
+        std::string script;
+        std::vector<comp::Image> values;
+        values.reserve(4);
+        int statements = 1 + gen.pick(3);
+        for (int s = 0; s < statements; ++s) {
+            Term t = gen.term(1 + gen.pick(3));
+            std::string name = "S" + std::to_string(s);
+            script += name + " = " + t.text + (gen.pick(2) ? "\n" : "; ");
+            values.push_back(std::move(t.value));
+            gen.names.emplace_back(name, &values.back());
+        }
+        script += "S" + std::to_string(statements - 1) + "\n";
+        expr::CompileOptions co;
+        co.inputs = input_names;
+        expr::Script s = expr::compile(script, "random.comp", co);
+        // Unused inputs or statements are only warnings.
+        ASSERT_TRUE(s.ok()) << script << s.format_diagnostics();
+        comp::Image fused = expr::evaluate(s, inputs);
+        ASSERT_TRUE(same_bits(fused, values.back()))
+            << "trial " << trial << "\n" << script << "fused " << describe(fused) << ", eager " << describe(values.back());
+    }
+}
+
+TEST(ExprEval, SavedIntermediatesEqualEagerAndTheResultStillMatches) {
+    std::mt19937 rng(7);
+    comp::Box display{0, 0, 31, 9};
+    comp::Image a = random_image(rng, display), b = random_image(rng, display), c = random_image(rng, display);
+    expr::CompileOptions co;
+    co.inputs = {"A", "B", "C"};
+    co.saves = {"X", "Y", "A"};
+    expr::Script s = expr::compile("X = A over B\nY = darken(X, .5) in C\nZ = Y xor X\nZ", "t.comp", co);
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::Evaluator ev(s);
+    expr::Evaluation r = ev.run({{"A", &a}, {"B", &b}, {"C", &c}});
+    comp::Image x = comp::over(a, b);
+    comp::Image y = comp::in(comp::darken(x, 0.5f), c);
+    EXPECT_TRUE(same_bits(r.saved.at("X"), x));
+    EXPECT_TRUE(same_bits(r.saved.at("Y"), y));
+    EXPECT_TRUE(same_bits(r.saved.at("A"), a));
+    EXPECT_TRUE(same_bits(r.result, comp::xor_(y, x)));
+    EXPECT_NE(r.description.find("xor"), std::string::npos) << r.description;
+}
+
+TEST(ExprEval, ANameUsedTwiceIsOneNode) {
+    comp::Image a(8, 8), b(8, 8);
+    a.set(1, 1, {0.5f, 0.f, 0.f, 0.5f});
+    expr::CompileOptions co;
+    co.inputs = {"A", "B"};
+    expr::Script s = expr::compile("X = A over B\nX plus X", "t.comp", co);
+    ASSERT_TRUE(s.ok());
+    expr::Evaluator ev(s);
+    expr::Evaluation r = ev.run({{"A", &a}, {"B", &b}});
+    // The DAG lists the over once.
+    std::string d = r.description;
+    std::size_t first = d.find("over("), second = d.find("over(", first + 1);
+    EXPECT_NE(first, std::string::npos) << d;
+    EXPECT_EQ(second, std::string::npos) << d;
+    EXPECT_TRUE(same_bits(r.result, comp::plus(comp::over(a, b), comp::over(a, b))));
+}
+
+TEST(ExprEval, PerFrameTransitionMatchesEagerDissolves) {
+    comp::Image s_img(4, 2), d_img(4, 2);
+    for (int x = 0; x < 4; ++x) {
+        s_img.set(x, 0, {1.f, 0.f, 0.f, 1.f});
+        d_img.set(x, 1, {0.f, 0.25f, 0.f, 0.5f});
+    }
+    expr::CompileOptions co;
+    co.inputs = {"S", "D"};
+    co.frames = true;
+    expr::Script s = expr::compile("t = (frame-1)/47\nO = dissolve(S, t) plus dissolve(D, 1 - t)", "t.comp", co);
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::Evaluator ev(s);
+    for (int f : {1, 2, 24, 47, 48}) {
+        double t = (double(f) - 1) / 47;
+        comp::Image want = comp::plus(comp::dissolve(s_img, float(t)), comp::dissolve(d_img, float(1 - t)));
+        EXPECT_TRUE(same_bits(ev.run({{"S", &s_img}, {"D", &d_img}}, f).result, want)) << "frame " << f;
+    }
+}
+
+TEST(ExprEval, LoadReadsRelativeToTheScriptFolder) {
+    auto dir = std::filesystem::temp_directory_path() / ("comp_expr_eval_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir / "plates");
+    comp::Image a(6, 4);
+    a.set(2, 1, {0.25f, 0.5f, 0.125f, 0.5f});
+    comp::write(a, (dir / "plates" / "a.exr").string(), {.data_type = "float"});
+    comp::Image b(6, 4);
+    b.set(2, 1, {0.f, 0.f, 1.f, 1.f});
+    {
+        std::ofstream(dir / "shot.comp") << "P = load(\"plates/a.exr\")\nP over B\n";
+    }
+    expr::CompileOptions co;
+    co.inputs = {"B"};
+    expr::Script s = expr::compile_file((dir / "shot.comp").string(), co);
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    comp::Image read_back = comp::read((dir / "plates" / "a.exr").string());
+    comp::Image got = expr::evaluate(s, {{"B", &b}});
+    EXPECT_TRUE(same_bits(got, comp::over(read_back, b)));
+    std::filesystem::remove_all(dir);
+}
+
+TEST(ExprEval, MismatchedDisplayWindowsAreARuntimeErrorNamingTheStatement) {
+    comp::Image a(8, 8), b(4, 4);
+    expr::CompileOptions co;
+    co.inputs = {"A", "B"};
+    expr::Script s = expr::compile("X = A over B", "t.comp", co);
+    ASSERT_TRUE(s.ok());
+    try {
+        expr::evaluate(s, {{"A", &a}, {"B", &b}});
+        FAIL() << "expected comp::Error";
+    } catch (const expr::ScriptError&) {
+        FAIL() << "a runtime problem, not a script error";
+    } catch (const comp::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("t.comp: line 1, col 1"), std::string::npos) << e.what();
+    }
+}
+
+TEST(ExprEval, EvaluatingABadScriptThrowsScriptError) {
+    expr::Script s = expr::compile("A over", "t.comp");
+    EXPECT_THROW(expr::evaluate(s, {}), expr::ScriptError);
+}
+
+TEST(ExprEval, FramePatterns) {
+    EXPECT_EQ(expr::expand_frame("a.####.exr", 7), "a.0007.exr");
+    EXPECT_EQ(expr::expand_frame("a.#.exr", 12), "a.12.exr");
+    EXPECT_EQ(expr::expand_frame("a.%04d.exr", 7), "a.0007.exr");
+    EXPECT_EQ(expr::expand_frame("a.%d.exr", 7), "a.7.exr");
+    EXPECT_EQ(expr::expand_frame("100%.exr", 7), "100%.exr");
+    EXPECT_TRUE(expr::has_frame_pattern("x_%03d.png"));
+    EXPECT_FALSE(expr::has_frame_pattern("x.png"));
+}

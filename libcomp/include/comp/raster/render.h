@@ -1,0 +1,62 @@
+// comp::raster — the embedded rasterizer: scene files in, premultiplied layers out.
+//
+//     auto scene = comp::raster::load_scene("scenes/planet.json");
+//     comp::Image planet = comp::raster::render(*scene, {.pass = comp::raster::Pass::Color,
+//                                                        .objects = {"Planet"}});
+//
+// The pipeline follows OpenGL's fixed function (docs/scene-format.md has the details):
+// MVP transform, homogeneous clipping, top-left fill rule, perspective-correct attributes,
+// depth test LESS, the fixed-function lighting formula, shadow maps, supersampled coverage.
+// Results are linear, premultiplied RGBA over transparent, ready for comp's operators.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "comp/image.h"
+
+namespace comp::raster {
+
+// What a render produces (see docs/scene-format.md, "Passes"):
+//   Color  - the lit, textured, fogged picture, premultiplied.
+//   Shadow - black with alpha = the fraction of the chosen lights' direct light lost to shadow.
+//   Matte  - coverage × opacity of the chosen objects, as white premultiplied (c = a).
+//   Depth  - the matte plus Z (eye-space distance along the view axis) in the depth channel.
+enum class Pass { Color, Shadow, Matte, Depth };
+
+// "color", "shadow", "matte", "depth"; nullopt for anything else.
+std::optional<Pass> find_pass(std::string_view name);
+std::string_view pass_name(Pass pass);
+
+struct RenderRequest {
+    Pass pass = Pass::Color;
+    std::vector<std::string> objects;   // names of objects to draw; empty = all
+    std::vector<std::string> lights;    // shadow pass: lights whose loss is measured; empty = all
+    int samples = 0;                    // anti-aliasing samples per pixel; 0 = the scene's own
+    int threads = 0;                    // 0 = all
+};
+
+class Scene;  // parsed, validated scene (libcomp/raster/scene.h)
+
+// Throws comp::Error "<path>: objects[2].material: unknown material 'rubyy' (did you mean 'ruby'?)".
+std::shared_ptr<const Scene> load_scene(const std::string& path);
+// The same from text; source_name is the prefix of messages, and relative file names
+// (textures, meshes) are resolved against its directory.
+std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std::string& source_name);
+
+// The frame: [0,width)x[0,height).
+comp::Box scene_display(const Scene& scene);
+
+// Premultiplied linear RGBA over transparent (plus Z for Depth). The data window is the
+// bounding box of the pixels the chosen objects can cover (not the whole frame): only those
+// are shaded. Throws comp::Error for unknown object or light names.
+comp::Image render(const Scene& scene, const RenderRequest& request);
+
+// Object names in scene order.
+std::vector<std::string> object_names(const Scene& scene);
+std::vector<std::string> light_names(const Scene& scene);
+
+}  // namespace comp::raster

@@ -1,0 +1,194 @@
+// comp::raster — clipping, triangle setup and the fill rule.
+#include "raster/raster.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace comp::raster {
+
+namespace {
+
+constexpr int max_poly = 12;  // a triangle cut by 6 planes has at most 9 corners
+
+// Signed distance to a clip plane, >= 0 inside. Planes: near z >= -w, far z <= w,
+// and the guard-band sides |x|, |y| <= guard * w.
+float plane_distance(const Vec4& c, int plane) {
+    switch (plane) {
+        case 0: return c.z + c.w;
+        case 1: return c.w - c.z;
+        case 2: return c.x + guard_band * c.w;
+        case 3: return guard_band * c.w - c.x;
+        case 4: return c.y + guard_band * c.w;
+        default: return guard_band * c.w - c.y;
+    }
+}
+
+// Sutherland-Hodgman against one plane. The crossing point is always computed from the
+// inside vertex towards the outside one, so the two triangles sharing an edge cut it at
+// bit-identical points and stay watertight after clipping.
+int clip_plane(const ClipVertex* in, int n, ClipVertex* out, int plane, int n_attr) {
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+        const ClipVertex& a = in[i];
+        const ClipVertex& b = in[(i + 1) % n];
+        float da = plane_distance(a.clip, plane), db = plane_distance(b.clip, plane);
+        if (da >= 0) out[m++] = a;
+        if ((da >= 0) != (db >= 0)) {
+            const ClipVertex& s = da >= 0 ? a : b;  // inside
+            const ClipVertex& o = da >= 0 ? b : a;  // outside
+            float ds = da >= 0 ? da : db, dout = da >= 0 ? db : da;
+            float t = ds / (ds - dout);
+            ClipVertex& r = out[m++];
+            for (int k = 0; k < 4; ++k) r.clip[k] = s.clip[k] + t * (o.clip[k] - s.clip[k]);
+            for (int k = 0; k < n_attr; ++k) r.attr[k] = s.attr[k] + t * (o.attr[k] - s.attr[k]);
+        }
+    }
+    return m;
+}
+
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+    std::int64_t q = a / b;
+    return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
+}
+
+struct WindowVertex {
+    std::int64_t x, y;
+    float z, inv_w;
+    const float* attr;
+};
+
+void setup(TriangleList& out, WindowVertex v0, WindowVertex v1, WindowVertex v2, Viewport vp, Cull cull, int object) {
+    // Twice the signed area with raster y pointing down: positive means clockwise on
+    // screen, which is clockwise in GL window space too, i.e. a back face (GL_CCW is front).
+    std::int64_t area2 = (v2.x - v1.x) * (v0.y - v1.y) - (v2.y - v1.y) * (v0.x - v1.x);
+    if (area2 == 0) return;  // degenerate after snapping: covers no sample
+    bool front = area2 < 0;
+    if ((cull == Cull::Back && !front) || (cull == Cull::Front && front)) return;
+    if (area2 < 0) {
+        std::swap(v1, v2);  // orient so the edge functions are positive inside
+        area2 = -area2;
+    }
+    Triangle t;
+    const WindowVertex* v[3] = {&v0, &v1, &v2};
+    std::int64_t xmin = v0.x, xmax = v0.x, ymin = v0.y, ymax = v0.y;
+    for (int i = 0; i < 3; ++i) {
+        t.x[i] = v[i]->x;
+        t.y[i] = v[i]->y;
+        t.z[i] = v[i]->z;
+        t.inv_w[i] = v[i]->inv_w;
+        xmin = std::min(xmin, v[i]->x), xmax = std::max(xmax, v[i]->x);
+        ymin = std::min(ymin, v[i]->y), ymax = std::max(ymax, v[i]->y);
+    }
+    t.area2 = area2;
+    t.front = front;
+    t.object = object;
+    // Pixel px holds samples px*256 + [0, 255]: it can be covered iff that span meets [min, max].
+    Box b{int(floor_div(xmin, subpixel)), int(floor_div(ymin, subpixel)), int(floor_div(xmax, subpixel)) + 1,
+          int(floor_div(ymax, subpixel)) + 1};
+    t.bounds = intersect(b, Box{0, 0, vp.width, vp.height});
+    if (t.bounds.empty()) return;
+    t.attr = std::uint32_t(out.attrs.size());
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < out.n_attr; ++k) out.attrs.push_back(v[i]->attr[k] * v[i]->inv_w);
+    out.tris.push_back(t);
+    out.bounds = hull(out.bounds, t.bounds);
+}
+
+}  // namespace
+
+void emit_triangle(TriangleList& out, const ClipVertex v[3], Viewport vp, Cull cull, int object) {
+    ClipVertex a[max_poly], b[max_poly];
+    int n = 3;
+    for (int i = 0; i < 3; ++i) a[i] = v[i];
+    // Only clip when some vertex is outside a plane: most triangles pass untouched.
+    for (int plane = 0; plane < 6; ++plane) {
+        bool any_out = false;
+        for (int i = 0; i < n; ++i) any_out |= plane_distance(a[i].clip, plane) < 0;
+        if (!any_out) continue;
+        n = clip_plane(a, n, b, plane, out.n_attr);
+        std::copy(b, b + n, a);
+        if (n < 3) return;
+    }
+    // Perspective divide and viewport; raster y = (1 - y_ndc) / 2 * height flips GL's y-up.
+    WindowVertex w[max_poly];
+    for (int i = 0; i < n; ++i) {
+        double iw = 1.0 / double(a[i].clip.w);
+        double xn = a[i].clip.x * iw, yn = a[i].clip.y * iw, zn = a[i].clip.z * iw;
+        double xw = (xn + 1.0) * 0.5 * vp.width, yw = (1.0 - yn) * 0.5 * vp.height;
+        w[i] = {std::llround(xw * double(subpixel)), std::llround(yw * double(subpixel)),
+                float(std::clamp((zn + 1.0) * 0.5, 0.0, 1.0)), float(iw), a[i].attr.data()};
+    }
+    // The clipped polygon is convex: a fan from its first corner.
+    for (int i = 1; i + 1 < n; ++i) setup(out, w[0], w[i], w[i + 1], vp, cull, object);
+}
+
+std::array<Edge, 3> edges(const Triangle& t) {
+    std::array<Edge, 3> e;
+    for (int i = 0; i < 3; ++i) {
+        int j = (i + 1) % 3, k = (i + 2) % 3;  // edge j -> k, opposite vertex i
+        std::int64_t dx = t.x[k] - t.x[j], dy = t.y[k] - t.y[j];
+        // E(p) = dx * (p.y - y_j) - dy * (p.x - x_j): positive to the inside (area2 > 0).
+        e[i].a = -dy;
+        e[i].b = dx;
+        e[i].c = dy * t.x[j] - dx * t.y[j];
+        // Top-left rule, y down: a left edge goes up the screen (dy < 0); a top edge is
+        // horizontal with the inside below it (dx > 0). Samples on them are inside.
+        e[i].top_left = dy < 0 || (dy == 0 && dx > 0);
+    }
+    return e;
+}
+
+void interpolate(const TriangleList& list, const Triangle& t, double sx, double sy, int first, int n, float* out) {
+    auto e = edges(t);
+    double inv_area = 1.0 / double(t.area2);
+    double l[3], q = 0;
+    for (int i = 0; i < 3; ++i) {
+        l[i] = (double(e[i].a) * sx + double(e[i].b) * sy + double(e[i].c)) * inv_area;
+        q += l[i] * t.inv_w[i];
+    }
+    double iq = 1.0 / q;
+    const float* a = list.attrs.data() + t.attr;
+    const int stride = list.n_attr;
+    for (int k = first; k < first + n; ++k)
+        out[k - first] = float((l[0] * a[k] + l[1] * a[stride + k] + l[2] * a[2 * stride + k]) * iq);
+}
+
+float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+    double inv_area = 1.0 / double(t.area2);
+    return float((double(e0) * t.z[0] + double(e1) * t.z[1] + double(e2) * t.z[2]) * inv_area);
+}
+
+float depth_slope(const Triangle& t) {
+    // z is a plane over the window: z = z0 + dzdx (x - x0) + dzdy (y - y0), with x, y in pixels.
+    double x1 = double(t.x[1] - t.x[0]) / subpixel, y1 = double(t.y[1] - t.y[0]) / subpixel;
+    double x2 = double(t.x[2] - t.x[0]) / subpixel, y2 = double(t.y[2] - t.y[0]) / subpixel;
+    double z1 = t.z[1] - t.z[0], z2 = t.z[2] - t.z[0];
+    double det = x1 * y2 - x2 * y1;
+    if (det == 0) return 0.f;
+    double dzdx = (z1 * y2 - z2 * y1) / det, dzdy = (x1 * z2 - x2 * z1) / det;
+    return float(std::max(std::abs(dzdx), std::abs(dzdy)));
+}
+
+std::vector<std::array<int, 2>> sample_pattern(int n) {
+    std::vector<std::array<int, 2>> r;
+    auto snap = [](double f) { return std::clamp(int(std::floor(f * double(subpixel))), 0, int(subpixel) - 1); };
+    if (n <= 1) return {{int(subpixel) / 2, int(subpixel) / 2}};
+    int k = int(std::lround(std::sqrt(double(n))));
+    if (k * k == n) {
+        // Cell (i, j) of the k x k grid; inside it the sample sits in sub-column j and
+        // sub-row i, so all n samples have distinct x and distinct y.
+        for (int j = 0; j < k; ++j)
+            for (int i = 0; i < k; ++i)
+                r.push_back({snap((i + (j + 0.5) / k) / k), snap((j + (i + 0.5) / k) / k)});
+        return r;
+    }
+    // A rank-1 lattice: sample i at ((i + 1/2) / n, ((g i) mod n + 1/2) / n) with g coprime to n
+    // near n / golden ratio, which spreads the points evenly in both directions.
+    int g = std::max(1, int(std::lround(n * 0.618034)));
+    auto gcd = [](int a, int b) { while (b) { int t = a % b; a = b; b = t; } return a; };
+    while (gcd(g, n) != 1) ++g;
+    for (int i = 0; i < n; ++i) r.push_back({snap((i + 0.5) / n), snap(((std::int64_t(g) * i) % n + 0.5) / n)});
+    return r;
+}
+
+}  // namespace comp::raster

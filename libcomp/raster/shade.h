@@ -1,0 +1,36 @@
+// comp::raster — OpenGL's fixed-function lighting, texturing and fog, per vertex or per
+// fragment. Lighting happens in eye coordinates with a local viewer:
+//
+//   c = e + a * a_global + sum_i att_i * spot_i * (a * a_i + max(n.L, 0) * d * d_i
+//                                                  + f_i * max(n.h, 0)^s * s * s_i)
+//
+// with L the unit vector to light i, h = normalize(L + v), v the unit vector to the eye,
+// f_i = 1 if n.L > 0 else 0, att_i = 1 / (k0 + k1 d + k2 d^2) (1 for directional lights) and
+// spot_i = max(-L.dir, 0)^exponent inside the cutoff cone, 0 outside (1 for non-spots).
+// The sum is split into the part a shadow cannot remove (emission and ambient terms) and one
+// "direct" part per light (diffuse + specular), because a fragment in light i's shadow keeps
+// only light i's ambient term.
+#pragma once
+
+#include "raster/scene.h"
+
+namespace comp::raster {
+
+struct Lighting {
+    Vec3 ambient;                     // e + a*a_global + sum att*spot*a*a_i
+    std::array<Vec3, max_lights> direct{};  // att*spot*(diffuse + specular) of each light
+};
+
+// p and n in eye coordinates; n must be unit length.
+Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n);
+
+// Rec. 709 luminance of a linear colour: how "much light" a colour is, for the shadow pass.
+inline float luminance(Vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+
+// OpenGL's texture environment on a straight colour (c, a) with a premultiplied texel t.
+Vec4 apply_texture(TexEnv env, Vec3 env_color, Vec3 c, float a, Vec4 t);
+
+// The fog blend factor f (1 = no fog) at eye distance d.
+float fog_factor(const Fog& fog, float d);
+
+}  // namespace comp::raster

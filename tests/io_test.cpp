@@ -2,6 +2,7 @@
 // channels, atomic writes, and the fast EXR path against OpenImageIO.
 #include <gtest/gtest.h>
 
+#include <ImfRgbaFile.h>
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
 #include <sys/stat.h>
@@ -429,6 +430,19 @@ TEST_F(IoTest, MoreThanFourChannelsByNameOrAnErrorListingThem) {
         for (const char* n : {"u", "v", "w", "x", "q"}) EXPECT_NE(m.find(n), std::string::npos) << m;
         EXPECT_NE(m.find("5 channels"), std::string::npos) << m;
     }
+}
+
+TEST_F(IoTest, LuminanceChromaExrIsAnErrorNotGrey) {
+    // Y with subsampled RY/BY: neither path may read it as grey, dropping the chroma.
+    std::vector<Imf::Rgba> px(64, Imf::Rgba(0.8f, 0.2f, 0.1f, 1.f));
+    {
+        Imf::RgbaOutputFile f(file("yc.exr").c_str(), 8, 8, Imf::WRITE_YCA);
+        f.setFrameBuffer(px.data(), 1, 8);
+        f.writePixels(8);
+    }
+    comp::ReadReport rep;
+    EXPECT_FALSE(comp::exr::read(file("yc.exr"), rep).has_value());
+    EXPECT_THROW(comp::read(file("yc.exr")), comp::IoError);
 }
 
 // The fast reader against OpenImageIO's, bit for bit, over the layouts files come in.

@@ -136,7 +136,11 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
     Layout layout;
     int first[6] = {-1, -1, -1, -1, -1, -1};  // by Role
     for (int i = 0; i < chlist->num_channels; ++i) {
-        Role r = channel_role(chlist->entries[i].name.str);
+        const char* name = chlist->entries[i].name.str;
+        // Luminance/chroma files (Y with subsampled RY, BY) are not grey: leave them to
+        // the general path rather than drop their chroma.
+        if (!std::strcmp(name, "RY") || !std::strcmp(name, "BY")) return std::nullopt;
+        Role r = channel_role(name);
         if (r != Role::None && first[int(r)] < 0) first[int(r)] = i;
     }
     const bool rgb = first[int(Role::R)] >= 0 && first[int(Role::G)] >= 0 && first[int(Role::B)] >= 0;

@@ -346,6 +346,8 @@ void write_oiio(const Image& image, const std::string& path, const std::string& 
     if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());
 }
 
+Image read_file(const std::string& path, const ReadOptions& options, ReadReport& report);
+
 }  // namespace
 
 // ---------------------------------------------------------------- public
@@ -384,6 +386,16 @@ Image read(const std::string& path, const ReadOptions& options) {
 }
 
 Image read(const std::string& path, const ReadOptions& options, ReadReport& report) {
+    try {
+        return read_file(path, options, report);
+    } catch (const std::bad_alloc&) {
+        throw IoError(path, "not enough memory for an image of this size");
+    }
+}
+
+namespace {
+
+Image read_file(const std::string& path, const ReadOptions& options, ReadReport& report) {
     report = ReadReport{};
     std::error_code ec;
     if (!fs::exists(path, ec)) throw IoError(path, "no such file");
@@ -398,6 +410,8 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
     }
     return read_oiio(path, options, report);
 }
+
+}  // namespace
 
 void write(const Image& image, const std::string& path, const WriteOptions& options) {
     const std::string ext = extension_of(path);

@@ -196,7 +196,7 @@ std::string closest(std::string_view word, const std::vector<std::string>& candi
                 return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
             });
         if (same_ignoring_case) d = 0;
-        if (d < best_distance && d < std::max<std::size_t>(word.size(), 2)) {
+        if (d < best_distance && d < word.size()) {
             best_distance = d;
             best = c;
         }

@@ -1,0 +1,302 @@
+// The `comp` command, run as a program (COMP_EXE) on small EXR files written by the test:
+// pixels against the eager API, exit codes, nothing written on failure, sequences, --save,
+// --check, help, and the bad-script corpus in tests/data/scripts/bad.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "comp/composite.h"
+#include "comp/io.h"
+#include "comp/ops.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+    int status = -1;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::string quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+class Cli : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        std::replace(name.begin(), name.end(), '/', '_');  // parameterized: "Test/param"
+        dir_ = fs::temp_directory_path() / ("comp_cli_" + std::to_string(::getpid()) + "_" + name);
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override {
+        if (!HasFailure()) fs::remove_all(dir_);
+    }
+
+    // Runs comp with the arguments (each shell-quoted) in the test's folder.
+    Result comp(const std::vector<std::string>& args) {
+        std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(COMP_EXE);
+        for (const auto& a : args) cmd += " " + quote(a);
+        cmd += " >" + quote((dir_ / "stdout.txt").string()) + " 2>" + quote((dir_ / "stderr.txt").string());
+        int raw = std::system(cmd.c_str());
+        Result r;
+        r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        r.out = slurp(dir_ / "stdout.txt");
+        r.err = slurp(dir_ / "stderr.txt");
+        return r;
+    }
+
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+    // A small image with a partial data window and alpha 0, 1 and between.
+    comp::Image make(int seed, comp::Box data = {1, 1, 7, 5}) {
+        comp::Image im(comp::Box{0, 0, 8, 6}, data);
+        for (int y = data.y0; y < data.y1; ++y)
+            for (int x = data.x0; x < data.x1; ++x) {
+                int k = (x * 7 + y * 3 + seed) % 5;
+                float a = k == 0 ? 0.f : k == 1 ? 1.f : 0.125f * float(k + seed % 3);
+                im.set(x, y, {a * 0.5f, a * float((x + seed) % 4) / 4.f, a * 0.75f, a});
+            }
+        return im;
+    }
+
+    // Written as float EXR, so reading back is exact.
+    comp::Image write(const std::string& name, const comp::Image& im) {
+        comp::write(im, path(name), {.data_type = "float"});
+        return comp::read(path(name));
+    }
+
+    static bool same_bits(const comp::Image& a, const comp::Image& b) {
+        if (!(a.display() == b.display()) || !(a.data() == b.data())) return false;
+        return a.pixel_count() == 0 || std::memcmp(a.pixels(), b.pixels(), a.pixel_count() * 4 * sizeof(float)) == 0;
+    }
+
+    fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(Cli, NoArgumentsPrintsHelpAndExits2) {
+    Result r = comp({});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("SCRIPT_FILE"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, HelpExplainsTheLanguageAndListsEveryOperatorFromTheTable) {
+    Result r = comp({"--help"});
+    EXPECT_EQ(r.status, 0);
+    EXPECT_NE(r.out.find("associate to the left"), std::string::npos);
+    for (const auto& row : comp::binary_ops()) {
+        EXPECT_NE(r.out.find(std::string(row.name) + "(A, B)"), std::string::npos) << row.name;
+        EXPECT_NE(r.out.find(std::string(row.formula)), std::string::npos) << row.formula;
+    }
+    for (const auto& row : comp::unary_ops()) EXPECT_NE(r.out.find(std::string(row.name) + "(X, "), std::string::npos);
+}
+
+TEST_F(Cli, SeedImage2MatchesTheEagerApi) {
+    comp::Image ffire = write("ffire.exr", make(1)), bfire = write("bfire.exr", make(2, {0, 0, 8, 6}));
+    comp::Image planet = write("planet.exr", make(3, {2, 0, 6, 6})), stars = write("stars.exr", make(4, {0, 2, 8, 6}));
+    Result r = comp({"-e", "Image2 = (FFire plus (BFire out Planet)) over darken(Planet, .8) over Stars", "FFire=ffire.exr",
+                     "BFire=bfire.exr", "Planet=planet.exr", "Stars=stars.exr", "-o", "image2.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    comp::Image want = comp::over(comp::over(comp::plus(ffire, comp::out(bfire, planet)), comp::darken(planet, 0.8f)), stars);
+    EXPECT_TRUE(same_bits(comp::read(path("image2.exr")), want));
+}
+
+TEST_F(Cli, ScriptFileWithSaveWritesIntermediatesToo) {
+    comp::Image a = write("a.exr", make(5)), b = write("b.exr", make(6, {0, 0, 5, 6})), c = write("c.exr", make(7));
+    std::ofstream(path("d.comp")) << "# Porter & Duff's first example\nAC = A in C\nD = AC over B\n";
+    Result r = comp({"d.comp", "A=a.exr", "B=b.exr", "C=c.exr", "--save", "AC=ac.exr", "-o", "d.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    comp::Image ac = comp::in(a, c);
+    EXPECT_TRUE(same_bits(comp::read(path("ac.exr")), ac));
+    EXPECT_TRUE(same_bits(comp::read(path("d.exr")), comp::over(ac, b)));
+}
+
+TEST_F(Cli, DissolveTransitionOverFrames) {
+    comp::Image s = write("s.exr", make(8)), d = write("d.exr", make(9, {0, 0, 8, 3}));
+    std::ofstream(path("t.comp")) << "t = (frame-1)/47\nO = dissolve(S, t) plus dissolve(D, 1 - t)\n";
+    Result r = comp({"t.comp", "S=s.exr", "D=d.exr", "--frames", "1-3", "-o", "o.####.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (int f = 1; f <= 3; ++f) {
+        double t = (f - 1) / 47.0;
+        comp::Image want = comp::plus(comp::dissolve(s, float(t)), comp::dissolve(d, float(1 - t)));
+        EXPECT_TRUE(same_bits(comp::read(path("o.000" + std::to_string(f) + ".exr")), want)) << f;
+    }
+    EXPECT_EQ(r.err, "");  // stderr is not a terminal: no progress lines
+}
+
+TEST_F(Cli, FramePatternsInInputsAndPrintfStyle) {
+    comp::Image p1 = write("p_01.exr", make(1)), p2 = write("p_02.exr", make(2));
+    comp::Image bg = write("bg.exr", make(3, {0, 0, 8, 6}));
+    Result r = comp({"-e", "P over BG", "P=p_%02d.exr", "BG=bg.exr", "--frames", "1-2", "-o", "out_%02d.exr", "--data-type",
+                     "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("out_01.exr")), comp::over(p1, bg)));
+    EXPECT_TRUE(same_bits(comp::read(path("out_02.exr")), comp::over(p2, bg)));
+}
+
+TEST_F(Cli, AParameterLeavingItsRangeInAnyFrameFailsBeforeAnyFrameIsWritten) {
+    write("s.exr", make(8));
+    write("d.exr", make(9));
+    Result r = comp({"-e", "t = (frame-1)/2; dissolve(S, t) plus dissolve(D, 1 - t)", "S=s.exr", "D=d.exr", "--frames", "1-4",
+                     "-o", "o.####.exr"});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("E209"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("at frame 4"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("o.0001.exr")));
+}
+
+TEST_F(Cli, FrameWithoutFramesIsAScriptError) {
+    write("s.exr", make(8));
+    Result r = comp({"-e", "dissolve(S, frame / 10)", "S=s.exr", "-o", "o.exr"});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("E210"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, SequenceOutputWithoutAPatternIsAUsageError) {
+    write("s.exr", make(8));
+    Result r = comp({"-e", "S", "S=s.exr", "--frames", "1-2", "-o", "o.exr"});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_FALSE(fs::exists(path("o.exr")));
+}
+
+TEST_F(Cli, FailuresLeaveAnExistingOutputUntouched) {
+    write("a.exr", make(1));
+    comp::write(comp::Image(4, 4), path("small.exr"));
+    std::ofstream(path("keep.exr")) << "precious";
+    // Script error, runtime error (missing file), runtime error (mismatched display windows).
+    EXPECT_EQ(comp({"-e", "A over", "A=a.exr", "-o", "keep.exr"}).status, 2);
+    EXPECT_EQ(comp({"-e", "A over B", "A=a.exr", "B=missing.exr", "-o", "keep.exr"}).status, 1);
+    Result r = comp({"-e", "A over S", "A=a.exr", "S=small.exr", "-o", "keep.exr", "--save", "A=saved.exr"});
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.err.find("display windows differ"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(path("keep.exr")), "precious");
+    EXPECT_FALSE(fs::exists(path("saved.exr")));
+}
+
+TEST_F(Cli, CheckValidatesWithoutWriting) {
+    write("a.exr", make(1));
+    write("b.exr", make(2));
+    Result r = comp({"--check", "-e", "A over B", "A=a.exr", "B=b.exr"});
+    EXPECT_EQ(r.status, 0) << r.err;
+    r = comp({"--check", "-e", "A over B", "A=a.exr", "B=nope.exr"});
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.err.find("nope.exr"), std::string::npos) << r.err;
+    r = comp({"--check", "-e", "A ovr B", "A=a.exr", "B=b.exr"});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(comp({"--check", "-e", "load(\"missing.exr\")"}).status, 1);
+}
+
+TEST_F(Cli, UsageErrorsExit2) {
+    write("a.exr", make(1));
+    EXPECT_EQ(comp({"-e", "A", "A=a.exr"}).status, 2);                                      // no -o
+    EXPECT_EQ(comp({"-e", "A", "A=a.exr", "-o", "x.exr", "--data-type", "int7"}).status, 2);  // bad type
+    EXPECT_EQ(comp({"-e", "A", "Aa.exr", "-o", "x.exr"}).status, 2);                          // not NAME=FILE
+    EXPECT_EQ(comp({"-e", "A", "A=a.exr", "-o", "x.exr", "--frames", "3-1"}).status, 2);
+    EXPECT_EQ(comp({"-e", "A", "A=a.exr", "-o", "x.exr", "--bogus"}).status, 2);
+    EXPECT_EQ(comp({"-e", "A", "A=a.exr", "-o", "x.exr", "--colorspace", "Q=sRGB"}).status, 2);
+    EXPECT_EQ(comp({"missing.comp", "-o", "x.exr"}).status, 1);  // an unreadable script file
+    EXPECT_FALSE(fs::exists(path("x.exr")));
+}
+
+TEST_F(Cli, WarningsDoNotFail) {
+    comp::Image a = write("a.exr", make(1));
+    write("b.exr", make(2));
+    Result r = comp({"-e", "A", "A=a.exr", "B=b.exr", "-o", "x.exr", "--data-type", "float"});
+    EXPECT_EQ(r.status, 0);
+    EXPECT_NE(r.err.find("W301"), std::string::npos) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("x.exr")), a));
+}
+
+TEST_F(Cli, VerbosePrintsTheDagAndTimes) {
+    write("a.exr", make(1));
+    write("b.exr", make(2));
+    Result r = comp({"-v", "-e", "X = A over B; X in X", "A=a.exr", "B=b.exr", "-o", "x.exr"});
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("over(%"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("time:"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, ListOperatorsMarkdownIsWhatTheLanguageDocContains) {
+    Result r = comp({"--list-operators", "--markdown"});
+    ASSERT_EQ(r.status, 0);
+    std::string doc = slurp(fs::path(COMP_SOURCE_DIR) / "docs" / "language.md");
+    EXPECT_NE(doc.find(r.out), std::string::npos)
+        << "docs/language.md is out of date: paste the output of `comp --list-operators --markdown`:\n" << r.out;
+}
+
+// The corpus: one test per file, so CTest can run them side by side (each run of the
+// command costs its start-up, mostly the dynamic loader).
+std::vector<std::string> corpus(const char* kind) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(fs::path(COMP_SOURCE_DIR) / "tests" / "data" / "scripts" / kind))
+        if (e.path().extension() == ".comp") files.push_back(e.path().stem().string());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+class CliCorpus : public Cli, public ::testing::WithParamInterface<std::string> {
+  protected:
+    void write_inputs() {
+        write("a.exr", make(1));
+        write("b.exr", make(2));
+        write("c.exr", make(3));
+    }
+    fs::path script(const char* kind) const {
+        return fs::path(COMP_SOURCE_DIR) / "tests" / "data" / "scripts" / kind / (GetParam() + ".comp");
+    }
+};
+
+class BadScript : public CliCorpus {};
+class GoodScript : public CliCorpus {};
+
+// Each bad script names its expected code on its first line ("# expect: E201") and must
+// fail with exit 2, print that code with a line and column, and write nothing.
+TEST_P(BadScript, FailsCleanlyWithExit2AndNoOutput) {
+    write_inputs();
+    std::string text = slurp(script("bad"));
+    ASSERT_EQ(text.rfind("# expect: ", 0), 0u) << "first line must be '# expect: CODE'";
+    std::string expect = text.substr(10, 4);
+    Result r = comp({script("bad").string(), "A=a.exr", "B=b.exr", "C=c.exr", "-o", "out.exr"});
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_FALSE(fs::exists(path("out.exr")));
+    EXPECT_NE(r.err.find("error " + expect + ":"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(", col "), std::string::npos) << r.err;
+}
+
+TEST_P(GoodScript, RunsAndWrites) {
+    write_inputs();
+    Result r = comp({script("good").string(), "A=a.exr", "B=b.exr", "C=c.exr", "-o", "out.exr"});
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(path("out.exr")));
+}
+
+auto file_name = [](const ::testing::TestParamInfo<std::string>& info) { return info.param; };
+INSTANTIATE_TEST_SUITE_P(Corpus, BadScript, ::testing::ValuesIn(corpus("bad")), file_name);
+INSTANTIATE_TEST_SUITE_P(Corpus, GoodScript, ::testing::ValuesIn(corpus("good")), file_name);
+
+TEST(CliCorpusSize, HasEnoughScripts) {
+    EXPECT_GE(corpus("bad").size(), 30u);
+    EXPECT_GE(corpus("good").size(), 3u);
+}

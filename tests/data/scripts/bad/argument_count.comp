@@ -1,0 +1,2 @@
+# expect: E205
+D = over(A, B, C)

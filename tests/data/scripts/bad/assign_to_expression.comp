@@ -1,0 +1,2 @@
+# expect: E108
+A over B = C

@@ -1,0 +1,2 @@
+# expect: E103
+D = dissolve(A, 0.5.5)

@@ -1,0 +1,2 @@
+# expect: E101
+D = A over ÿþ B

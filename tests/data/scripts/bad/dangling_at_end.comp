@@ -1,0 +1,3 @@
+# expect: E104
+D = A over
+

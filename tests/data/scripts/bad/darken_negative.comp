@@ -1,0 +1,2 @@
+# expect: E209
+D = darken(A, -0.2) over B over C

@@ -1,0 +1,2 @@
+# expect: E209
+D = dissolve(A, 1.5) over B over C

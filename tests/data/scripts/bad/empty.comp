@@ -1,0 +1,3 @@
+# expect: E109
+# only comments
+

@@ -1,0 +1,2 @@
+# expect: E206
+D = A + B + C

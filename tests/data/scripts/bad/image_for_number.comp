@@ -1,0 +1,2 @@
+# expect: E206
+D = dissolve(A, B) over C

@@ -1,0 +1,2 @@
+# expect: E106
+D = A ovre B

@@ -1,0 +1,2 @@
+# expect: E204
+over = A over B over C

@@ -1,0 +1,2 @@
+# expect: E213
+D = load(colorspace="sRGB", "a.exr") over A over B over C

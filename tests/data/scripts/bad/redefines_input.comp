@@ -1,0 +1,3 @@
+# expect: E203
+A = B over C
+A

@@ -1,0 +1,3 @@
+# expect: E203
+D = A over B
+D = D over C

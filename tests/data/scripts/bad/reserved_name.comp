@@ -1,0 +1,2 @@
+# expect: E204
+darken = A over B over C

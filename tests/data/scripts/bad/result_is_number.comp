@@ -1,0 +1,3 @@
+# expect: E214
+D = A over B over C
+t = 0.5

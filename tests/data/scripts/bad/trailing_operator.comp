@@ -1,0 +1,2 @@
+# expect: E104
+D = A over B over

@@ -1,0 +1,2 @@
+# expect: E105
+D = (A in C over B

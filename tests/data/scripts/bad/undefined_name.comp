@@ -1,0 +1,2 @@
+# expect: E201
+D = A over Plannet over B over C

@@ -1,0 +1,2 @@
+# expect: E202
+D = dissolv(A, 0.5) over B over C

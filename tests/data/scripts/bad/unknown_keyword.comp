@@ -1,0 +1,2 @@
+# expect: E207
+D = load("a.exr", colourspace="sRGB") over A over B over C

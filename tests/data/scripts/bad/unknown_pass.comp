@@ -1,0 +1,2 @@
+# expect: E212
+D = render("scene.json", pass="colour") over A over B over C

@@ -1,0 +1,2 @@
+# Porter & Duff: D = (A in C) over B
+D = (A in C) over B

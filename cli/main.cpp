@@ -163,6 +163,7 @@ int run(const Options& o) {
     // Every frame's parameters are checked before the first is rendered: a transition whose
     // dissolve leaves [0, 1] at frame 40 fails now, not after 39 frames were written.
     for (int f : frames) evaluator.check_frame(f);
+    evaluator.check_scenes();
 
     auto input_path = [&](const Binding& b, int f) { return sequence ? expr::expand_frame(b.file, f) : b.file; };
     if (o.check) {

@@ -14,6 +14,7 @@
 #include "comp/composite.h"
 #include "comp/expr/script.h"
 #include "comp/io.h"
+#include "comp/raster/render.h"
 
 namespace expr = comp::expr;
 
@@ -238,4 +239,63 @@ TEST(ExprEval, FramePatterns) {
     EXPECT_EQ(expr::expand_frame("100%.exr", 7), "100%.exr");
     EXPECT_TRUE(expr::has_frame_pattern("x_%03d.png"));
     EXPECT_FALSE(expr::has_frame_pattern("x.png"));
+}
+
+namespace {
+
+// A tiny 2D scene: two overlapping rectangles, one sample per pixel.
+std::filesystem::path write_scene(const std::string& tag) {
+    auto dir = std::filesystem::temp_directory_path() / ("comp_expr_render_" + tag + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir / "s.json") << R"({
+      "image": {"width": 16, "height": 12}, "samples": 1,
+      "camera": {"ortho": {"left": -5, "right": 5, "bottom": -5, "top": 5, "near": -1, "far": 1}},
+      "depth_test": false,
+      "objects": [
+        {"name": "Blue", "type": "rect2d", "left": -4, "right": 2.5, "bottom": -4, "top": 2.5, "color": [0.259, 0.259, 0.435, 0.8]},
+        {"name": "Red", "type": "rect2d", "left": -3.5, "right": 3, "bottom": -3.5, "top": 3, "color": [1, 0.2, 0, 0.55]}
+      ]})";
+    return dir;
+}
+
+}  // namespace
+
+TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
+    auto dir = write_scene("once");
+    expr::Script s = expr::compile(
+        "R = render(\"s.json\", objects=[\"Red\"])\n"
+        "B = render(\"s.json\", objects=[\"Blue\"])\n"
+        "R2 = render(\"s.json\", objects=[\"Red\"])\n"
+        "Unused = render(\"s.json\", pass=\"matte\")\n"
+        "(R over B) plus R2\n",
+        "r.comp", {}, dir.string());
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();  // a warning for Unused only
+    expr::Evaluator ev(s);
+    comp::Image got = ev.run({}).result;
+    EXPECT_EQ(ev.stats().scenes_loaded, 1);
+    EXPECT_EQ(ev.stats().renders, 2);
+    auto scene = comp::raster::load_scene((dir / "s.json").string());
+    comp::Image red = comp::raster::render(*scene, {.objects = {"Red"}});
+    comp::Image blue = comp::raster::render(*scene, {.objects = {"Blue"}});
+    EXPECT_TRUE(same_bits(got, comp::plus(comp::over(red, blue), red)));
+    ev.run({}, 2);  // another frame renders nothing again
+    EXPECT_EQ(ev.stats().renders, 2);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(ExprEval, UnknownObjectIsAScriptErrorWithASuggestion) {
+    auto dir = write_scene("unknown");
+    expr::Script s = expr::compile("render(\"s.json\", objects=[\"Redd\"])", "r.comp", {}, dir.string());
+    ASSERT_TRUE(s.ok());
+    expr::Evaluator ev(s);
+    try {
+        ev.check_scenes();
+        FAIL() << "expected a ScriptError";
+    } catch (const expr::ScriptError& e) {
+        ASSERT_EQ(e.diagnostics().size(), 1u);
+        EXPECT_EQ(e.diagnostics()[0].code, expr::Code::BadArgumentValue);
+        EXPECT_EQ(e.diagnostics()[0].column, 27);
+        EXPECT_EQ(e.diagnostics()[0].note, "did you mean 'Red'?");
+    }
+    std::filesystem::remove_all(dir);
 }

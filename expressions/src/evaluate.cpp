@@ -1,5 +1,6 @@
 // comp::expr — evaluation: fold numbers per frame, lower the live statements into one
 // comp::Graph, read and render only what the result needs, run the fused evaluation.
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -81,6 +82,7 @@ struct Evaluator::Impl {
         bool per_frame;
     };
     std::map<std::pair<std::string, std::string>, Loaded> loads;  // (path, colour space)
+    Evaluator::Stats stats;
 
     Impl(const Script& s, EvaluateOptions o) : script(s), options(std::move(o)) {}
 
@@ -170,8 +172,65 @@ struct Evaluator::Impl {
             ReadOptions ro;
             ro.colorspace = cs;
             it = loads.emplace(key, Loaded{read(path, ro), has_frame_pattern(pattern)}).first;
+            ++stats.files_read;
         }
         return it->second.image;
+    }
+
+    const raster::Scene& scene(const std::string& path) {
+        auto& scene = scenes[path];
+        if (!scene) {
+            scene = raster::load_scene(path);
+            ++stats.scenes_loaded;
+        }
+        return *scene;
+    }
+
+    // objects= and lights= name things in the scene: an unknown one is a script error,
+    // pointed at in the script, with the closest name the scene has.
+    void check_names(const Expr& call) {
+        detail::Arguments args = detail::arguments(ast(), call);
+        const raster::Scene& sc = scene(resolve(ast().at(args.positional.at(0)).text));
+        std::vector<Diagnostic> problems;
+        for (const char* key : {"objects", "lights"}) {
+            ExprId list = args.find(key);
+            if (list < 0) continue;
+            std::vector<std::string> names = std::string(key) == "objects" ? raster::object_names(sc) : raster::light_names(sc);
+            for (ExprId item : ast().at(list).children) {
+                const std::string& n = ast().at(item).text;
+                if (std::find(names.begin(), names.end(), n) != names.end()) continue;
+                std::string guess = closest(n, names), note;
+                if (!guess.empty()) {
+                    note = "did you mean '" + guess + "'?";
+                } else {
+                    note = std::string("the scene's ") + key + ":";
+                    for (const auto& m : names) note += " " + m;
+                }
+                problems.push_back(make_diagnostic(script.source, Code::BadArgumentValue, ast().at(item).range,
+                                                   std::string("the scene has no ") + (key[0] == 'o' ? "object" : "light") +
+                                                       " named \"" + n + "\"",
+                                                   note));
+            }
+        }
+        if (!problems.empty()) throw ScriptError(format(problems, script.source), problems);
+    }
+
+    void check_scenes() {
+        for (ExprId c : live_calls(FunctionKind::Render)) check_names(ast().at(c));
+    }
+
+    std::vector<ExprId> live_calls(FunctionKind kind) const {
+        std::vector<ExprId> out;
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
+            std::vector<ExprId> calls;
+            collect_calls(ast(), ast().statements[i].expr, calls);
+            for (ExprId c : calls) {
+                auto fn = detail::find_function(ast().at(c).text);
+                if (fn && fn->kind == kind) out.push_back(c);
+            }
+        }
+        return out;
     }
 
     const Image& render(const Expr& call) {
@@ -183,11 +242,13 @@ struct Evaluator::Impl {
         request.lights = strings(args.find("lights"));
         if (ExprId n = args.find("samples"); n >= 0) request.samples = int(fold(n, 0, numbers(0)));
         request.threads = options.render_threads;
+        // One render per distinct request, across statements and frames.
         RenderKey key{path, int(request.pass), request.objects, request.lights, request.samples};
         if (auto it = renders.find(key); it != renders.end()) return it->second;
-        auto& scene = scenes[path];
-        if (!scene) scene = raster::load_scene(path);
-        return renders.emplace(key, raster::render(*scene, request)).first->second;
+        check_names(call);
+        Image image = raster::render(scene(path), request);
+        ++stats.renders;
+        return renders.emplace(key, std::move(image)).first->second;
     }
 
     // ---- lowering ----
@@ -374,6 +435,10 @@ double Evaluator::number(int index, int frame) const { return impl_->numbers(fra
 std::vector<std::string> Evaluator::files(int frame) const { return impl_->files(frame); }
 
 Evaluation Evaluator::run(const Inputs& inputs, int frame) { return impl_->run(inputs, frame); }
+
+void Evaluator::check_scenes() { impl_->check_scenes(); }
+
+const Evaluator::Stats& Evaluator::stats() const { return impl_->stats; }
 
 Image evaluate(const Script& script, const Inputs& inputs, int frame, const EvaluateOptions& options) {
     Evaluator e(script, options);

@@ -117,7 +117,21 @@ class Evaluator {
     // The files a frame reads through load() and render() (patterns expanded).
     std::vector<std::string> files(int frame) const;
 
+    // Loads every scene the live render() calls name and checks their objects= and lights=
+    // against it (ScriptError with a suggestion for an unknown name; comp::Error for a bad
+    // scene file). run() does the same lazily; the CLI calls this first so that a bad name
+    // fails before any frame is written, and for --check.
+    void check_scenes();
+
     Evaluation run(const Inputs& inputs, int frame = 0);
+
+    // What the caches saved: how often each kind of work was actually done.
+    struct Stats {
+        int scenes_loaded = 0;
+        int renders = 0;
+        int files_read = 0;  // by load()
+    };
+    const Stats& stats() const;
 
   private:
     struct Impl;

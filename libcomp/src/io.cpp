@@ -250,7 +250,9 @@ std::string make_temp(const std::string& target) {
     fs::path t(target);
     fs::path dir = t.parent_path().empty() ? fs::path(".") : t.parent_path();
     std::string ext = t.extension().string();
-    std::string name = (dir / ("." + t.stem().string() + ".tmp-XXXXXX" + ext)).string();
+    std::string leaf = ".";
+    leaf.append(t.stem().string()).append(".tmp-XXXXXX").append(ext);
+    std::string name = (dir / leaf).string();
     std::vector<char> tmpl(name.begin(), name.end());
     tmpl.push_back('\0');
     int fd = mkstemps(tmpl.data(), int(ext.size()));

@@ -434,7 +434,9 @@ void write(const Image& image, const std::string& path, PixelType type, const st
         fb.insert("Z", Imf::Slice(Imf::FLOAT, base(src->depth_row(data.y0), sizeof(float), sizeof(float) * data.width()),
                                   sizeof(float), sizeof(float) * data.width()));
     try {
-        Imf::OutputFile out(path.c_str(), header, exr_threads());
+        // Uncompressed blocks are single lines: handing each to a thread costs more in
+        // wake-ups than the copy it saves, so they are written on this thread.
+        Imf::OutputFile out(path.c_str(), header, comp.value == Imf::NO_COMPRESSION ? 0 : exr_threads());
         if (type == PixelType::Float) {
             for (int c = 0; c < 4; ++c)
                 fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));

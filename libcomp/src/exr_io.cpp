@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <memory>
 
@@ -119,100 +120,44 @@ bool is_exr(const std::string& path) {
     return ok && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01;
 }
 
-std::optional<Image> read(const std::string& path, ReadReport& report) {
+// Everything known about an open file: decided once at open, shared by all decodes.
+struct Reader::State {
+    std::string path;
     Context c;
-    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = &remember_error;
-    last_core_message.clear();
-    if (exr_start_read(&c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return std::nullopt;
-
-    exr_storage_t storage;
-    if (exr_get_storage(c.ctx, 0, &storage) != EXR_ERR_SUCCESS) return std::nullopt;
-    if (storage != EXR_STORAGE_SCANLINE && storage != EXR_STORAGE_TILED) return std::nullopt;
-
-    const exr_attr_chlist_t* chlist = nullptr;
-    if (exr_get_channels(c.ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist) return std::nullopt;
-    // The first channel of each role, as the general path picks them.
+    exr_storage_t storage = EXR_STORAGE_SCANLINE;
     Layout layout;
-    int first[6] = {-1, -1, -1, -1, -1, -1};  // by Role
-    for (int i = 0; i < chlist->num_channels; ++i) {
-        const char* name = chlist->entries[i].name.str;
-        // Luminance/chroma files (Y with subsampled RY, BY) are not grey: leave them to
-        // the general path rather than drop their chroma.
-        if (!std::strcmp(name, "RY") || !std::strcmp(name, "BY")) return std::nullopt;
-        Role r = channel_role(name);
-        if (r != Role::None && first[int(r)] < 0) first[int(r)] = i;
-    }
-    const bool rgb = first[int(Role::R)] >= 0 && first[int(Role::G)] >= 0 && first[int(Role::B)] >= 0;
-    if (!rgb && first[int(Role::Y)] < 0) return std::nullopt;
-    layout.grey = !rgb;
-    layout.has_alpha = first[int(Role::A)] >= 0;
-    layout.has_depth = first[int(Role::Z)] >= 0;
-    auto use = [&](Role role, Slot slot) -> bool {
-        int i = first[int(role)];
-        if (i < 0) return true;
-        const exr_attr_chlist_entry_t& e = chlist->entries[i];
-        if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return false;
-        if (e.x_sampling != 1 || e.y_sampling != 1) return false;
-        layout.slots.emplace_back(e.name.str, slot);
-        return true;
-    };
-    bool ok = rgb ? use(Role::R, R) && use(Role::G, G) && use(Role::B, B) : use(Role::Y, R);
-    ok = ok && use(Role::A, A) && use(Role::Z, Z);
-    if (!ok) return std::nullopt;  // uint or subsampled channels: the general path converts them
-    report.channels.clear();
-    for (int i = 0; i < chlist->num_channels; ++i) report.channels.emplace_back(chlist->entries[i].name.str);
-    report.had_alpha = layout.has_alpha;
-
-    exr_attr_box2i_t dw, disp;
-    if (exr_get_data_window(c.ctx, 0, &dw) != EXR_ERR_SUCCESS ||
-        exr_get_display_window(c.ctx, 0, &disp) != EXR_ERR_SUCCESS)
-        return std::nullopt;
-    // EXR windows are inclusive; comp's boxes are half-open.
-    Box data{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
-    Box display{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
-
-    // The chunk list: for scanlines every chunk; for tiles the tiles of level 0.
-    std::vector<ChunkBox> chunks;
-    if (storage == EXR_STORAGE_SCANLINE) {
-        int32_t lines = 0;
-        if (exr_get_scanlines_per_chunk(c.ctx, 0, &lines) != EXR_ERR_SUCCESS || lines < 1) return std::nullopt;
-        for (int y = data.y0; y < data.y1; y += lines)
-            chunks.push_back({data.x0, y, data.width(), std::min(lines, data.y1 - y)});
-    } else {
-        int32_t tw = 0, th = 0, lw = 0, lh = 0;
-        if (exr_get_tile_sizes(c.ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
-            exr_get_level_sizes(c.ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
-            return std::nullopt;
-        if (lw != data.width() || lh != data.height()) return std::nullopt;
-        for (int ty = 0; ty * th < lh; ++ty)
-            for (int tx = 0; tx * tw < lw; ++tx)
-                chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw),
-                                  std::min(th, lh - ty * th)});
-    }
+    Box data, display;
+    int lines = 1;                // scanlines per chunk
     int32_t tile_w = 1, tile_h = 1;
-    if (storage == EXR_STORAGE_TILED) exr_get_tile_sizes(c.ctx, 0, 0, 0, &tile_w, &tile_h);
+    std::vector<ChunkBox> chunks;  // in increasing y (then x)
+    std::atomic<std::int64_t> nonfinite{0};
+    // Chunks that straddle a band edge, decoded whole and kept until their last row is used.
+    std::map<std::size_t, Image> partial;
 
-    // Every pixel of the data window is decoded into, so no zero-fill first.
-    Image img(display, data, Init::Uninitialized, layout.has_depth);
-    const std::size_t row_bytes = std::size_t(data.width()) * 4 * sizeof(float);
-    const std::size_t depth_row_bytes = std::size_t(data.width()) * sizeof(float);
+    // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
+    // in parallel, each thread with its own decoder.
+    void decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets);
+};
 
-    std::atomic<std::int64_t> bad{0};
+void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets) {
     std::mutex error_mutex;
     std::string error;
-
     auto decode_range = [&](const tbb::blocked_range<std::size_t>& range) {
         Decoder d(c.ctx);
         std::int64_t local_bad = 0;
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            const ChunkBox& cb = chunks[i];
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+            const ChunkBox& cb = chunks[ids[k]];
+            Image& img = *targets[k];
+            const Box& box = img.data();
+            const bool want_depth = layout.has_depth && img.has_depth();
+            const std::size_t row_bytes = std::size_t(box.width()) * 4 * sizeof(float);
+            const std::size_t depth_row_bytes = std::size_t(box.width()) * sizeof(float);
             exr_chunk_info_t cinfo;
             exr_result_t rv =
                 storage == EXR_STORAGE_SCANLINE
                     ? exr_read_scanline_chunk_info(c.ctx, 0, cb.y, &cinfo)
-                    : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h,
-                                               0, 0, &cinfo);
+                    : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h, 0, 0,
+                                               &cinfo);
             if (rv == EXR_ERR_SUCCESS) {
                 if (!d.initialized) {
                     rv = exr_decoding_initialize(c.ctx, 0, &cinfo, &d.pipe);
@@ -231,7 +176,7 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                 for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
                     exr_coding_channel_info_t& info = d.pipe.channels[ch];
                     Slot s = layout.slot_of(info.channel_name);
-                    if (s == Skip) {
+                    if (s == Skip || (s == Z && !want_depth)) {
                         info.decode_to_ptr = nullptr;
                         continue;
                     }
@@ -249,7 +194,7 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                     info.user_bytes_per_element = 4;
                     info.user_data_type = EXR_PIXEL_FLOAT;
                     if (s == Z) {
-                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.depth_row(cb.y) + (cb.x - data.x0));
+                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.depth_row(cb.y) + (cb.x - box.x0));
                         info.user_pixel_stride = sizeof(float);
                         info.user_line_stride = int32_t(depth_row_bytes);
                     } else {
@@ -258,10 +203,11 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                         info.user_line_stride = int32_t(row_bytes);
                     }
                 }
-                for (int ch = 0, k = 0; ch < d.pipe.channel_count; ++ch) {
+                for (int ch = 0, p = 0; ch < d.pipe.channel_count; ++ch) {
                     exr_coding_channel_info_t& info = d.pipe.channels[ch];
-                    if (info.data_type == EXR_PIXEL_HALF && layout.slot_of(info.channel_name) != Skip)
-                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[k++].offset);
+                    Slot s = layout.slot_of(info.channel_name);
+                    if (info.data_type == EXR_PIXEL_HALF && s != Skip && !(s == Z && !want_depth))
+                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[p++].offset);
                 }
                 // The unpack routine is chosen from the pointer pattern, so choose per chunk.
                 rv = exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
@@ -278,7 +224,7 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                 const uint16_t* src = d.halves.data() + hp.offset;
                 for (int y = cb.y; y < cb.y + cb.h; ++y, src += cb.w) {
                     if (hp.slot == Z) {
-                        float* out = img.depth_row(y) + (cb.x - data.x0);
+                        float* out = img.depth_row(y) + (cb.x - box.x0);
                         for (int x = 0; x < cb.w; ++x) out[x] = half_to_float(src[x]);
                     } else {
                         float* out = img.pixel(cb.x, y) + hp.slot;
@@ -297,11 +243,145 @@ std::optional<Image> read(const std::string& path, ReadReport& report) {
                 }
             }
         }
-        bad += local_bad;
+        nonfinite += local_bad;
     };
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks.size()), decode_range);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size()), decode_range);
     if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
-    report.nonfinite = bad;
+}
+
+Reader::Reader(std::unique_ptr<State> s) : s_(std::move(s)) {}
+Reader::~Reader() = default;
+const Box& Reader::data() const { return s_->data; }
+const Box& Reader::display() const { return s_->display; }
+bool Reader::has_depth() const { return s_->layout.has_depth; }
+std::int64_t Reader::nonfinite() const { return s_->nonfinite; }
+
+std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report) {
+    auto s = std::make_unique<State>();
+    s->path = path;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = &remember_error;
+    last_core_message.clear();
+    if (exr_start_read(&s->c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return nullptr;
+    exr_context_t ctx = s->c.ctx;
+
+    if (exr_get_storage(ctx, 0, &s->storage) != EXR_ERR_SUCCESS) return nullptr;
+    if (s->storage != EXR_STORAGE_SCANLINE && s->storage != EXR_STORAGE_TILED) return nullptr;
+
+    const exr_attr_chlist_t* chlist = nullptr;
+    if (exr_get_channels(ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist) return nullptr;
+    // The first channel of each role, as the general path picks them.
+    Layout& layout = s->layout;
+    int first[6] = {-1, -1, -1, -1, -1, -1};  // by Role
+    for (int i = 0; i < chlist->num_channels; ++i) {
+        const char* name = chlist->entries[i].name.str;
+        // Luminance/chroma files (Y with subsampled RY, BY) are not grey: leave them to
+        // the general path rather than drop their chroma.
+        if (!std::strcmp(name, "RY") || !std::strcmp(name, "BY")) return nullptr;
+        Role r = channel_role(name);
+        if (r != Role::None && first[int(r)] < 0) first[int(r)] = i;
+    }
+    const bool rgb = first[int(Role::R)] >= 0 && first[int(Role::G)] >= 0 && first[int(Role::B)] >= 0;
+    if (!rgb && first[int(Role::Y)] < 0) return nullptr;
+    layout.grey = !rgb;
+    layout.has_alpha = first[int(Role::A)] >= 0;
+    layout.has_depth = first[int(Role::Z)] >= 0;
+    auto use = [&](Role role, Slot slot) -> bool {
+        int i = first[int(role)];
+        if (i < 0) return true;
+        const exr_attr_chlist_entry_t& e = chlist->entries[i];
+        if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return false;
+        if (e.x_sampling != 1 || e.y_sampling != 1) return false;
+        layout.slots.emplace_back(e.name.str, slot);
+        return true;
+    };
+    bool ok = rgb ? use(Role::R, R) && use(Role::G, G) && use(Role::B, B) : use(Role::Y, R);
+    ok = ok && use(Role::A, A) && use(Role::Z, Z);
+    if (!ok) return nullptr;  // uint or subsampled channels: the general path converts them
+
+    exr_attr_box2i_t dw, disp;
+    if (exr_get_data_window(ctx, 0, &dw) != EXR_ERR_SUCCESS || exr_get_display_window(ctx, 0, &disp) != EXR_ERR_SUCCESS)
+        return nullptr;
+    // EXR windows are inclusive; comp's boxes are half-open.
+    s->data = Box{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
+    s->display = Box{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
+    const Box& data = s->data;
+
+    // The chunk list: for scanlines every chunk; for tiles the tiles of level 0.
+    if (s->storage == EXR_STORAGE_SCANLINE) {
+        int32_t lines = 0;
+        if (exr_get_scanlines_per_chunk(ctx, 0, &lines) != EXR_ERR_SUCCESS || lines < 1) return nullptr;
+        s->lines = lines;
+        for (int y = data.y0; y < data.y1; y += lines)
+            s->chunks.push_back({data.x0, y, data.width(), std::min(lines, data.y1 - y)});
+    } else {
+        int32_t tw = 0, th = 0, lw = 0, lh = 0;
+        if (exr_get_tile_sizes(ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
+            exr_get_level_sizes(ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
+            return nullptr;
+        if (lw != data.width() || lh != data.height()) return nullptr;
+        s->tile_w = tw;
+        s->tile_h = th;
+        for (int ty = 0; ty * th < lh; ++ty)
+            for (int tx = 0; tx * tw < lw; ++tx)
+                s->chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw),
+                                     std::min(th, lh - ty * th)});
+    }
+    if (report) {
+        report->channels.clear();
+        for (int i = 0; i < chlist->num_channels; ++i) report->channels.emplace_back(chlist->entries[i].name.str);
+        report->had_alpha = layout.has_alpha;
+    }
+    return std::unique_ptr<Reader>(new Reader(std::move(s)));
+}
+
+void Reader::read_rows(Image& band) {
+    State& s = *s_;
+    const Box& b = band.data();
+    if (b.empty()) return;
+    if (b.x0 != s.data.x0 || b.x1 != s.data.x1 || !s.data.contains(b))
+        throw Error("EXR reader: band " + to_string(b) + " is not a run of whole rows of " + to_string(s.data));
+    std::vector<std::size_t> ids;
+    std::vector<Image*> targets;
+    std::vector<std::size_t> straddling;
+    for (std::size_t i = 0; i < s.chunks.size(); ++i) {
+        const ChunkBox& cb = s.chunks[i];
+        if (cb.y + cb.h <= b.y0 || cb.y >= b.y1) continue;
+        if (cb.y >= b.y0 && cb.y + cb.h <= b.y1) {
+            ids.push_back(i);
+            targets.push_back(&band);
+            continue;
+        }
+        // The chunk crosses the band's edge: decode it whole once, copy rows from it.
+        straddling.push_back(i);
+        if (!s.partial.count(i)) {
+            Box box{cb.x, cb.y, cb.x + cb.w, cb.y + cb.h};
+            auto [it, _] = s.partial.emplace(i, Image(box, box, Init::Uninitialized, s.layout.has_depth && band.has_depth()));
+            ids.push_back(i);
+            targets.push_back(&it->second);
+        }
+    }
+    s.decode(ids, targets);
+    for (std::size_t i : straddling) {
+        const Image& part = s.partial.at(i);
+        const Box rows = intersect(part.data(), b);
+        for (int y = rows.y0; y < rows.y1; ++y) {
+            std::memcpy(band.pixel(rows.x0, y), part.pixel(rows.x0, y), std::size_t(rows.width()) * 4 * sizeof(float));
+            if (band.has_depth() && part.has_depth())
+                std::memcpy(band.depth_row(y) + (rows.x0 - b.x0), part.depth_row(y) + (rows.x0 - part.data().x0),
+                            std::size_t(rows.width()) * sizeof(float));
+        }
+        if (part.data().y1 <= b.y1) s.partial.erase(i);  // its last rows are used
+    }
+}
+
+std::optional<Image> read(const std::string& path, ReadReport& report) {
+    std::unique_ptr<Reader> reader = Reader::open(path, &report);
+    if (!reader) return std::nullopt;
+    // Every pixel of the data window is decoded into, so no zero-fill first.
+    Image img(reader->display(), reader->data(), Init::Uninitialized, reader->has_depth());
+    reader->read_rows(img);
+    report.nonfinite = reader->nonfinite();
     return img;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,30 @@ Role channel_role(const std::string& name);
 
 // True when the file starts with the OpenEXR magic number.
 bool is_exr(const std::string& path);
+
+// An open EXR file that the fast path can decode, band by band or whole.
+class Reader {
+  public:
+    // Opens part 0 of a flat EXR whose colour is R,G,B or Y in half or float (optional A, Z);
+    // nullptr when the file needs the general OpenImageIO path. Fills report's channels
+    // and had_alpha when given.
+    static std::unique_ptr<Reader> open(const std::string& path, ReadReport* report = nullptr);
+    ~Reader();
+    const Box& data() const;
+    const Box& display() const;
+    bool has_depth() const;
+    // Decodes the rows of band.data(), which must be whole rows of data(), into band
+    // (its depth too when band has depth). Rows may be read once each, in any order; a
+    // chunk that straddles two bands is decoded once and kept until its rows are used.
+    void read_rows(Image& band);
+    // NaN/Inf among the R,G,B,A floats decoded so far.
+    std::int64_t nonfinite() const;
+
+  private:
+    struct State;
+    explicit Reader(std::unique_ptr<State> s);
+    std::unique_ptr<State> s_;
+};
 
 // Reads part 0 of a flat (not deep) EXR whose colour is R,G,B or Y in half or float, with
 // optional A and Z; other channels are ignored. Tiled files give their level 0. Returns

@@ -355,7 +355,12 @@ Camera read_camera(Fields& top, int width, int height) {
         cam.view = look_at(eye, at, up);
     } else if (vm) {
         cam.view = read_matrix(f, "view");
-        if (inverse(cam.view).m[3][3] == 0 && inverse(cam.view).m[0][0] == 0) f.fail_at("view", "the view matrix is singular");
+        // inverse() answers a singular matrix with the zero matrix.
+        Mat4 inv = inverse(cam.view);
+        bool singular = true;
+        for (const auto& row : inv.m)
+            for (float x : row) singular &= x == 0.f;
+        if (singular) f.fail_at("view", "the view matrix is singular");
     }
     f.finish();
     return cam;
@@ -513,6 +518,10 @@ Light read_light(const Fields& parent, const json& j, const std::string& path, s
     l.diffuse = f.rgb("diffuse", {1, 1, 1});
     l.specular = f.rgb("specular", {1, 1, 1});
     l.shadow = read_shadow(f);
+    if (l.type == LightType::Directional && l.shadow.fov > 0)
+        fail(f.ctx(), f.path("shadow") + ".fov", "a directional light's shadow is orthographic: give 'frustum', not 'fov'");
+    if (l.type != LightType::Directional && l.shadow.has_frustum)
+        fail(f.ctx(), f.path("shadow") + ".frustum", "only a directional light's shadow takes 'frustum' (point and spot take 'fov')");
     f.finish();
     return l;
 }
@@ -576,6 +585,12 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
     o.material = read_material(f);
     o.lit = f.boolean("lit", lit_default);
     o.premultiplied = f.boolean("premultiplied", false);
+    // A lit object's colour comes from its material: a colour there would be silently unused.
+    if (o.lit && f.has("color"))
+        f.fail_at("color", "only unlit objects take a color (set \"lit\": false, or give a material)");
+    if (o.lit && o.premultiplied) f.fail_at("premultiplied", "only an unlit object's color can be premultiplied");
+    if (!o.lit && f.has("material"))
+        f.fail_at("material", "an unlit object has no material (remove it, or set \"lit\": true)");
     o.color = f.color("color", {1, 1, 1, 1});
     o.alpha = float(f.number("alpha", 1, 0, 1));
     o.texture = read_texture(f);

@@ -21,6 +21,7 @@
 #include "comp/error.h"
 #include "comp/image.h"
 #include "comp/io.h"
+#include "comp/stream.h"
 #include "src/exr_io.h"
 
 namespace fs = std::filesystem;
@@ -518,6 +519,88 @@ TEST_F(IoTest, ExrCompressionChoiceIsHonoured) {
         FAIL();
     } catch (const comp::IoError& e) {
         EXPECT_NE(std::string(e.what()).find("piz"), std::string::npos) << e.what();
+    }
+}
+
+// --------------------------------------------------------------------------- bands
+
+TEST_F(IoTest, ExrBandSourceServesTheSamePixelsAsAWholeRead) {
+    const int w = 23, h = 61;
+    for (bool tiled : {false, true})
+        for (OIIO::TypeDesc type : {OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::HALF}) {
+            OIIO::ImageSpec spec(w, h, 4, type);
+            spec.x = 2;
+            spec.y = 3;  // chunks start at row 3; bands below start elsewhere and straddle them
+            spec.full_width = 30;
+            spec.full_height = 70;
+            if (tiled) spec.tile_width = spec.tile_height = 16;
+            spec.attribute("compression", "zip");
+            std::vector<float> v(std::size_t(w) * h * 4);
+            for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::cos(float(i) * 0.11f) * 3.f;
+            auto out = OIIO::ImageOutput::create(file("b.exr"));
+            ASSERT_TRUE(out->open(file("b.exr"), spec));
+            ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, v.data()));
+            ASSERT_TRUE(out->close());
+            SCOPED_TRACE(std::string(type.c_str()) + (tiled ? " tiled" : " scanline"));
+
+            Image whole = comp::read(file("b.exr"));
+            auto source = comp::open_exr_band_source(file("b.exr"));
+            ASSERT_TRUE(source);
+            EXPECT_EQ(source->data(), whole.data());
+            EXPECT_EQ(source->display(), whole.display());
+            for (int y0 = 3; y0 < 3 + h; y0 += 7) {  // 7-row bands: most straddle a chunk
+                Box rows{2, y0, 2 + w, std::min(y0 + 7, 3 + h)};
+                Image band(whole.display(), rows, comp::Init::Uninitialized);
+                source->read(band);
+                for (int y = rows.y0; y < rows.y1; ++y)
+                    ASSERT_EQ(std::memcmp(band.row(y), whole.row(y), std::size_t(w) * 16), 0) << "row " << y;
+            }
+        }
+}
+
+TEST_F(IoTest, ExrBandSourceAndSinkDeclineWhatTheyCannotDo) {
+    write_raw(file("p.png"), 1, 1, 3, OIIO::TypeDesc::UINT8, std::vector<std::uint8_t>{1, 2, 3});
+    EXPECT_FALSE(comp::open_exr_band_source(file("p.png")));
+    comp::write(Image(2, 2), file("s.exr"));
+    comp::ReadOptions srgb;
+    srgb.colorspace = "sRGB";
+    EXPECT_FALSE(comp::open_exr_band_source(file("s.exr"), srgb));
+    EXPECT_FALSE(comp::open_exr_band_sink(file("x.png"), Box{0, 0, 2, 2}, Box{0, 0, 2, 2}));
+    comp::WriteOptions bad;
+    bad.compression = "lzw";
+    EXPECT_THROW(comp::open_exr_band_sink(file("x.exr"), Box{0, 0, 2, 2}, Box{0, 0, 2, 2}, bad), comp::IoError);
+    EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
+}
+
+TEST_F(IoTest, ExrBandSinkWritesWhatWriteWritesAndOnlyOnCommit) {
+    Image img = hdr_image(false);
+    for (const char* data_type : {"half", "float"}) {
+        comp::WriteOptions o;
+        o.data_type = data_type;
+        o.compression = "piz";
+        comp::write(img, file("whole.exr"), o);
+        std::ofstream(file("banded.exr")) << "old";
+        {
+            // Abandoned half way: the old file stays, no temporary is left.
+            auto sink = comp::open_exr_band_sink(file("banded.exr"), img.display(), img.data(), o);
+            ASSERT_TRUE(sink);
+            Image band(img.display(), Box{img.data().x0, img.data().y0, img.data().x1, img.data().y0 + 3});
+            sink->write(band);
+        }
+        EXPECT_EQ(slurp(file("banded.exr")), "old");
+        EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
+
+        auto sink = comp::open_exr_band_sink(file("banded.exr"), img.display(), img.data(), o);
+        for (int y0 = img.data().y0; y0 < img.data().y1; y0 += 3) {
+            Box rows{img.data().x0, y0, img.data().x1, std::min(y0 + 3, img.data().y1)};
+            Image band(img.display(), rows);
+            for (int y = rows.y0; y < rows.y1; ++y) std::memcpy(band.row(y), img.row(y), std::size_t(rows.width()) * 16);
+            sink->write(band);
+        }
+        sink->commit();
+        SCOPED_TRACE(data_type);
+        expect_identical(comp::read(file("whole.exr")), comp::read(file("banded.exr")));
+        EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
     }
 }
 

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <memory>
@@ -466,25 +467,36 @@ int exr_threads() {
 
 void check_compression(const std::string& compression) { parse_compression(compression); }
 
-void write(const Image& image, const std::string& path, PixelType type, const std::string& compression) {
+struct Writer::State {
+    std::string path;
+    Box data;
+    PixelType type;
+    bool depth;
+    int next_y;
+    Imf::Compression compression;
+    std::unique_ptr<Imf::OutputFile> out;
+    std::unique_ptr<uint16_t[]> halves;  // one strip of half RGBA, reused
+    int strip_rows = 0;
+};
+
+Writer::Writer(const std::string& path, const Box& display_in, const Box& data, PixelType type,
+               const std::string& compression, bool depth)
+    : s_(std::make_unique<State>()) {
+    State& s = *s_;
+    s.path = path;
+    s.data = data;
+    s.type = type;
+    s.depth = depth;
+    s.next_y = data.y0;
+    if (data.empty()) throw IoError(path, "EXR cannot store an empty data window");
     ParsedCompression comp;
     try {
         comp = parse_compression(compression);
     } catch (const Error& e) {
         throw IoError(path, e.what());
     }
-    // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
-    // origin is the same picture, since everything outside a data window is (0,0,0,0).
-    Box display = image.display().empty() ? Box{0, 0, 1, 1} : image.display();
-    const Image* src = &image;
-    Image blank;
-    if (image.empty()) {
-        blank = Image(display, Box{display.x0, display.y0, display.x0 + 1, display.y0 + 1}, Init::Zero,
-                      image.has_depth());
-        src = &blank;
-    }
-    const Box& data = src->data();
-
+    s.compression = comp.value;
+    const Box display = display_in.empty() ? data : display_in;
     Imath::Box2i imf_display({display.x0, display.y0}, {display.x1 - 1, display.y1 - 1});
     Imath::Box2i imf_data({data.x0, data.y0}, {data.x1 - 1, data.y1 - 1});
     Imf::Header header(imf_display, imf_data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, comp.value);
@@ -495,60 +507,118 @@ void write(const Image& image, const std::string& path, PixelType type, const st
             header.dwaCompressionLevel() = float(*comp.level);
     }
     Imf::PixelType pt = type == PixelType::Half ? Imf::HALF : Imf::FLOAT;
-    const char* names[4] = {"R", "G", "B", "A"};
-    for (const char* n : names) header.channels().insert(n, Imf::Channel(pt));
+    for (const char* n : {"R", "G", "B", "A"}) header.channels().insert(n, Imf::Channel(pt));
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
-    if (src->has_depth()) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
-
-    // OpenEXR addresses a slice as base + x * xStride + y * yStride for absolute (x, y), so
-    // the base is the buffer moved back by the data window's origin (pointer arithmetic
-    // done on integers: the moved pointer may lie outside the buffer).
-    const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(data.width());
-    auto base = [&](const void* first, std::size_t xstride, std::size_t ystride) {
-        std::intptr_t p = reinterpret_cast<std::intptr_t>(first) - std::intptr_t(data.x0) * std::intptr_t(xstride) -
-                          std::intptr_t(data.y0) * std::intptr_t(ystride);
-        return reinterpret_cast<char*>(p);
-    };
-    Imf::FrameBuffer fb;
-    if (src->has_depth())
-        fb.insert("Z", Imf::Slice(Imf::FLOAT, base(src->depth_row(data.y0), sizeof(float), sizeof(float) * data.width()),
-                                  sizeof(float), sizeof(float) * data.width()));
+    if (depth) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     try {
         // Uncompressed blocks are single lines: handing each to a thread costs more in
         // wake-ups than the copy it saves, so they are written on this thread.
-        Imf::OutputFile out(path.c_str(), header, comp.value == Imf::NO_COMPRESSION ? 0 : exr_threads());
-        if (type == PixelType::Float) {
+        s.out = std::make_unique<Imf::OutputFile>(path.c_str(), header,
+                                                  comp.value == Imf::NO_COMPRESSION ? 0 : exr_threads());
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot write EXR: ") + e.what());
+    }
+}
+
+Writer::~Writer() = default;
+
+void Writer::write_rows(const Image& band) {
+    State& s = *s_;
+    const Box& b = band.data();
+    if (b.empty()) return;
+    if (b.x0 != s.data.x0 || b.x1 != s.data.x1 || b.y0 != s.next_y || b.y1 > s.data.y1)
+        throw IoError(s.path, "EXR writer: band " + to_string(b) + " is not the next run of whole rows of " +
+                                  to_string(s.data) + " (next row " + std::to_string(s.next_y) + ")");
+    if (!s.out) throw IoError(s.path, "EXR writer: already finished");
+    const int w = b.width();
+    // OpenEXR addresses a slice as base + x * xStride + y * yStride for absolute (x, y), so
+    // the base is the buffer moved back by the origin of the rows it holds (pointer
+    // arithmetic on integers: the moved pointer may lie outside the buffer).
+    auto base = [&](const void* first, int y0, std::size_t xstride, std::size_t ystride) {
+        std::intptr_t p = reinterpret_cast<std::intptr_t>(first) - std::intptr_t(b.x0) * std::intptr_t(xstride) -
+                          std::intptr_t(y0) * std::intptr_t(ystride);
+        return reinterpret_cast<char*>(p);
+    };
+    const char* names[4] = {"R", "G", "B", "A"};
+    try {
+        Imf::FrameBuffer fb;
+        std::vector<float> no_depth;  // +inf rows, when the band has no depth but the file does
+        if (s.depth) {
+            const float* z = nullptr;
+            std::size_t zys = sizeof(float) * std::size_t(w);
+            if (band.has_depth()) {
+                z = band.depth_row(b.y0);
+            } else {
+                no_depth.assign(std::size_t(w), std::numeric_limits<float>::infinity());
+                z = no_depth.data();
+                zys = 0;  // every row reads the same +inf row
+            }
+            fb.insert("Z", Imf::Slice(Imf::FLOAT, base(z, b.y0, sizeof(float), zys), sizeof(float), zys));
+        }
+        if (s.type == PixelType::Float) {
+            const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(w);
             for (int c = 0; c < 4; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(src->pixels() + c, xs, ys), xs, ys));
-            out.setFrameBuffer(fb);
-            out.writePixels(data.height());
+                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, xs, ys), xs, ys));
+            s.out->setFrameBuffer(fb);
+            s.out->writePixels(b.height());
+            s.next_y = b.y1;
             return;
         }
         // OpenEXR converts pixel types when reading but not when writing, so half output
         // is converted here, a strip at a time into one reused buffer (a whole-image half
         // copy would cost its first-touch page faults). 256 rows is a whole number of
         // every compression's line blocks, so OpenEXR still compresses blocks in parallel.
-        const int strip = std::min(256, data.height());
-        const std::size_t hxs = 4 * sizeof(uint16_t), hys = hxs * std::size_t(data.width());
-        std::unique_ptr<uint16_t[]> halves(new uint16_t[std::size_t(strip) * data.width() * 4]);
-        for (int y0 = data.y0; y0 < data.y1; y0 += strip) {
-            const int rows = std::min(strip, data.y1 - y0);
+        if (!s.halves) {
+            s.strip_rows = std::min(256, s.data.height());
+            s.halves.reset(new uint16_t[std::size_t(s.strip_rows) * w * 4]);
+        }
+        const std::size_t hxs = 4 * sizeof(uint16_t), hys = hxs * std::size_t(w);
+        for (int y0 = b.y0; y0 < b.y1; y0 += s.strip_rows) {
+            const int rows = std::min(s.strip_rows, b.y1 - y0);
+            uint16_t* halves = s.halves.get();
             tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& r) {
                 for (int y = r.begin(); y != r.end(); ++y)
-                    to_half(src->row(y0 + y), halves.get() + std::size_t(y) * data.width() * 4,
-                            std::size_t(data.width()) * 4);
+                    to_half(band.row(y0 + y), halves + std::size_t(y) * w * 4, std::size_t(w) * 4);
             });
-            // The strip buffer holds rows y0.., so its slice base is moved back by y0 rows.
-            std::intptr_t first = reinterpret_cast<std::intptr_t>(halves.get()) - std::intptr_t(data.x0) * std::intptr_t(hxs) -
-                                  std::intptr_t(y0) * std::intptr_t(hys);
             for (int c = 0; c < 4; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(first + c * sizeof(uint16_t)), hxs, hys));
-            out.setFrameBuffer(fb);
-            out.writePixels(rows);
+                fb.insert(names[c], Imf::Slice(Imf::HALF, base(halves + c, y0, hxs, hys), hxs, hys));
+            s.out->setFrameBuffer(fb);
+            s.out->writePixels(rows);
         }
+        s.next_y = b.y1;
+    } catch (const IoError&) {
+        throw;
     } catch (const std::exception& e) {
-        throw IoError(path, std::string("cannot write EXR: ") + e.what());
+        throw IoError(s.path, std::string("cannot write EXR: ") + e.what());
     }
+}
+
+void Writer::finish() {
+    State& s = *s_;
+    if (s.next_y != s.data.y1)
+        throw IoError(s.path, "EXR writer: rows " + std::to_string(s.next_y) + " to " + std::to_string(s.data.y1) +
+                                  " were never written");
+    try {
+        s.out.reset();  // closes the file
+    } catch (const std::exception& e) {
+        throw IoError(s.path, std::string("cannot finish writing EXR: ") + e.what());
+    }
+}
+
+void write(const Image& image, const std::string& path, PixelType type, const std::string& compression) {
+    // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
+    // origin is the same picture, since everything outside a data window is (0,0,0,0).
+    const Image* src = &image;
+    Image blank;
+    if (image.empty()) {
+        Box display = image.display().empty() ? Box{0, 0, 1, 1} : image.display();
+        blank = Image(display, Box{display.x0, display.y0, display.x0 + 1, display.y0 + 1}, Init::Zero,
+                      image.has_depth());
+        src = &blank;
+    }
+    Writer writer(path, src->display(), src->data(), type, compression, src->has_depth());
+    writer.write_rows(*src);
+    writer.finish();
 }
 
 }  // namespace comp::exr

@@ -59,6 +59,25 @@ std::optional<Image> read(const std::string& path, ReadReport& report);
 
 enum class PixelType { Half, Float };
 
+// An EXR file being written band by band: R,G,B,A in `type`, Z as float when `depth`.
+// `compression` as for write(). The file is complete only after finish(); a Writer
+// destroyed before that leaves a truncated file, which the caller removes.
+class Writer {
+  public:
+    Writer(const std::string& path, const Box& display, const Box& data, PixelType type,
+           const std::string& compression, bool depth);
+    ~Writer();
+    // Writes band.data(), which must be whole rows of data() continuing where the last
+    // band ended. A band without depth writes +inf depth when the file has Z.
+    void write_rows(const Image& band);
+    // Closes the file; throws IoError if rows are missing or the close fails.
+    void finish();
+
+  private:
+    struct State;
+    std::unique_ptr<State> s_;
+};
+
 // Writes `image` (R,G,B,A in `type`, Z as float when it has depth) with its data and
 // display windows. `compression` is an OpenImageIO/OpenEXR name: none, rle, zips, zip, piz,
 // pxr24, b44, b44a, dwaa, dwab, optionally with a level ("zip:6", "dwaa:45"); empty means

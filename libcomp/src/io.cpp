@@ -31,6 +31,7 @@
 
 #include "color.h"
 #include "comp/error.h"
+#include "comp/stream.h"
 #include "exr_io.h"
 
 namespace comp {
@@ -350,6 +351,48 @@ void write_oiio(const Image& image, const std::string& path, const std::string& 
 
 Image read_file(const std::string& path, const ReadOptions& options, ReadReport& report);
 
+class ExrBandSource : public BandSource {
+  public:
+    explicit ExrBandSource(std::unique_ptr<exr::Reader> reader) : reader_(std::move(reader)) {}
+    Box display() const override { return reader_->display(); }
+    Box data() const override { return reader_->data(); }
+    void read(Image& band) override { reader_->read_rows(band); }
+
+  private:
+    std::unique_ptr<exr::Reader> reader_;
+};
+
+class ExrBandSink : public BandSink {
+  public:
+    ExrBandSink(std::string path, const Box& display, const Box& data, exr::PixelType type,
+                const std::string& compression)
+        : path_(std::move(path)), tmp_(make_temp(path_)) {
+        try {
+            writer_ = std::make_unique<exr::Writer>(tmp_, display, data, type, compression, false);
+        } catch (const std::exception& e) {
+            std::remove(tmp_.c_str());
+            throw IoError(path_, e.what());
+        }
+    }
+    ~ExrBandSink() override {
+        if (committed_) return;
+        writer_.reset();
+        std::remove(tmp_.c_str());
+    }
+    void write(const Image& band) override { writer_->write_rows(band); }
+    void commit() override {
+        writer_->finish();
+        if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
+            throw IoError(path_, std::string("cannot replace the file: ") + std::strerror(errno));
+        committed_ = true;
+    }
+
+  private:
+    std::string path_, tmp_;
+    std::unique_ptr<exr::Writer> writer_;
+    bool committed_ = false;
+};
+
 }  // namespace
 
 // ---------------------------------------------------------------- public
@@ -469,6 +512,31 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
         std::remove(tmp.c_str());
         throw IoError(path, e.what());
     }
+}
+
+std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options) {
+    if (!exr::is_exr(path)) return nullptr;
+    if (!color::is_identity(colorspace_for(path, options.colorspace, true), working_space())) return nullptr;
+    std::unique_ptr<exr::Reader> reader = exr::Reader::open(path);
+    if (!reader) return nullptr;
+    return std::make_unique<ExrBandSource>(std::move(reader));
+}
+
+std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,
+                                             const WriteOptions& options) {
+    const std::string ext = extension_of(path);
+    if ((ext != "exr" && ext != "sxr" && ext != "mxr") || data.empty()) return nullptr;
+    DataType type = parse_data_type(path, options.data_type, ext);
+    if (type != DataType::Half && type != DataType::Float)
+        throw IoError(path, "EXR stores half or float, not '" + options.data_type + "'");
+    if (!color::is_identity(working_space(), colorspace_for(path, options.colorspace, true))) return nullptr;
+    fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+        throw IoError(path, "folder '" + parent.string() + "' does not exist");
+    return std::make_unique<ExrBandSink>(path, display, data,
+                                         type == DataType::Half ? exr::PixelType::Half : exr::PixelType::Float,
+                                         options.compression);
 }
 
 std::vector<std::string> colorspaces() { return color::names(); }

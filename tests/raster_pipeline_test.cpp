@@ -325,3 +325,20 @@ TEST(RasterRender, DataWindowIsTheCoveredBox) {
     // Pixels 10..20 in x; raster y from 32 - 8.1 = 23.9 to 28.5: rows 23..28.
     EXPECT_EQ(img.data(), (comp::Box{10, 23, 21, 29}));
 }
+
+TEST(RasterWatertight, CappedCylinderDrawnAdditivelyShowsEachPixelOnce) {
+    // Side quads, cap fans and the rims they share; back faces culled.
+    std::string json = R"({"image": {"width": 96, "height": 96}, "camera": {"perspective": {"fovy": 50, "near": 1, "far": 20},
+        "lookat": {"eye": [2, 3, 5], "at": [0, 0, 0.5], "up": [0, 0, 1]}},
+        "objects": [{"type": "cylinder", "base": 1, "top": 0.6, "height": 1.5, "slices": 24, "stacks": 3,
+                     "cull": "back", "lit": false, "premultiplied": true, "color": [0.25, 0, 0, 0]}]})";
+    comp::Image img = render_text(json);
+    int count = 0;
+    for (int y = img.data().y0; y < img.data().y1; ++y)
+        for (int x = img.data().x0; x < img.data().x1; ++x) {
+            float r = img.at(x, y)[0];
+            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
+            count += r > 0;
+        }
+    EXPECT_GT(count, 500);
+}

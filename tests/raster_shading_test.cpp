@@ -183,7 +183,7 @@ TEST(RasterShadow, ShadowPassAndColourPassUnderACube) {
     EXPECT_NEAR(col.at(lx, ly)[0], expect, 2e-4);
 }
 
-TEST(RasterShadow, ShadowMapIsOnlyBuiltWhenSomethingReceives) {
+TEST(RasterShadow, NonReceiversIgnoreShadows) {
     // No receiver among the chosen objects: the colour pass must equal one without shadows.
     std::string cube = R"(, {"name": "Cube", "type": "cube", "material": "gold", "receive_shadows": false,
         "transform": [{"translate": [0, 1, 0]}]})";
@@ -296,6 +296,13 @@ TEST(RasterDemo, LectureBlendingColours) {
     expect_at(0, 4, green);
     expect_at(0, 1, over(over(over(green, blue), red), yellow));
     expect_at(4.8, 4.8, C{0, 0, 0, 0});
+    // The vertical line is 5 pixels wide around x = 256: [253.5, 258.5) holds the centres of
+    // columns 253..257 (its left edge is a left edge, so 253.5 itself is in).
+    int row = pixel(0, 4).second;
+    for (int x = 251; x <= 259; ++x) {
+        bool in = x >= 253 && x <= 257;
+        EXPECT_NEAR(img.at(x, row)[1], in ? green.g : grey.g, 1e-6) << "column " << x;
+    }
 }
 
 TEST(RasterDemo, ExampleScenesRenderTheirNamedLayers) {
@@ -337,4 +344,32 @@ TEST(RasterPasses, MatteAndDepth) {
     ASSERT_TRUE(d.has_depth());
     EXPECT_NEAR(d.depth_at(16, 16), 5.0, 1e-4);  // eye distance along the view axis
     EXPECT_FLOAT_EQ(d.at(16, 16)[3], 1.f);
+}
+
+TEST(RasterRender, ThreadCountDoesNotChangeTheResult) {
+    auto scene = load_scene(std::string(COMP_SOURCE_DIR) + "/examples/scenes/shadow.json");
+    RenderRequest one, many;
+    one.threads = 1;
+    many.threads = 4;
+    comp::Image a = render(*scene, one), b = render(*scene, many);
+    ASSERT_EQ(a.data(), b.data());
+    for (int y = a.data().y0; y < a.data().y1; ++y)
+        for (int x = a.data().x0; x < a.data().x1; ++x)
+            for (int c = 0; c < 4; ++c) ASSERT_EQ(a.at(x, y)[c], b.at(x, y)[c]);
+}
+
+TEST(RasterRender, ExplicitViewMatrixEqualsLookAt) {
+    Mat4 v = look_at({1, 2, 5}, {0, 0, 0}, {0, 1, 0});
+    std::ostringstream rows;
+    for (int i = 0; i < 16; ++i) rows << (i ? "," : "") << v.m[i / 4][i % 4];
+    auto scene = [](const std::string& place) {
+        return R"({"image": {"width": 32, "height": 32}, "camera": {"perspective": {"fovy": 50}, )" + place + R"(},
+          "lights": [{"type": "directional", "direction": [1, 1, 1]}],
+          "objects": [{"type": "cube", "material": "brass"}]})";
+    };
+    comp::Image a = render_text(scene(R"("lookat": {"eye": [1, 2, 5], "at": [0, 0, 0]})"));
+    comp::Image b = render_text(scene(R"("view": [)" + rows.str() + "]"));
+    ASSERT_EQ(a.data(), b.data());
+    for (int y = a.data().y0; y < a.data().y1; ++y)
+        for (int x = a.data().x0; x < a.data().x1; ++x) EXPECT_NEAR(a.at(x, y)[0], b.at(x, y)[0], 1e-5);
 }

@@ -340,10 +340,10 @@ class Checker {
                   e.text + "() needs a file name in quotes, found " + std::string(type_name(path.type)));
             ok = false;
         }
-        for (const auto& [k, id] : args.keyword) {
+        for (const auto& kw : args.keyword) {
             const auto& specs = detail::keywords(kind);
-            auto spec = std::find_if(specs.begin(), specs.end(), [&](const auto& sp) { return sp.name == k; });
-            ok = keyword_value(e, k, spec->kind, id) && ok;
+            auto spec = std::find_if(specs.begin(), specs.end(), [&](const auto& sp) { return sp.name == kw.first; });
+            ok = keyword_value(e, kw.first, spec->kind, kw.second) && ok;
         }
         return ok ? Value{Type::Image} : Value{};
     }

@@ -109,9 +109,25 @@ namespace {
 std::string printable(std::string_view line) {
     std::string out;
     out.reserve(line.size());
-    for (char ch : line) {
-        unsigned char c = static_cast<unsigned char>(ch);
-        out += c == '\t' ? ' ' : (c < 0x20 || c == 0x7f) ? '?' : ch;
+    for (std::size_t i = 0; i < line.size();) {
+        unsigned char c = static_cast<unsigned char>(line[i]);
+        if (c < 0x80) {
+            out += c == '\t' ? ' ' : (c < 0x20 || c == 0x7f) ? '?' : char(c);
+            ++i;
+            continue;
+        }
+        // Keep well-formed UTF-8 sequences; a stray byte becomes one '?'.
+        std::size_t n = c >= 0xF0 && c < 0xF5 ? 4 : c >= 0xE0 ? 3 : c >= 0xC2 && c < 0xE0 ? 2 : 0;
+        bool ok = n > 0 && i + n <= line.size();
+        for (std::size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(line[i + k]) & 0xC0) == 0x80;
+        if (ok) {
+            out.append(line.substr(i, n));
+            i += n;
+        } else {
+            out += '?';
+            ++i;
+            while (i < line.size() && (static_cast<unsigned char>(line[i]) & 0xC0) == 0x80) ++i;
+        }
     }
     return out;
 }

@@ -53,6 +53,10 @@ std::string range_problem(UnaryOp op, double value) {
     return {};
 }
 
+std::string range_text(UnaryOp op) {
+    return info(op).scales_alpha ? "[0, 1]" : ">= 0 (above 1 brightens)";
+}
+
 Arguments arguments(const Ast& ast, const Expr& call) {
     Arguments a;
     for (ExprId c : call.children) {

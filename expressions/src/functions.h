@@ -37,6 +37,8 @@ const std::vector<KeywordSpec>& keywords(FunctionKind kind);
 // alpha above 1 has no meaning as coverage; darken's phi, which scales only colour, may
 // exceed 1 (a brightening). Returns an empty string when `value` is acceptable.
 std::string range_problem(UnaryOp op, double value);
+// The same policy in words, for --help and the docs: "[0, 1]" or ">= 0 (above 1 brightens)".
+std::string range_text(UnaryOp op);
 
 // The call's arguments, split: positional ones in order, keyword ones by name.
 struct Arguments {

@@ -322,6 +322,7 @@ class Parser {
     }
 
     void advance() {
+        before_end_ = previous_.range.end;
         previous_ = std::move(current_);
         for (;;) {
             current_ = lexer_.next();
@@ -351,6 +352,13 @@ class Parser {
             case Tok::End: return "end of script";
             default: return "'" + std::string(source_.slice(t.range)) + "'";
         }
+    }
+
+    // Where to point for "found X": at X, except that a missing thing at the end of a line
+    // is shown right after what came before it, not at the start of the next line.
+    static SourceRange where(const Token& found, std::size_t end_of_before) {
+        if (found.kind == Tok::End || found.kind == Tok::Newline) return {end_of_before, end_of_before};
+        return found.range;
     }
 
     bool at_statement_end() const {
@@ -412,7 +420,7 @@ class Parser {
             std::string note;
             if (previous_.kind == Tok::Keyword)
                 note = "'" + previous_.text + "' is an infix operator: write 'A " + previous_.text + " B'";
-            report(Code::ExpectedExpression, previous_.range,
+            report(Code::ExpectedExpression, where(previous_, before_end_),
                    "expected " + expected + ", found " + describe(previous_), note);
         } else {
             left = (this->*prefix)();
@@ -511,7 +519,7 @@ class Parser {
             }
             if (current_.kind != Tok::RParen) {
                 if (at_statement_end())
-                    report(Code::ExpectedClosing, current_.range,
+                    report(Code::ExpectedClosing, where(current_, previous_.range.end),
                            "expected ')' to close the call of " + e.text + "(), found " + describe(current_));
                 else
                     report(Code::ExpectedSeparator, current_.range,
@@ -531,7 +539,7 @@ class Parser {
         if (inner < 0) return -1;
         if (current_.kind != Tok::RParen) {
             auto [line, col] = source_.line_column(open.range.begin);
-            report(Code::ExpectedClosing, current_.range,
+            report(Code::ExpectedClosing, where(current_, previous_.range.end),
                    "expected ')' to close the '(' at line " + std::to_string(line) + ", col " + std::to_string(col) +
                        ", found " + describe(current_));
             return -1;
@@ -555,7 +563,8 @@ class Parser {
                 continue;
             }
             if (current_.kind != Tok::RBracket) {
-                report(at_statement_end() ? Code::ExpectedClosing : Code::ExpectedSeparator, current_.range,
+                report(at_statement_end() ? Code::ExpectedClosing : Code::ExpectedSeparator,
+                       where(current_, previous_.range.end),
                        "expected ',' or ']' in a list, found " + describe(current_));
                 return -1;
             }
@@ -613,6 +622,7 @@ class Parser {
     Ast ast_;
     std::vector<int> depths_;
     Token previous_, current_;
+    std::size_t before_end_ = 0;  // where the token before previous_ ended
     bool panic_ = false, failed_ = false, syncing_ = false;
     int errors_ = 0, depth_ = 0;
 };

@@ -5,6 +5,7 @@
 
 #include "comp/expr/ast.h"
 #include "comp/ops.h"
+#include "functions.h"
 
 namespace comp::expr {
 
@@ -70,10 +71,10 @@ std::string operator_reference(bool markdown) {
               << " | " << factor_text(row.fa, "B") << " | " << factor_text(row.fb, "A") << " | " << row.formula
               << " | " << extent_text(row) << " |\n";
         }
-        s << "\n| function | parameter | result |\n|---|---|---|\n";
+        s << "\n| function | parameter range | result | extent |\n|---|---|---|---|\n";
         for (const auto& row : unary_ops())
-            s << "| `" << row.name << "(X, " << row.parameter << ")` | " << row.parameter << " | " << row.formula
-              << " |\n";
+            s << "| `" << row.name << "(X, " << row.parameter << ")` | " << row.parameter << " " << detail::range_text(row.op)
+              << " | " << row.formula << " | X |\n";
         return s.str();
     }
     s << "Binary operators (O = Fa*A + Fb*B; aA, aB: the operands' alphas):\n";
@@ -89,7 +90,10 @@ std::string operator_reference(bool markdown) {
     s << "Unary operators:\n";
     for (const auto& row : unary_ops()) {
         std::string call = std::string(row.name) + "(X, " + std::string(row.parameter) + ")";
-        s << "  " << call << std::string(call.size() < 20 ? 20 - call.size() : 1, ' ') << row.formula << "\n";
+        std::string formula(row.formula);
+        s << "  " << call << std::string(call.size() < 20 ? 20 - call.size() : 1, ' ') << formula
+          << std::string(formula.size() < 44 ? 44 - formula.size() : 1, ' ') << row.parameter << " "
+          << detail::range_text(row.op) << "\n";
     }
     return s.str();
 }

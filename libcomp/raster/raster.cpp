@@ -80,6 +80,7 @@ void setup(TriangleList& out, WindowVertex v0, WindowVertex v1, WindowVertex v2,
         ymin = std::min(ymin, v[i]->y), ymax = std::max(ymax, v[i]->y);
     }
     t.area2 = area2;
+    t.edge = edges(t);
     t.front = front;
     t.object = object;
     // Pixel px holds samples px*256 + [0, 255]: it can be covered iff that span meets [min, max].
@@ -139,7 +140,7 @@ std::array<Edge, 3> edges(const Triangle& t) {
 }
 
 void interpolate(const TriangleList& list, const Triangle& t, double sx, double sy, int first, int n, float* out) {
-    auto e = edges(t);
+    const auto& e = t.edge;
     double inv_area = 1.0 / double(t.area2);
     double l[3], q = 0;
     for (int i = 0; i < 3; ++i) {

@@ -31,12 +31,21 @@ struct ClipVertex {
     std::array<float, max_attrs> attr{};
 };
 
+// An edge function E(x, y) = a*x + b*y + c over the 1/256 grid, positive inside.
+struct Edge {
+    std::int64_t a, b, c;
+    bool top_left;  // a sample exactly on this edge belongs to the triangle
+    std::int64_t at(std::int64_t x, std::int64_t y) const { return a * x + b * y + c; }
+    bool inside(std::int64_t e) const { return e > 0 || (e == 0 && top_left); }
+};
+
 // A triangle ready for scan conversion, oriented so its edge functions are positive inside.
 struct Triangle {
     std::int64_t x[3], y[3];  // snapped window position, in 1/256 pixel
     float z[3];               // window depth in [0, 1]
     float inv_w[3];           // 1/w_clip, for perspective-correct interpolation
     std::int64_t area2;       // twice the area in grid units squared, > 0
+    std::array<Edge, 3> edge; // set up once (edges()), used by every sample
     bool front;               // counter-clockwise in GL window space (glFrontFace(GL_CCW))
     int object;               // index into the caller's object list
     Box bounds;               // the pixels whose samples it may cover (clipped to the frame)
@@ -58,13 +67,6 @@ struct Viewport {
 // and appends the pieces that survive culling. v[0..2] are in the order the mesh gives them.
 void emit_triangle(TriangleList& out, const ClipVertex v[3], Viewport vp, Cull cull, int object);
 
-// An edge function E(x, y) = a*x + b*y + c over the 1/256 grid, positive inside.
-struct Edge {
-    std::int64_t a, b, c;
-    bool top_left;  // a sample exactly on this edge belongs to the triangle
-    std::int64_t at(std::int64_t x, std::int64_t y) const { return a * x + b * y + c; }
-    bool inside(std::int64_t e) const { return e > 0 || (e == 0 && top_left); }
-};
 // Edge i is the one opposite vertex i, so E_i / area2 is the barycentric weight of vertex i.
 std::array<Edge, 3> edges(const Triangle& t);
 
@@ -74,7 +76,7 @@ template <class F>
 void scan(const Triangle& t, const Box& box, int ox, int oy, F&& f) {
     Box b = intersect(t.bounds, box);
     if (b.empty()) return;
-    auto e = edges(t);
+    const auto& e = t.edge;
     std::int64_t sx0 = std::int64_t(b.x0) * subpixel + ox;
     for (int py = b.y0; py < b.y1; ++py) {
         std::int64_t sy = std::int64_t(py) * subpixel + oy;

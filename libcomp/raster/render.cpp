@@ -315,8 +315,11 @@ Pixel shade(const Frame& f, const Triangle& t, std::int64_t sx, std::int64_t sy)
     const DrawObject& d = f.objects[std::size_t(t.object)];
     const Object& o = *d.obj;
     const Scene& s = *f.scene;
+    // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
+    // and flat objects in the colour pass.
     float a[max_attrs];
-    interpolate(f.list, t, double(sx), double(sy), 0, f.list.n_attr, a);
+    bool vertex_lit = f.pass == Pass::Color && o.lit && o.shading != Shading::Phong;
+    interpolate(f.list, t, double(sx), double(sy), 0, vertex_lit ? f.list.n_attr : std::min(f.list.n_attr, int(a_amb)), a);
     Vec3 p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
 
     if (f.pass == Pass::Matte) {

@@ -513,6 +513,7 @@ Light read_light(const Fields& parent, const json& j, const std::string& path, s
         l.direction_eye = normalize(to_eye.vector(d));
         l.cutoff = float(f.number("cutoff", 45, 0, 90));
         l.exponent = float(f.number("exponent", 0, 0, 128));
+        l.cos_cutoff = float(std::cos(double(l.cutoff) * 3.14159265358979323846 / 180.0));
     }
     l.ambient = f.rgb("ambient", {0, 0, 0});
     l.diffuse = f.rgb("diffuse", {1, 1, 1});

@@ -101,6 +101,7 @@ struct Light {
     Vec3 position_world, position_eye;    // point/spot
     Vec3 direction_world, direction_eye;  // directional: towards the light; spot: where it shines
     float cutoff = 180.f, exponent = 0.f;
+    float cos_cutoff = -1.f;              // cos(cutoff), what the spot test compares with
     Vec3 ambient{0.f}, diffuse{1.f}, specular{1.f};
     float k0 = 1.f, k1 = 0.f, k2 = 0.f;
     ShadowSettings shadow;

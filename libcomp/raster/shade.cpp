@@ -25,8 +25,7 @@ Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
             if (l.type == LightType::Spot) {
                 // The angle between the spot axis and the ray from the light to p.
                 float c = dot(-L, l.direction_eye);
-                float cutoff_cos = float(std::cos(double(l.cutoff) * std::numbers::pi / 180.0));
-                spot = c < cutoff_cos ? 0.f : std::pow(std::max(c, 0.f), l.exponent);
+                spot = c < l.cos_cutoff ? 0.f : std::pow(std::max(c, 0.f), l.exponent);
             }
         }
         float k = att * spot;

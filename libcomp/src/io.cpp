@@ -2,7 +2,7 @@
 //
 // Inside comp a pixel is linear, premultiplied float. This file is the one place that
 // converts to and from what files hold; docs/numerical-policy.md states the policy for
-// users, and each rule below points at the code that implements it.
+// users; the functions below implement it, one rule each where the rules differ.
 //
 // Reading:  values -> float -> (unassociated file: linearize, then premultiply)
 //                             (associated file: as stored; only a non-linear colour space
@@ -214,8 +214,10 @@ Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport&
 
 enum class DataType { UInt8, UInt16, Half, Float };
 
+bool is_exr_extension(const std::string& ext) { return ext == "exr" || ext == "sxr" || ext == "mxr"; }
+
 DataType parse_data_type(const std::string& path, const std::string& name, const std::string& ext) {
-    if (name.empty()) return ext == "exr" ? DataType::Half : ext == "hdr" ? DataType::Float : DataType::UInt8;
+    if (name.empty()) return is_exr_extension(ext) ? DataType::Half : ext == "hdr" ? DataType::Float : DataType::UInt8;
     if (name == "uint8") return DataType::UInt8;
     if (name == "uint16") return DataType::UInt16;
     if (name == "half") return DataType::Half;
@@ -466,7 +468,7 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     if (!parent.empty() && !fs::is_directory(parent, ec))
         throw IoError(path, "folder '" + parent.string() + "' does not exist");
     DataType type = parse_data_type(path, options.data_type, ext);
-    const bool is_exr = ext == "exr" || ext == "sxr" || ext == "mxr";
+    const bool is_exr = is_exr_extension(ext);
     std::unique_ptr<OIIO::ImageOutput> out;
     if (is_exr) {
         if (type != DataType::Half && type != DataType::Float)
@@ -525,7 +527,7 @@ std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const 
 std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,
                                              const WriteOptions& options) {
     const std::string ext = extension_of(path);
-    if ((ext != "exr" && ext != "sxr" && ext != "mxr") || data.empty()) return nullptr;
+    if (!is_exr_extension(ext) || data.empty()) return nullptr;
     DataType type = parse_data_type(path, options.data_type, ext);
     if (type != DataType::Half && type != DataType::Float)
         throw IoError(path, "EXR stores half or float, not '" + options.data_type + "'");

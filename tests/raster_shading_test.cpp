@@ -158,9 +158,21 @@ TEST(RasterShadow, ShadowPassAndColourPassUnderACube) {
     req.pass = Pass::Shadow;
     req.objects = {"Floor"};
     comp::Image sh = render(*scene, req);
-    EXPECT_FLOAT_EQ(sh.at(sx, sy)[3], 1.f);
     EXPECT_FLOAT_EQ(sh.at(sx, sy)[0], 0.f);
     EXPECT_FLOAT_EQ(sh.at(lx, ly)[3], 0.f);
+    // Under the cube all direct light is lost: alpha = Y(D) / Y(A + D), A = ka (.2 + .3) = .025
+    // and D = kd + ks (n.h)^10 for white_rubber (grey, so Y of a grey is its value).
+    {
+        Mat4 inv = inverse(proj * view);
+        Vec4 q0 = inv * Vec4(float((sx + 0.5) / 96 * 2 - 1), float(1 - (sy + 0.5) / 96 * 2), -1.f, 1.f);
+        Vec4 q1 = inv * Vec4(float((sx + 0.5) / 96 * 2 - 1), float(1 - (sy + 0.5) / 96 * 2), 1.f, 1.f);
+        D3 a{q0.x / q0.w, q0.y / q0.w, q0.z / q0.w}, b{q1.x / q1.w, q1.y / q1.w, q1.z / q1.w};
+        double t = a.y / (a.y - b.y);
+        D3 p{a.x + t * (b.x - a.x), 0, a.z + t * (b.z - a.z)};
+        D3 hv = unit(D3{0, 1, 0} + unit(D3{0, 5, 8} - p));
+        double d = 0.5 + 0.7 * std::pow(hv.y, 10);
+        EXPECT_NEAR(sh.at(sx, sy)[3], d / (0.025 + d), 1e-5);
+    }
 
     // The colour pass: in shadow only ambient remains, ka * (global .2 + light .3);
     // in the light the full formula (n = +y, L = +y, white_rubber).
@@ -372,4 +384,31 @@ TEST(RasterRender, ExplicitViewMatrixEqualsLookAt) {
     ASSERT_EQ(a.data(), b.data());
     for (int y = a.data().y0; y < a.data().y1; ++y)
         for (int x = a.data().x0; x < a.data().x1; ++x) EXPECT_NEAR(a.at(x, y)[0], b.at(x, y)[0], 1e-5);
+}
+
+TEST(RasterShadow, ShadowOverUnshadowedPlateIsTheShadowedPicture) {
+    // Grey floor, white light: plate * (1 - alpha) equals the colour pass with shadows, per
+    // channel, at every pixel (one sample, so no averaging of products).
+    std::string cube = R"(, {"name": "Cube", "type": "cube", "material": "gold", "transform": [{"translate": [0.5, 1, 0]}]})";
+    std::string with_shadow = floor_scene("[2, 4]", cube, {0.4f, 1, 0.3f});
+    std::string no_shadow = with_shadow;
+    no_shadow.replace(no_shadow.find(R"("shadow": {"size": 256, "bias": [2, 4]})"),
+                      std::string(R"("shadow": {"size": 256, "bias": [2, 4]})").size(), R"("shadow": false)");
+    RenderRequest req;
+    req.samples = 1;
+    req.objects = {"Floor"};
+    comp::Image shadowed = render_text(with_shadow, req), plate = render_text(no_shadow, req);
+    req.pass = Pass::Shadow;
+    comp::Image matte = render_text(with_shadow, req);
+    int dark = 0;
+    for (int y = plate.data().y0; y < plate.data().y1; ++y)
+        for (int x = plate.data().x0; x < plate.data().x1; ++x) {
+            float a = matte.at(x, y)[3];
+            dark += a > 0.5f;
+            for (int c = 0; c < 3; ++c) {
+                // black over plate: 0 + (1 - a) * plate
+                EXPECT_NEAR((1 - a) * plate.at(x, y)[c], shadowed.at(x, y)[c], 2e-6) << x << "," << y;
+            }
+        }
+    EXPECT_GT(dark, 50);  // the cube's shadow is there (about 100 pixels)
 }

@@ -327,18 +327,21 @@ Pixel shade(const Frame& f, const Triangle& t, std::int64_t sx, std::int64_t sy)
         return {al, al, al, al};
     }
     if (f.pass == Pass::Shadow) {
-        // alpha = the share of the measured lights' direct light (luminance) lost to shadow.
+        // alpha = 1 - lit / unshadowed luminance of the lighting, where "lit" loses only the
+        // measured lights' shadowed direct light: then plate * (1 - alpha), i.e. `shadow over
+        // plate`, has the luminance of the shadowed picture wherever the plate is the
+        // unshadowed one.
         if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
         Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
         Lighting l = light_fragment(s, o.material, p, n);
-        float lost = 0, total = 0;
+        Vec3 unshadowed = l.ambient, lost{0.f};
         for (std::size_t i = 0; i < s.lights.size(); ++i) {
-            if (!f.measured[i]) continue;
-            float y = luminance(l.direct[i]);
-            total += y;
-            if (f.map_of_light[i] >= 0) lost += (1.f - f.maps[std::size_t(f.map_of_light[i])].visibility(p)) * y;
+            unshadowed += l.direct[i];
+            if (f.measured[i] && f.map_of_light[i] >= 0)
+                lost += (1.f - f.maps[std::size_t(f.map_of_light[i])].visibility(p)) * l.direct[i];
         }
-        return {0, 0, 0, total > 0 ? lost / total : 0.f};
+        float total = luminance(unshadowed);
+        return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
     }
 
     // Pass::Color.

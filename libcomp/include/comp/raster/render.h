@@ -22,7 +22,8 @@ namespace comp::raster {
 
 // What a render produces (see docs/scene-format.md, "Passes"):
 //   Color  - the lit, textured, fogged picture, premultiplied.
-//   Shadow - black with alpha = the fraction of the chosen lights' direct light lost to shadow.
+//   Shadow - black with alpha = 1 - lit/unshadowed luminance (the chosen lights' shadows only),
+//            so `shadow over plate` darkens an unshadowed plate to the shadowed picture.
 //   Matte  - coverage × opacity of the chosen objects, as white premultiplied (c = a).
 //   Depth  - the matte plus Z (eye-space distance along the view axis) in the depth channel.
 enum class Pass { Color, Shadow, Matte, Depth };

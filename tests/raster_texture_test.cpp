@@ -195,3 +195,43 @@ TEST(RasterLights, PercentageCloserFilteringSoftensTheShadowEdge) {
     EXPECT_EQ(soft1, 0);   // one comparison: in or out
     EXPECT_GT(soft3, 10);  // nine: fractions along the edge
 }
+
+TEST(RasterTexture, TextureAlphaMakesAnObjectTransparent) {
+    // A half-transparent red check and an opaque blue one, modulating a white unlit quad:
+    // fragments are (alpha * rgb, alpha) per texel, and the object is blended, not written.
+    std::string json = R"({"image": {"width": 16, "height": 16},
+      "camera": {"ortho": {"left": 0, "right": 16, "bottom": 0, "top": 16}},
+      "objects": [{"type": "quad", "lit": false, "transform": [{"scale": 16}],
+        "texture": {"checker": {"checks": 2, "size": 2, "colors": [[1, 0, 0, 0.5], [0, 0, 1, 1]]},
+                    "min_filter": "nearest", "mag_filter": "nearest"}}]})";
+    auto scene = parse_scene(json, "test.json");
+    EXPECT_TRUE(scene->objects[0].transparent);
+    comp::Image img = render(*scene, {});
+    // Pixel (2, 13) is near s = t = 0: the first colour. Pixel (12, 13) is the second.
+    comp::Pixel red = img.at(2, 13), blue = img.at(12, 13);
+    EXPECT_FLOAT_EQ(red[0], 0.5f);
+    EXPECT_FLOAT_EQ(red[3], 0.5f);
+    EXPECT_FLOAT_EQ(blue[2], 1.f);
+    EXPECT_FLOAT_EQ(blue[3], 1.f);
+}
+
+TEST(RasterLights, SpotExponentAndAttenuationByHand) {
+    // A spot at the origin shining down -z with exponent 8 onto the plane z = -4; diffuse only.
+    std::string json = R"({"image": {"width": 32, "height": 32}, "ambient": [0, 0, 0],
+      "camera": {"perspective": {"fovy": 90, "near": 0.1, "far": 100}},
+      "lights": [{"type": "spot", "position": [0, 0, 0], "direction": [0, 0, -1], "cutoff": 40, "exponent": 8,
+                  "attenuation": [0.5, 0.2, 0], "specular": [0, 0, 0]}],
+      "objects": [{"type": "quad", "material": {"ambient": [0, 0, 0], "diffuse": [1, 1, 1]},
+                   "transform": [{"translate": [-10, -10, -4]}, {"scale": 20}]}]})";
+    comp::Image img = render_text(json);
+    for (auto [px, py] : {std::pair{16, 16}, std::pair{20, 11}, std::pair{2, 2}}) {
+        double x = ((px + 0.5) / 32 * 2 - 1) * 4, y = (1 - (py + 0.5) / 32 * 2) * 4, z = -4;
+        double d = std::sqrt(x * x + y * y + z * z);
+        double cos_angle = 4 / d;  // between the spot axis and the ray to the point
+        double spot = cos_angle < std::cos(40 * M_PI / 180) ? 0 : std::pow(cos_angle, 8);
+        double ndotl = 4 / d;      // the normal is +z, L points back to the origin
+        double expect = spot / (0.5 + 0.2 * d) * ndotl;
+        EXPECT_NEAR(img.at(px, py)[0], expect, 1e-5) << px << "," << py;
+    }
+    EXPECT_EQ(img.at(2, 2)[0], 0.f);  // outside the 40 degree cone
+}

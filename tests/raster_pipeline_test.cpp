@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 #include <string>
 
 #include "comp/error.h"
@@ -341,4 +342,60 @@ TEST(RasterWatertight, CappedCylinderDrawnAdditivelyShowsEachPixelOnce) {
             count += r > 0;
         }
     EXPECT_GT(count, 500);
+}
+
+TEST(RasterClip, GuardBandClippingKeepsCoverageAndAttributes) {
+    // A quad 2000 units wide at z = -5 reaches far past the guard band (|x| <= 2w) on every
+    // side and is cut there. The whole frame must still be covered exactly once, and the
+    // attributes of the cut polygon must still be the plane's: s = (x + 1000) / 2000.
+    const int w = 32, h = 32;
+    Mat4 proj = perspective(90, 1, 0.1f, 100);
+    Vec3 c[4] = {{-1000, -1000, -5}, {1000, -1000, -5}, {1000, 1000, -5}, {-1000, 1000, -5}};
+    float s[4] = {0, 1, 1, 0};
+    ClipVertex v[4];
+    TriangleList list;
+    list.n_attr = 1;
+    for (int i = 0; i < 4; ++i) {
+        v[i].clip = proj * Vec4(c[i], 1.f);
+        v[i].attr[0] = s[i];
+    }
+    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
+    emit_triangle(list, a, {w, h}, Cull::None, 0);
+    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    std::vector<int> count(w * h);
+    double worst = 0;
+    for (const auto& t : list.tris)
+        scan(t, {0, 0, w, h}, 128, 128, [&](int x, int y, auto, auto, auto) {
+            ++count[y * w + x];
+            float got;
+            interpolate(list, t, double(x * subpixel + 128), double(y * subpixel + 128), 0, 1, &got);
+            double xe = ((x + 0.5) / w * 2 - 1) * 5;  // the plane point seen through this pixel
+            worst = std::max(worst, std::abs(got - (xe + 1000) / 2000));
+        });
+    for (int k = 0; k < w * h; ++k) EXPECT_EQ(count[k], 1) << "pixel " << k;
+    EXPECT_LT(worst, 1e-6);
+}
+
+TEST(RasterCoverage, SamplePatternsAreStratified) {
+    for (int n = 1; n <= 64; ++n) {
+        auto p = sample_pattern(n);
+        ASSERT_EQ(int(p.size()), n);
+        std::set<int> xs, ys;
+        for (auto [x, y] : p) {
+            EXPECT_GE(x, 0);
+            EXPECT_LT(x, 256);
+            EXPECT_GE(y, 0);
+            EXPECT_LT(y, 256);
+            xs.insert(x);
+            ys.insert(y);
+        }
+        // n-rooks: every sample in its own column and row of the n x n sub-grid.
+        EXPECT_EQ(int(xs.size()), n);
+        EXPECT_EQ(int(ys.size()), n);
+        for (auto [x, y] : p) {
+            (void)y;
+            if (n > 1) EXPECT_EQ(x * n / 256, int(std::distance(xs.begin(), xs.find(x)))) << "n=" << n;
+        }
+    }
+    EXPECT_EQ(sample_pattern(1)[0], (std::array<int, 2>{128, 128}));  // the pixel centre
 }

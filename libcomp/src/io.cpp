@@ -171,33 +171,51 @@ Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport&
     report.colorspace = colorspace_for(path, options.colorspace, is_float_type(spec.format));
 
     const int n = spec.nchannels;
-    std::vector<float> buf(std::size_t(spec.width) * spec.height * n);
-    if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, buf.data()))
-        throw IoError(path, "cannot read pixels: " + in->geterror());
-    in->close();
-
     Box data{spec.x, spec.y, spec.x + spec.width, spec.y + spec.height};
     Box display = spec.full_width > 0 && spec.full_height > 0
                       ? Box{spec.full_x, spec.full_y, spec.full_x + spec.full_width, spec.full_y + spec.full_height}
                       : data;
     Image img(display, data, Init::Uninitialized, m.z >= 0);
     const std::size_t count = img.pixel_count();
-    for_pixels(count, [&](std::size_t begin, std::size_t end) {
-        float* out = img.pixels() + begin * 4;
-        const float* src = buf.data() + begin * n;
-        for (std::size_t i = begin; i < end; ++i, out += 4, src += n) {
-            out[0] = src[m.r];
-            out[1] = src[m.g];
-            out[2] = src[m.b];
-            out[3] = m.a >= 0 ? src[m.a] : 1.f;
-        }
-    });
-    if (m.z >= 0)
-        for (int y = data.y0; y < data.y1; ++y) {
-            float* zr = img.depth_row(y);
-            const float* src = buf.data() + std::size_t(y - data.y0) * data.width() * n;
-            for (int x = 0; x < data.width(); ++x) zr[x] = src[std::size_t(x) * n + m.z];
-        }
+    if (n <= 4 && m.z < 0) {
+        // Up to four channels are read straight into the image (channel k at float k of
+        // each pixel) and then put in their places, with no second buffer to fill.
+        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, img.pixels(), 4 * sizeof(float),
+                            OIIO::stride_t(4 * sizeof(float)) * data.width()))
+            throw IoError(path, "cannot read pixels: " + in->geterror());
+        for_pixels(count, [&](std::size_t begin, std::size_t end) {
+            float* p = img.pixels() + begin * 4;
+            for (std::size_t i = begin; i < end; ++i, p += 4) {
+                const float v[4] = {p[0], n > 1 ? p[1] : 0.f, n > 2 ? p[2] : 0.f, n > 3 ? p[3] : 0.f};
+                p[0] = v[m.r];
+                p[1] = v[m.g];
+                p[2] = v[m.b];
+                p[3] = m.a >= 0 ? v[m.a] : 1.f;
+            }
+        });
+    } else {
+        // Not zero-filled: read_image writes every value.
+        std::unique_ptr<float[]> buf(new float[count * std::size_t(n)]);
+        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, buf.get()))
+            throw IoError(path, "cannot read pixels: " + in->geterror());
+        for_pixels(count, [&](std::size_t begin, std::size_t end) {
+            float* out = img.pixels() + begin * 4;
+            const float* src = buf.get() + begin * n;
+            for (std::size_t i = begin; i < end; ++i, out += 4, src += n) {
+                out[0] = src[m.r];
+                out[1] = src[m.g];
+                out[2] = src[m.b];
+                out[3] = m.a >= 0 ? src[m.a] : 1.f;
+            }
+        });
+        if (m.z >= 0)
+            for (int y = data.y0; y < data.y1; ++y) {
+                float* zr = img.depth_row(y);
+                const float* src = buf.get() + std::size_t(y - data.y0) * data.width() * n;
+                for (int x = 0; x < data.width(); ++x) zr[x] = src[std::size_t(x) * n + m.z];
+            }
+    }
+    in->close();
     report.nonfinite = count_nonfinite(img);
 
     if (report.unassociated) {

@@ -285,41 +285,44 @@ std::string make_temp(const std::string& target) {
 
 // The pixels to store, as float, in the format's channel layout, with the alpha and colour
 // policy applied; `box` is the region written.
-std::vector<float> prepare(const Image& image, const Box& box, int channels, bool associated,
-                           const std::string& colorspace) {
+std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channels, bool associated,
+                                 const std::string& colorspace) {
+    // Buffers here are not zero-filled first: every value is written once.
     const std::size_t count = std::size_t(box.area());
-    std::vector<float> rgba(count * 4);
+    std::unique_ptr<float[]> rgba(new float[count * 4]);
     for (int y = box.y0; y < box.y1; ++y) {
-        float* out = rgba.data() + std::size_t(y - box.y0) * box.width() * 4;
-        Box row{box.x0, y, box.x1, y + 1};
-        Box inside = intersect(row, image.data());
-        std::fill(out, out + std::size_t(box.width()) * 4, 0.f);
-        if (!inside.empty())
-            std::memcpy(out + std::size_t(inside.x0 - box.x0) * 4, image.pixel(inside.x0, y),
-                        std::size_t(inside.width()) * 4 * sizeof(float));
+        float* out = rgba.get() + std::size_t(y - box.y0) * box.width() * 4;
+        Box inside = intersect(Box{box.x0, y, box.x1, y + 1}, image.data());
+        if (inside.empty()) {
+            std::fill(out, out + std::size_t(box.width()) * 4, 0.f);
+            continue;
+        }
+        std::fill(out, out + std::size_t(inside.x0 - box.x0) * 4, 0.f);
+        std::memcpy(out + std::size_t(inside.x0 - box.x0) * 4, image.pixel(inside.x0, y),
+                    std::size_t(inside.width()) * 4 * sizeof(float));
+        std::fill(out + std::size_t(inside.x1 - box.x0) * 4, out + std::size_t(box.width()) * 4, 0.f);
     }
     if (channels == 3) {
         // No alpha in the format: the premultiplied colour is the image over black.
-        color::convert(rgba.data(), count, working_space(), colorspace);
-        std::vector<float> rgb(count * 3);
-        for (std::size_t i = 0; i < count; ++i)
-            for (int c = 0; c < 3; ++c) rgb[i * 3 + c] = rgba[i * 4 + c];
-        return rgb;
+        color::convert(rgba.get(), count, working_space(), colorspace);
+        for (std::size_t i = 0; i < count; ++i)  // pack RGBA to RGB in place, front to back
+            for (int c = 0; c < 3; ++c) rgba[i * 3 + c] = rgba[i * 4 + c];
+        return rgba;
     }
     if (associated) {
-        convert_associated(rgba.data(), count, working_space(), colorspace);
+        convert_associated(rgba.get(), count, working_space(), colorspace);
     } else {
         // Unassociated format (alpha stops at 1): unpremultiply, then encode.
-        unpremultiply(rgba.data(), count, true);
-        color::convert(rgba.data(), count, working_space(), colorspace);
+        unpremultiply(rgba.get(), count, true);
+        color::convert(rgba.get(), count, working_space(), colorspace);
     }
     return rgba;
 }
 
 template <class T>
-std::vector<T> quantize_all(const std::vector<float>& v, double max) {
-    std::vector<T> q(v.size());
-    for_pixels(v.size(), [&](std::size_t b, std::size_t e) {
+std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
+    std::unique_ptr<T[]> q(new T[n]);
+    for_pixels(n, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) q[i] = quantize<T>(v[i], max);
     });
     return q;
@@ -353,17 +356,18 @@ void write_oiio(const Image& image, const std::string& path, const std::string& 
     if (!options.compression.empty()) spec.attribute("compression", options.compression);
     if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", options.quality);
 
-    std::vector<float> values = prepare(image, box, channels, associated, colorspace);
+    std::unique_ptr<float[]> values = prepare(image, box, channels, associated, colorspace);
+    const std::size_t n = std::size_t(box.area()) * channels;
     if (!out->open(tmp, spec)) throw IoError(path, "cannot write: " + out->geterror());
     bool ok;
     if (type == DataType::UInt8) {
-        auto q = quantize_all<std::uint8_t>(values, 255.0);
-        ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
+        auto q = quantize_all<std::uint8_t>(values.get(), n, 255.0);
+        ok = out->write_image(OIIO::TypeDesc::UINT8, q.get());
     } else if (type == DataType::UInt16) {
-        auto q = quantize_all<std::uint16_t>(values, 65535.0);
-        ok = out->write_image(OIIO::TypeDesc::UINT16, q.data());
+        auto q = quantize_all<std::uint16_t>(values.get(), n, 65535.0);
+        ok = out->write_image(OIIO::TypeDesc::UINT16, q.get());
     } else {
-        ok = out->write_image(OIIO::TypeDesc::FLOAT, values.data());
+        ok = out->write_image(OIIO::TypeDesc::FLOAT, values.get());
     }
     if (!ok) throw IoError(path, "cannot write pixels: " + out->geterror());
     if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());

@@ -3,6 +3,7 @@
 #include <tiny_obj_loader.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -153,6 +154,20 @@ Mesh make_stars(int count, unsigned seed, float radius, float size, Vec3 center)
         m.triangles.push_back({i0, i2, i3});
     }
     return m;
+}
+
+void object_bounds(const Object& o, Vec3& lo, Vec3& hi) {
+    lo = Vec3{std::numeric_limits<float>::infinity()};
+    hi = Vec3{-std::numeric_limits<float>::infinity()};
+    auto add = [&](Vec3 p) {
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    };
+    if (o.is_line2d) {
+        add(o.line_from);
+        add(o.line_to);
+    } else {
+        for (const Vec3& p : o.mesh->positions) add(p);
+    }
 }
 
 Mesh load_obj(const std::string& path) {

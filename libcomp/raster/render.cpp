@@ -20,13 +20,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
 #include "raster/raster.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
+#include "raster/shadow.h"
 #include "raster/texture.h"
 
 namespace comp::raster {
@@ -61,8 +61,7 @@ enum : int {
     a_direct = 15,  // Gouraud/flat: each light's direct part (3 per light)
 };
 
-constexpr float depth_unit = 1.f / 16777216.f;  // glPolygonOffset's r: as for a 24-bit depth buffer
-constexpr int tile_size = 32;
+constexpr int tile_size = 32;  // pixels; a tile's sample buffers stay in L2
 
 struct DrawObject {
     const Object* obj = nullptr;
@@ -70,29 +69,6 @@ struct DrawObject {
     float sort_z = 0;                  // eye z of its bounds' centre; more negative is farther
 };
 
-struct ShadowMap {
-    int size = 0;
-    int pcf = 1;
-    std::vector<float> depth;  // window depth of the nearest caster (with polygon offset)
-    Mat4 eye_to_clip;          // camera eye coordinates -> the light's clip coordinates
-
-    // The lit fraction of the pcf x pcf texels around p's position in the map.
-    float visibility(Vec3 p_eye) const {
-        Vec4 c = eye_to_clip * Vec4(p_eye, 1.f);
-        if (c.w <= 0) return 1.f;  // behind a point/spot light: outside its frustum
-        float x = c.x / c.w, y = c.y / c.w, z = (c.z / c.w + 1.f) * 0.5f;
-        if (x < -1 || x > 1 || y < -1 || y > 1 || z > 1) return 1.f;  // the map sees nothing there
-        // The bias matrix of the lecture (0.5 x + 0.5), then texels; rows go down like the map.
-        float tx = (x + 1.f) * 0.5f * float(size), ty = (1.f - y) * 0.5f * float(size);
-        int i0 = int(std::floor(tx - 0.5f * float(pcf) + 0.5f)), j0 = int(std::floor(ty - 0.5f * float(pcf) + 0.5f));
-        int lit = 0;
-        for (int j = j0; j < j0 + pcf; ++j)
-            for (int i = i0; i < i0 + pcf; ++i) {
-                if (i < 0 || j < 0 || i >= size || j >= size || z <= depth[std::size_t(j) * size + i]) ++lit;
-            }
-        return float(lit) / float(pcf * pcf);
-    }
-};
 
 struct Item {
     int object;  // index into Frame::objects
@@ -117,21 +93,6 @@ struct Frame {
 bool passes_cull(Cull c, bool front) { return c == Cull::None || (c == Cull::Back ? front : !front); }
 
 Mat4 normal_matrix(const Mat4& mv) { return transpose(inverse(mv)); }
-
-// Bounds of an object's vertices in its own space, for sorting and light fitting.
-void object_bounds(const Object& o, Vec3& lo, Vec3& hi) {
-    lo = Vec3{std::numeric_limits<float>::infinity()};
-    hi = Vec3{-std::numeric_limits<float>::infinity()};
-    auto add = [&](Vec3 p) {
-        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
-    };
-    if (o.is_line2d) {
-        add(o.line_from);
-        add(o.line_to);
-    } else {
-        for (const Vec3& p : o.mesh->positions) add(p);
-    }
-}
 
 // Vertex stage for the camera: eye-space attributes (and Gouraud/flat lighting) per vertex,
 // then clip coordinates, assembled into triangles and clipped.
@@ -217,91 +178,6 @@ void build_object(const Frame& f, const Object& o, int index, DrawObject& d, Tri
         emit_triangle(list, t, f.vp, Cull::None, index);
     }
     d.end = std::uint32_t(list.tris.size());
-}
-
-// A bounding sphere of every object in world space: what a light's shadow frustum must see.
-void scene_sphere(const Scene& s, Vec3& centre, float& radius) {
-    Vec3 lo{std::numeric_limits<float>::infinity()}, hi{-std::numeric_limits<float>::infinity()};
-    for (const Object& o : s.objects) {
-        Vec3 a, b;
-        object_bounds(o, a, b);
-        for (int c = 0; c < 8; ++c) {
-            Vec3 p = o.model.point({(c & 1) ? b.x : a.x, (c & 2) ? b.y : a.y, (c & 4) ? b.z : a.z});
-            for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
-        }
-    }
-    centre = (lo + hi) * 0.5f;
-    radius = std::max(1e-3f, length(hi - lo) * 0.5f);
-}
-
-ShadowMap build_shadow_map(const Scene& s, const Light& l, tbb::task_arena& arena) {
-    const ShadowSettings& ss = l.shadow;
-    Vec3 centre;
-    float r;
-    scene_sphere(s, centre, r);
-    Mat4 lv, lp;
-    auto up_for = [](Vec3 dir) { return std::abs(normalize(dir).y) > 0.99f ? Vec3{1, 0, 0} : Vec3{0, 1, 0}; };
-    if (l.type == LightType::Directional) {
-        // An orthographic box around the scene, looking along the light's rays.
-        Vec3 eye = centre + l.direction_world * (2.f * r);
-        lv = look_at(eye, centre, up_for(l.direction_world));
-        float n = ss.near > 0 ? ss.near : r * 0.5f, fa = ss.far > 0 ? ss.far : r * 3.5f;
-        if (ss.has_frustum) lp = ortho(ss.frustum[0], ss.frustum[1], ss.frustum[2], ss.frustum[3], n, fa);
-        else lp = ortho(-r, r, -r, r, n, fa);
-    } else {
-        Vec3 dir = l.type == LightType::Spot ? l.direction_world : centre - l.position_world;
-        if (length(dir) == 0) dir = {0, -1, 0};
-        lv = look_at(l.position_world, l.position_world + dir, up_for(dir));
-        float d = length(centre - l.position_world);
-        float fov = ss.fov;
-        if (fov <= 0) {
-            if (l.type == LightType::Spot) fov = std::min(170.f, 2.f * l.cutoff);
-            else if (d > r) fov = std::min(170.f, float(2.0 * std::asin(double(r / d)) * 180.0 / std::numbers::pi) * 1.05f);
-            else fov = 120.f;
-        }
-        float fa = ss.far > 0 ? ss.far : d + r;
-        float n = ss.near > 0 ? ss.near : std::max(fa * 1e-3f, d - r);
-        lp = perspective(fov, 1.f, n, fa);
-    }
-    ShadowMap map;
-    map.size = ss.size;
-    map.pcf = ss.pcf;
-    map.eye_to_clip = lp * lv * inverse(s.camera.view);
-    map.depth.assign(std::size_t(ss.size) * ss.size, 1.f);  // cleared like glClearDepth(1)
-
-    // Pass 1 of the shadow-mapping demo: casters' depth from the light, polygon offset on.
-    TriangleList list;
-    list.n_attr = 0;
-    Viewport vp{ss.size, ss.size};
-    for (std::size_t i = 0; i < s.objects.size(); ++i) {
-        const Object& o = s.objects[i];
-        if (!o.cast_shadows || o.is_line2d) continue;
-        Mat4 mvp = lp * lv * o.model;
-        const Mesh& m = *o.mesh;
-        for (const auto& tri : m.triangles) {
-            ClipVertex t[3];
-            for (int k = 0; k < 3; ++k) t[k].clip = mvp * Vec4(m.positions[tri[k]], 1.f);
-            emit_triangle(list, t, vp, Cull::None, int(i));
-        }
-    }
-    std::vector<float> offset(list.tris.size());
-    for (std::size_t i = 0; i < list.tris.size(); ++i)
-        offset[i] = ss.bias_factor * depth_slope(list.tris[i]) + ss.bias_units * depth_unit;
-    int bands = (ss.size + tile_size - 1) / tile_size;
-    arena.execute([&] {
-        tbb::parallel_for(0, bands, [&](int band) {
-            Box box{0, band * tile_size, ss.size, std::min(ss.size, (band + 1) * tile_size)};
-            for (std::size_t i = 0; i < list.tris.size(); ++i) {
-                const Triangle& t = list.tris[i];
-                scan(t, box, int(subpixel / 2), int(subpixel / 2), [&](int px, int py, auto e0, auto e1, auto e2) {
-                    float z = depth_at(t, e0, e1, e2) + offset[i];
-                    float& dst = map.depth[std::size_t(py) * ss.size + px];
-                    if (z < dst) dst = z;
-                });
-            }
-        });
-    });
-    return map;
 }
 
 // ---- Fragment shading ---------------------------------------------------------------------

@@ -149,5 +149,7 @@ Mesh make_rect2d(float left, float right, float bottom, float top);
 Mesh make_stars(int count, unsigned seed, float radius, float size, Vec3 center);
 // Throws comp::Error naming the file.
 Mesh load_obj(const std::string& path);
+// The box around an object's vertices in its own space (for sorting and light frusta).
+void object_bounds(const Object& o, Vec3& lo, Vec3& hi);
 
 }  // namespace comp::raster

@@ -1,7 +1,8 @@
 // comp_bench — speed next to error (issue 5). One program, one table.
 //
 //     comp_bench [--quick] [--reps N] [--work DIR] [--comp PATH] [--results FILE]
-//                [--plot-data FILE] [--only mem|e2e|chain]
+//                [--plot-data FILE] [--only LIST]   (LIST: mem, e2e, over2, chain8, image2,
+//                                                    sprites, dissolve, longchain)
 //
 // Every workload is timed together with what it is compared against, interleaved rep by
 // rep (comp, peer, bound, comp, peer, bound, ...), so that a neighbour's compile hurts
@@ -444,6 +445,7 @@ void bench_chain(const std::vector<Image>& L, const std::string& workload) {
             oiio = unwrap(acc);
         },
         [&] { stream_bound(ins, bound_out.pixels(), floats, S.threads); },
+        [&] { stream_bound(ins, bound_out.pixels(), floats, 1); },
     });
     const double bound = median(t[5]);
     auto ref = [&](int x, int y) { return ref_chain(L, x, y); };
@@ -463,7 +465,8 @@ void bench_chain(const std::vector<Image>& L, const std::string& workload) {
     const std::string th = std::to_string(S.threads) + " threads";
     row("comp fused Graph, float32, " + th, 0, out);
     row("comp fused Graph, float32, 1 thread", 1, out1,
-        "scaling 1→" + std::to_string(S.threads) + ": " + fmt("%.2f×", pair_ratio(t[1], t[0])));
+        "scaling 1→" + std::to_string(S.threads) + ": " + fmt("%.2f×", pair_ratio(t[1], t[0])) +
+            "; the bound itself scales " + fmt("%.2f×", pair_ratio(t[6], t[5])));
     row("comp fused Graph, Float64 mode, " + th, 2, out64);
     row("comp eager (one op at a time), " + th, 3, eager);
     row("OIIO ImageBufAlgo::over chain, " + th, 4, oiio);
@@ -761,11 +764,15 @@ struct RunResult {
     int status = -1;
 };
 
-// Runs argv with stdout/stderr to a log; wait4 gives the peak RSS the kernel recorded for
-// the child (the same ru_maxrss that /usr/bin/time -v prints as "Maximum resident set size").
+// Runs argv under /usr/bin/time with stdout/stderr to a log, and takes the peak RSS from
+// time's "%M" (its "Maximum resident set size"). Not wait4 here: a child spawned from this
+// big process inherits this process's high-water RSS across exec, while time forks afresh.
 RunResult run_command(const std::vector<std::string>& argv, const std::string& log) {
+    const std::string rss_file = S.work + "/rss.txt";
+    std::vector<std::string> full{"/usr/bin/time", "-f", "%M", "-o", rss_file};
+    full.insert(full.end(), argv.begin(), argv.end());
     std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    for (const auto& a : full) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -774,17 +781,23 @@ RunResult run_command(const std::vector<std::string>& argv, const std::string& l
     const double t0 = now_s();
     pid_t pid;
     RunResult r;
-    if (posix_spawnp(&pid, args[0], &fa, nullptr, args.data(), environ) != 0) {
+    if (posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ) != 0) {
         posix_spawn_file_actions_destroy(&fa);
         return r;
     }
     int status = 0;
-    rusage ru{};
-    wait4(pid, &status, 0, &ru);
+    waitpid(pid, &status, 0);
     r.seconds = now_s() - t0;
     posix_spawn_file_actions_destroy(&fa);
     r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-    r.rss_mb = double(ru.ru_maxrss) / 1024.0;
+    std::ifstream f(rss_file);
+    std::string line, last;
+    while (std::getline(f, line))  // time writes "Command exited with non-zero status N" first on failure
+        if (!line.empty()) last = line;
+    try {
+        r.rss_mb = std::stod(last) / 1024.0;
+    } catch (const std::exception&) {
+    }
     return r;
 }
 
@@ -799,11 +812,17 @@ void write_exr(const Image& im, const std::string& path, const std::string& comp
 }
 
 // vips's native format, made once with `vips rawload` (outside the timing) from raw floats.
+// vips 8.14's composite takes alpha to run to 255 in every space but 16-bit (a 1-pixel test:
+// 0.5-alpha A over B with alpha in [0,1] gives aB*(1 - 0.5/255)), so alpha is stored x255
+// and colour stays premultiplied by the [0,1] alpha: the same algebra, in vips's units.
+constexpr float vips_max_alpha = 255.f;
 void write_vips(const Image& im, const std::string& path) {
     const std::string raw = path + ".raw";
     {
+        std::vector<float> v(im.pixels(), im.pixels() + im.pixel_count() * 4);
+        for (std::size_t i = 3; i < v.size(); i += 4) v[i] *= vips_max_alpha;
         std::ofstream f(raw, std::ios::binary);
-        f.write(reinterpret_cast<const char*>(im.pixels()), std::streamsize(im.pixel_count() * 16));
+        f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
     }
     run_command({"vips", "rawload", raw, path, std::to_string(im.data().width()), std::to_string(im.data().height()),
                  "4", "--format", "float", "--interpretation", "scrgb"},
@@ -820,7 +839,9 @@ Image read_vips(const std::string& path, const Box& frame) {
     if (!f || w != frame.width() || h != frame.height() || bands != 4 || fmt_code != 6) return Image();
     Image im(frame, frame, Init::Uninitialized);
     f.read(reinterpret_cast<char*>(im.pixels()), std::streamsize(im.pixel_count() * 16));
-    return f ? im : Image();
+    if (!f) return Image();
+    for (std::size_t i = 0; i < im.pixel_count(); ++i) im.pixels()[i * 4 + 3] /= vips_max_alpha;
+    return im;
 }
 
 Image read_float(const std::string& path) {
@@ -890,8 +911,9 @@ U8Layer to_u8(const Image& im) {
 
 // How many of an 8-bit result's bytes are the round-to-nearest of the exact value
 // (colour counted only where the exact alpha is > 0: at alpha 0 colour is undefined).
-void rounding(const std::vector<std::uint8_t>& got, const std::vector<D4>& exact, Err& e) {
+void rounding(const std::vector<std::uint8_t>& got, const std::vector<D4>& exact, Err& e, const std::string& who) {
     std::int64_t n = 0, ok = 0, near = 0;
+    int shown = 0;
     double max_abs = 0, sum = 0;
     for (std::size_t i = 0; i < exact.size(); ++i) {
         const D4& x = exact[i];
@@ -905,6 +927,9 @@ void rounding(const std::vector<std::uint8_t>& got, const std::vector<D4>& exact
             const int have = got[i * 4 + std::size_t(k)];
             ++n;
             ok += have == want;
+            if (have != want && shown++ < 3)  // say which bytes, for whoever fixes it
+                std::fprintf(stderr, "    %s: pixel %zu channel %d is %d, exact %.6f*255 = %.4f rounds to %d (alpha %.6f)\n",
+                             who.c_str(), i, k, have, v, v * 255, want, a);
             near += std::abs(have - want) <= 1;
             const double d = std::fabs(have / 255.0 - v);
             max_abs = std::max(max_abs, d);
@@ -965,18 +990,38 @@ void bench_e2e(const std::vector<Image>& L) {
     auto vips_cmd = [&](const std::string& ext, const std::string& out, bool premultiplied) {
         std::string list, modes;
         for (int k = n; k >= 1; --k) list += (k < n ? " " : "") + W + "/L" + std::to_string(k) + ext;
-        for (int k = 1; k < n; ++k) modes += k > 1 ? " over" : "over";
+        for (int k = 1; k < n; ++k) modes += k > 1 ? " 2" : "2";  // VIPS_BLEND_MODE_OVER
         std::vector<std::string> c{"vips", "composite", list, out, modes, "--compositing-space", "scrgb"};
         if (premultiplied) c.push_back("--premultiplied");
         return c;
     };
-    // The bound for commands: the file bytes read from the page cache and the output
-    // written, by a plain 2-thread read+write of the same sizes in memory.
+    // The bound for commands: read the same input files from the page cache (2 threads, big
+    // reads into a reused buffer) and write a file of the output's size. No decoding, no
+    // compositing: what moving the bytes costs.
     const std::size_t floats = std::size_t(w) * h * 4;
-    Image bound_out(w, h, Init::Zero);
-    std::vector<const float*> ins;
-    for (const Image& im : L) ins.push_back(im.pixels());
-    auto bound = [&] { stream_bound(ins, bound_out.pixels(), floats, S.threads); };
+    std::vector<char> sink_out(floats * 4, 1);
+    auto file_bound = [&](const std::string& ext, std::size_t out_bytes) {
+        with_threads(S.threads, [&] {
+            tbb::parallel_for(0, n, [&](int k) {
+                std::vector<char> buf(1 << 22);
+                const int fd = ::open((W + "/L" + std::to_string(k + 1) + ext).c_str(), O_RDONLY);
+                if (fd < 0) return;
+                while (::read(fd, buf.data(), buf.size()) > 0) {
+                }
+                ::close(fd);
+            });
+        });
+        const int fd = ::open((W + "/bound.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd >= 0) {
+            std::size_t done = 0;
+            while (done < out_bytes) {
+                const ssize_t k = ::write(fd, sink_out.data() + done, std::min<std::size_t>(out_bytes - done, 1 << 22));
+                if (k <= 0) break;
+                done += std::size_t(k);
+            }
+            ::close(fd);
+        }
+    };
 
     auto ref_f = [&](int x, int y) { return ref_chain(L, x, y); };
     struct Cmd {
@@ -984,6 +1029,7 @@ void bench_e2e(const std::vector<Image>& L) {
         std::vector<std::string> argv;
         std::string out;
         enum Kind { Float, Half, Vips, U8 } kind;
+        std::vector<std::string> then{};  // a second command, timed with the first
     };
     struct Case {
         std::string workload;
@@ -1010,11 +1056,15 @@ void bench_e2e(const std::vector<Image>& L) {
         {ns + "-layer chain, 8-bit PNG in/out",
          {{"comp", comp_cmd(".png", W + "/o_comp.png", {}), W + "/o_comp.png", Cmd::U8},
           {"oiiotool (linearized)",
-           oiio_cmd(".png", W + "/o_oiio.png", {"--colorconvert", "sRGB", "linear"},
-                    {"--colorconvert", "linear", "sRGB", "-d", "uint8"}),
+           oiio_cmd(".png", W + "/o_oiio.png", {"--colorconvert:unpremult=1", "sRGB", "linear"},
+                    {"--colorconvert:unpremult=1", "linear", "sRGB", "-d", "uint8"}),
            W + "/o_oiio.png", Cmd::U8},
-          {"vips (scrgb compositing)", vips_cmd(".png", W + "/o_vips.png", false), W + "/o_vips.png", Cmd::U8}}},
+          // vips 8.14 saves a float scRGB image to PNG as black, so: composite to .v, then
+          // `vips colourspace ... srgb` to the PNG, both timed.
+          {"vips (scrgb compositing, then colourspace srgb)", vips_cmd(".png", W + "/o_vips_png.v", false),
+           W + "/o_vips.png", Cmd::U8, {"vips", "colourspace", W + "/o_vips_png.v", W + "/o_vips.png", "srgb"}}}},
     };
+    if (S.quick) cases = {cases[0], cases[3]};  // under a minute: the float and the 8-bit chain
     // The exact 8-bit result: the chain over the decoded bytes.
     std::vector<D4> exact8(std::size_t(w) * h);
     tbb::parallel_for(std::size_t(0), exact8.size(), [&](std::size_t i) {
@@ -1026,8 +1076,17 @@ void bench_e2e(const std::vector<Image>& L) {
         std::vector<std::function<void()>> fns;
         std::vector<std::vector<RunResult>> res(c.cmds.size());
         for (std::size_t i = 0; i < c.cmds.size(); ++i)
-            fns.push_back([&, i] { res[i].push_back(run_command(c.cmds[i].argv, log)); });
-        fns.push_back(bound);
+            fns.push_back([&, i] {
+                RunResult r = run_command(c.cmds[i].argv, log);
+                if (!c.cmds[i].then.empty()) {
+                    const RunResult r2 = run_command(c.cmds[i].then, log);
+                    r.status = r.status ? r.status : r2.status;
+                    r.rss_mb = std::max(r.rss_mb, r2.rss_mb);
+                }
+                res[i].push_back(r);
+            });
+        const bool png = c.workload.find("PNG") != std::string::npos;
+        fns.push_back([&, png] { file_bound(png ? ".png" : ".exr", png ? w * h * 4 : floats * 4); });
         auto t = measure(S.e2e_reps, fns);
         const double b = median(t.back());
         for (std::size_t i = 0; i < c.cmds.size(); ++i) {
@@ -1051,7 +1110,7 @@ void bench_e2e(const std::vector<Image>& L) {
             } else if (cmd.kind == Cmd::U8) {
                 int gw = 0, gh = 0;
                 auto bytes = read_u8(cmd.out, gw, gh);
-                if (gw == w && gh == h) rounding(bytes, exact8, r.err);
+                if (gw == w && gh == h) rounding(bytes, exact8, r.err, cmd.run);
                 else r.note = "unreadable output";
             } else {
                 Image got = cmd.kind == Cmd::Vips ? read_vips(cmd.out, frame) : read_float(cmd.out);
@@ -1066,20 +1125,28 @@ void bench_e2e(const std::vector<Image>& L) {
 
 // ---- the plot's data -------------------------------------------------------------------
 
+// One point per run of the 8-layer chain (in memory and end to end) and of the long chain:
+// label, Mpixel/s, max error, group (0 comp in memory, 1 peer in memory, 2 comp command,
+// 3 peer command, 4 long chain).
 void write_plot_data(const std::string& path) {
     std::ofstream f(path);
-    f << "# label\tMpixel/s\tmax_abs_err (0 shown as 1e-12)\n";
+    f << "# label\tMpixel/s\tmax abs error (0 drawn at 1e-10)\tgroup\n";
     for (const Row& r : rows) {
         if (!r.err.valid || !(r.median_s > 0) || r.mpix <= 0) continue;
-        if (r.workload.find("8-layer") == std::string::npos && r.workload.find("layers α") == std::string::npos)
-            continue;
+        const bool e2e = r.workload.find("EXR") != std::string::npos || r.workload.find("PNG") != std::string::npos;
+        const bool mem = r.workload.find("8-layer over chain") != std::string::npos;
+        const bool longc = r.workload.find("layers α") != std::string::npos;
+        if (!e2e && !mem && !longc) continue;
+        const bool comp = r.run.rfind("comp", 0) == 0;
         std::string label = r.run;
-        if (r.workload.find("EXR") != std::string::npos || r.workload.find("PNG") != std::string::npos)
-            label = r.workload.substr(r.workload.find(',') + 2) + ": " + r.run;
-        if (r.workload.find("layers α") != std::string::npos) label = "10k layers: " + r.run;
+        if (e2e) label = r.workload.substr(r.workload.find(',') + 2) + ": " + r.run.substr(0, r.run.find(' '));
+        if (longc) label = "10k layers " + r.run;
+        if (mem) label = r.run.substr(0, r.run.rfind(','));
         for (char& ch : label)
             if (ch == '"') ch = '\'';
-        f << '"' << label << "\"\t" << r.mpix / r.median_s << "\t" << std::max(r.err.max_abs, 1e-12) << "\n";
+        const int group = longc ? 4 : e2e ? (comp ? 2 : 3) : (comp ? 0 : 1);
+        f << '"' << label << "\"\t" << r.mpix / r.median_s << "\t" << std::max(r.err.max_abs, 1e-10) << "\t" << group
+          << "\n";
     }
 }
 
@@ -1092,6 +1159,7 @@ std::string self_dir() {
 }  // namespace
 
 int main(int argc, char** argv) {
+    const double started = now_s();
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto next = [&]() -> std::string {
@@ -1111,7 +1179,8 @@ int main(int argc, char** argv) {
         else if (a == "--threads") S.threads = std::stoi(next());
         else {
             std::fprintf(stderr, "usage: comp_bench [--quick] [--reps N] [--threads N] [--work DIR] [--comp PATH] "
-                                 "[--results FILE] [--plot-data FILE] [--only mem|e2e|chain]\n");
+                                 "[--results FILE] [--plot-data FILE]\n"
+                                 "       [--only mem,e2e,over2,chain8,image2,sprites,dissolve,longchain]\n");
             return 2;
         }
     }
@@ -1119,31 +1188,38 @@ int main(int argc, char** argv) {
         S.width = 960, S.height = 540, S.seq_width = 480, S.seq_height = 270;
         S.sprite_size = 64, S.chain_layers = 10000, S.chain_size = 16;
         if (S.reps == 5) S.reps = 3;
+        if (S.e2e_reps == 3) S.e2e_reps = 2;
     }
     if (S.work.empty()) S.work = (fs::temp_directory_path() / "comp-bench").string();
     if (S.comp_exe.empty()) S.comp_exe = self_dir() + "/../bin/comp";
     fs::create_directories(S.work);
     std::fprintf(stderr, "comp_bench: %d×%d, %d reps in memory, %d end to end, %d threads%s\n", S.width, S.height, S.reps,
                  S.e2e_reps, S.threads, S.quick ? " (quick)" : "");
-    const bool all = S.only.empty();
+    // --only takes a comma-separated list: mem (all in-memory), e2e, or single workloads.
+    auto want = [&](const char* name) {
+        if (S.only.empty()) return true;
+        std::string list = "," + S.only + ",";
+        const bool mem = list.find(",mem,") != std::string::npos;
+        const std::string n = name;
+        return list.find("," + n + ",") != std::string::npos || (mem && n != "e2e");
+    };
     std::vector<Image> L;
-    if (all || S.only == "mem" || S.only == "e2e")
+    if (want("over2") || want("chain8") || want("e2e"))
         for (int k = 0; k < 8; ++k) L.push_back(chain_layer(S.width, S.height, k + 1));
-    if (all || S.only == "mem") {
-        bench_over2(L);
-        bench_chain(L, "8-layer over chain");
-        bench_image2();
-        bench_sprites();
-        bench_dissolve();
-    }
-    if (all || S.only == "mem" || S.only == "chain") bench_long_chain();
-    if (all || S.only == "e2e") {
+    if (want("over2")) bench_over2(L);
+    if (want("chain8")) bench_chain(L, "8-layer over chain");
+    if (want("image2")) bench_image2();
+    if (want("sprites")) bench_sprites();
+    if (want("dissolve")) bench_dissolve();
+    if (want("longchain")) bench_long_chain();
+    if (want("e2e")) {
         if (fs::exists(S.comp_exe)) bench_e2e(L);
         else std::fprintf(stderr, "comp_bench: no comp command at %s: end-to-end part skipped\n", S.comp_exe.c_str());
     }
     std::ostringstream head;
     head << "Sizes: " << S.width << "×" << S.height << " float RGBA" << (S.quick ? " (--quick)" : "") << "; " << S.threads
          << " threads; medians of " << S.reps << " reps in memory, " << S.e2e_reps << " end to end.\n\n";
+    head << "Whole run: " << fmt("%.0f", now_s() - started) << " s.\n\n";
     const std::string t = head.str() + table();
     std::cout << t;
     if (!S.results.empty()) std::ofstream(S.results) << t;

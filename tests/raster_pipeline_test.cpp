@@ -399,3 +399,23 @@ TEST(RasterCoverage, SamplePatternsAreStratified) {
     }
     EXPECT_EQ(sample_pattern(1)[0], (std::array<int, 2>{128, 128}));  // the pixel centre
 }
+
+TEST(RasterCoverage, AntialiasedEdgesHaveNoHalo) {
+    // Coverage is resolved in premultiplied space: every pixel of an unlit (0.2, 0.6, 1.0)
+    // disc, edges included, is exactly alpha * colour, so it composites over any background
+    // without a dark (or light) fringe.
+    std::string json = R"({"image": {"width": 48, "height": 48}, "samples": 16,
+      "camera": {"perspective": {"fovy": 40, "near": 1, "far": 20}, "lookat": {"eye": [0, 0, 6], "at": [0, 0, 0]}},
+      "objects": [{"type": "sphere", "lit": false, "color": [0.2, 0.6, 1.0, 1]}]})";
+    comp::Image img = render_text(json);
+    int partial = 0;
+    for (int y = img.data().y0; y < img.data().y1; ++y)
+        for (int x = img.data().x0; x < img.data().x1; ++x) {
+            comp::Pixel p = img.at(x, y);
+            partial += p[3] > 0 && p[3] < 1;
+            EXPECT_NEAR(p[0], 0.2f * p[3], 1e-6);
+            EXPECT_NEAR(p[1], 0.6f * p[3], 1e-6);
+            EXPECT_NEAR(p[2], 1.0f * p[3], 1e-6);
+        }
+    EXPECT_GT(partial, 40);  // the silhouette really is anti-aliased
+}

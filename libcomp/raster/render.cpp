@@ -1,5 +1,5 @@
-// comp::raster — rendering a scene: the vertex stage, shadow maps, and the tiled fragment
-// stage with its passes, transparency and supersampling.
+// comp::raster — rendering a scene: the vertex stage, then the tiled fragment stage with its
+// passes, transparency and supersampling (shadow maps come from shadow.cpp when needed).
 //
 // Anti-aliasing is supersampling done as OpenGL's accumulation-buffer technique: the scene
 // is drawn once per sample offset (each drawing the plain aliased GL result at that offset)

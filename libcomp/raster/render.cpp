@@ -69,7 +69,6 @@ struct DrawObject {
     float sort_z = 0;                  // eye z of its bounds' centre; more negative is farther
 };
 
-
 struct Item {
     int object;  // index into Frame::objects
     Cull cull;
@@ -169,11 +168,12 @@ void build_object(const Frame& f, const Object& o, int index, DrawObject& d, Tri
     for (const auto& tri : m.triangles) {
         ClipVertex t[3] = {verts[tri[0]], verts[tri[1]], verts[tri[2]]};
         if (o.shading == Shading::Flat) {
-            // GL_FLAT: the whole triangle takes the provoking (last) vertex's colour.
-            for (int i = 0; i < 2; ++i)
-                for (int k = a_nrm; k < list.n_attr; ++k)
-                    if (k >= a_nrm && k < a_uv) t[i].attr[k] = t[2].attr[k];
-                    else if (k >= a_amb) t[i].attr[k] = t[2].attr[k];
+            // GL_FLAT: the whole triangle takes the provoking (last) vertex's lighting (and
+            // normal, for the shadow pass); position, texture and vertex colour still vary.
+            for (int i = 0; i < 2; ++i) {
+                for (int k = a_nrm; k < a_uv; ++k) t[i].attr[k] = t[2].attr[k];
+                for (int k = a_amb; k < list.n_attr; ++k) t[i].attr[k] = t[2].attr[k];
+            }
         }
         emit_triangle(list, t, f.vp, Cull::None, index);
     }

@@ -2,6 +2,7 @@
 // and the error against a high-quality render of the same scene (64 samples per pixel,
 // 4096^2 shadow maps) for sample counts 1, 4, 16 and shadow-map sizes 256, 1024, 2048.
 // Error is over every pixel of the frame and all four channels (premultiplied, linear).
+// Times are wall and process-CPU milliseconds, medians of 3 renders.
 //
 //     raster_bench [scene.json ...] [--threads N]
 // Without scene arguments it runs the scenes in examples/scenes (relative to the working
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -56,15 +58,24 @@ Scene with_map_size(const Scene& s, int size) {
     return r;
 }
 
-double median_ms(const Scene& s, const RenderRequest& req, comp::Image& out) {
-    std::vector<double> t;
+struct Timing {
+    double wall_ms, cpu_ms;  // medians of 3
+};
+
+// Wall time and process CPU time (all threads): on a shared, loaded machine the CPU time is
+// the steadier measure of the work done.
+Timing median_ms(const Scene& s, const RenderRequest& req, comp::Image& out) {
+    std::vector<double> wall, cpu;
     for (int i = 0; i < 3; ++i) {
         auto t0 = std::chrono::steady_clock::now();
+        std::clock_t c0 = std::clock();
         out = render(s, req);
-        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        cpu.push_back(double(std::clock() - c0) * 1000.0 / CLOCKS_PER_SEC);
+        wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
-    std::sort(t.begin(), t.end());
-    return t[1];
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    return {wall[1], cpu[1]};
 }
 
 }  // namespace
@@ -80,7 +91,8 @@ int main(int argc, char** argv) {
         for (const char* n : {"blending", "transparent", "shadow", "planet"})
             scenes.push_back(std::string(COMP_BENCH_SCENES) + "/" + n + ".json");
 
-    std::printf("%-18s %-7s %7s %6s %10s %10s %10s\n", "scene", "pass", "samples", "map", "ms", "max_err", "mean_err");
+    std::printf("%-18s %-7s %7s %6s %10s %10s %10s %10s\n", "scene", "pass", "samples", "map", "wall_ms", "cpu_ms",
+                "max_err", "mean_err");
     for (const auto& path : scenes) {
         auto scene = load_scene(path);
         bool shadows = false;
@@ -95,19 +107,20 @@ int main(int argc, char** argv) {
             req.samples = 64;
             Scene ref_scene = with_map_size(*scene, 4096);
             comp::Image ref;
-            double ref_ms = median_ms(ref_scene, req, ref);
-            std::printf("%-18s %-7s %7d %6s %10.1f %10s %10s\n", name.c_str(), std::string(pass_name(pass)).c_str(), 64,
-                        shadows ? "4096" : "-", ref_ms, "(ref)", "(ref)");
+            Timing rt = median_ms(ref_scene, req, ref);
+            std::printf("%-18s %-7s %7d %6s %10.1f %10.1f %10s %10s\n", name.c_str(), std::string(pass_name(pass)).c_str(),
+                        64, shadows ? "4096" : "-", rt.wall_ms, rt.cpu_ms, "(ref)", "(ref)");
             std::vector<int> maps = shadows ? std::vector<int>{256, 1024, 2048} : std::vector<int>{0};
             for (int map : maps) {
                 Scene s = map ? with_map_size(*scene, map) : *scene;
                 for (int n : {1, 4, 16}) {
                     req.samples = n;
                     comp::Image img;
-                    double ms = median_ms(s, req, img);
+                    Timing t = median_ms(s, req, img);
                     Error e = compare(img, ref);
-                    std::printf("%-18s %-7s %7d %6s %10.1f %10.5f %10.6f\n", name.c_str(), std::string(pass_name(pass)).c_str(),
-                                n, map ? std::to_string(map).c_str() : "-", ms, e.max, e.mean);
+                    std::printf("%-18s %-7s %7d %6s %10.1f %10.1f %10.5f %10.6f\n", name.c_str(),
+                                std::string(pass_name(pass)).c_str(), n, map ? std::to_string(map).c_str() : "-", t.wall_ms,
+                                t.cpu_ms, e.max, e.mean);
                 }
             }
         }

@@ -214,3 +214,24 @@ TEST(ExprParser, EditDistanceAndSuggestions) {
     EXPECT_EQ(expr::closest("xyz", {"Planet", "Stars"}), "");
     EXPECT_EQ(expr::closest("planet", {"Planet"}), "Planet");
 }
+
+TEST(ExprParser, ManyUndefinedNamesStayBoundedAndFast) {
+    // Each undefined name would search all the others for a suggestion: capped, so this is quick.
+    std::string text;
+    for (int i = 0; i < 20000; ++i) text += "N" + std::to_string(i) + " = Q" + std::to_string(i) + " over R\n";
+    expr::CompileOptions o;
+    expr::Script s = expr::compile(text, "big.comp", o);
+    EXPECT_FALSE(s.ok());
+    EXPECT_LE(s.diagnostics.size(), std::size_t(expr::max_errors));
+}
+
+TEST(ExprParser, ALongScriptOfSharedNamesCompiles) {
+    // B = A over A; C = B over B; ...: linear in the script, not exponential.
+    std::string text = "S0 = A over A\n";
+    for (int i = 1; i < 5000; ++i)
+        text += "S" + std::to_string(i) + " = S" + std::to_string(i - 1) + " over S" + std::to_string(i - 1) + "\n";
+    expr::CompileOptions o;
+    o.inputs = {"A"};
+    expr::Script s = expr::compile(text, "long.comp", o);
+    EXPECT_TRUE(s.ok()) << s.format_diagnostics().substr(0, 500);
+}

@@ -36,9 +36,8 @@ bool is_reserved(std::string_view name) {
 }
 
 int Script::find(std::string_view name) const {
-    for (std::size_t i = 0; i < ast.statements.size(); ++i)
-        if (ast.statements[i].name == name) return int(i);
-    return -1;
+    auto it = names.find(name);
+    return it == names.end() ? -1 : it->second;
 }
 
 namespace {
@@ -54,10 +53,12 @@ struct Value {
 class Checker {
   public:
     explicit Checker(Script& s) : s_(s), refs_(s.ast.statements.size()), input_refs_(s.ast.statements.size()) {
+        for (const auto& d : s.diagnostics)
+            if (d.severity == Severity::Error) ++errors_;
         for (std::size_t i = 0; i < s.options.inputs.size(); ++i) inputs_.emplace(s.options.inputs[i], int(i));
         for (std::size_t i = 0; i < s.ast.statements.size(); ++i) {
             const std::string& n = s.ast.statements[i].name;
-            if (!n.empty()) all_names_.emplace(n, int(i));  // first definition wins
+            if (!n.empty()) s.names.emplace(n, int(i));  // the first definition wins
         }
     }
 
@@ -71,10 +72,16 @@ class Checker {
     }
 
   private:
+    // Errors beyond the parser's bound are not reported (the script has failed anyway), and
+    // their suggestions, the costly part, are not computed.
+    bool capped() const { return errors_ >= max_errors; }
+
     void error(Code code, SourceRange range, std::string message, std::string note = {}) {
+        if (info(code).severity == Severity::Error && errors_++ >= max_errors) return;
         s_.diagnostics.push_back(make_diagnostic(s_.source, code, range, std::move(message), std::move(note)));
     }
     void command_line(Code code, std::string message, std::string note = {}) {
+        if (info(code).severity == Severity::Error && errors_++ >= max_errors) return;
         s_.diagnostics.push_back(make_command_line_diagnostic(code, std::move(message), std::move(note)));
     }
     static std::string did_you_mean(const std::string& guess) {
@@ -123,7 +130,7 @@ class Checker {
             if (!infix_keyword(st.name))  // the parser has already reported operators
                 error(Code::ReservedName, st.name_range,
                       "'" + st.name + "' is reserved by the language and cannot be used as a name");
-        } else if (auto it = all_names_.find(st.name); it != all_names_.end() && it->second != index) {
+        } else if (auto it = s_.names.find(st.name); it != s_.names.end() && it->second != index) {
             auto [line, col] = s_.source.line_column(s_.ast.statements[std::size_t(it->second)].name_range.begin);
             error(Code::Redefinition, st.name_range,
                   "'" + st.name + "' is already defined at line " + std::to_string(line),
@@ -181,7 +188,7 @@ class Checker {
             input_refs_[std::size_t(current_)].push_back(it->second);
             return {Type::Image};
         }
-        if (auto it = all_names_.find(e.text); it != all_names_.end()) {
+        if (auto it = s_.names.find(e.text); it != s_.names.end()) {
             auto [line, col] = s_.source.line_column(s_.ast.statements[std::size_t(it->second)].name_range.begin);
             error(Code::UndefinedName, e.range,
                   "'" + e.text + "' is used before it is defined (at line " + std::to_string(line) + ")",
@@ -194,7 +201,7 @@ class Checker {
             return {};
         }
         error(Code::UndefinedName, e.range, "undefined name '" + e.text + "'",
-              did_you_mean(closest(e.text, visible(current_))));
+              capped() ? std::string() : did_you_mean(closest(e.text, visible(current_))));
         return {};
     }
 
@@ -240,7 +247,7 @@ class Checker {
         auto fn = detail::find_function(e.text);
         if (!fn) {
             for (ExprId c : e.children) expr(c);
-            std::string note = did_you_mean(closest(e.text, detail::function_names()));
+            std::string note = capped() ? std::string() : did_you_mean(closest(e.text, detail::function_names()));
             if (defined_.count(e.text) || inputs_.count(e.text))
                 error(Code::UnknownFunction, e.op_range, "'" + e.text + "' is a value, not a function", note);
             else
@@ -456,9 +463,9 @@ class Checker {
 
     Script& s_;
     int current_ = 0;
+    int errors_ = 0;
     std::map<std::string, int, std::less<>> inputs_;
     std::map<std::string, int, std::less<>> defined_;    // statements so far
-    std::map<std::string, int, std::less<>> all_names_;  // every statement, for "used before defined"
     std::vector<std::vector<int>> refs_;        // statement -> statements it names
     std::vector<std::vector<int>> input_refs_;  // statement -> inputs it names
 };

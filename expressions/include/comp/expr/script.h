@@ -54,6 +54,7 @@ struct Script {
     std::vector<StatementInfo> statements; // parallel to ast.statements
     std::vector<bool> input_used;          // parallel to options.inputs
     int result = -1;                       // the statement whose value is the result
+    std::map<std::string, int, std::less<>> names;  // statement name -> first statement defining it
 
     bool ok() const { return !has_errors(diagnostics); }
     std::string format_diagnostics() const { return format(diagnostics, source); }

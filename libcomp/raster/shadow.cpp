@@ -1,10 +1,12 @@
 // comp::raster — shadow-map construction (pass 1 of the shadow-mapping demo).
 #include "raster/shadow.h"
 
+#include <sys/mman.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <limits>
+#include <new>
 #include <numbers>
 
 #include "raster/raster.h"
@@ -14,6 +16,17 @@ namespace comp::raster {
 namespace {
 constexpr float depth_unit = 1.f / 16777216.f;  // glPolygonOffset's r: as for a 24-bit depth buffer
 constexpr int band_rows = 32;                   // rows of the map one task renders
+
+std::unique_ptr<float[], ShadowMap::Free> allocate_depth(std::size_t n) {
+    constexpr std::size_t huge = std::size_t(2) << 20;
+    std::size_t bytes = (n * sizeof(float) + huge - 1) / huge * huge;
+    void* p = std::aligned_alloc(huge, bytes);
+    if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+    return std::unique_ptr<float[], ShadowMap::Free>(static_cast<float*>(p));
+}
 
 // A bounding sphere of every object in world space: what a light's shadow frustum must see.
 void scene_sphere(const Scene& s, Vec3& centre, float& radius) {
@@ -65,7 +78,8 @@ ShadowMap build_shadow_map(const Scene& s, const Light& l, tbb::task_arena& aren
     map.size = ss.size;
     map.pcf = ss.pcf;
     map.eye_to_clip = lp * lv * inverse(s.camera.view);
-    map.depth.assign(std::size_t(ss.size) * ss.size, 1.f);  // cleared like glClearDepth(1)
+    map.depth = allocate_depth(std::size_t(ss.size) * ss.size);
+    std::fill_n(map.depth.get(), std::size_t(ss.size) * ss.size, 1.f);  // cleared like glClearDepth(1)
 
     // Pass 1 of the shadow-mapping demo: casters' depth from the light, polygon offset on.
     TriangleList list;

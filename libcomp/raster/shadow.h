@@ -7,6 +7,8 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 #include <vector>
 
 #include "raster/scene.h"
@@ -17,7 +19,13 @@ namespace comp::raster {
 struct ShadowMap {
     int size = 0;
     int pcf = 1;
-    std::vector<float> depth;  // window depth of the nearest caster (with polygon offset)
+    struct Free {
+        void operator()(float* p) const { std::free(p); }
+    };
+    // Window depth of the nearest caster (with polygon offset), size x size, rows top first.
+    // Allocated in huge pages: a 4096^2 map is 64 MiB, and faulting that in 4 KiB pages on
+    // every render costs more than drawing it.
+    std::unique_ptr<float[], Free> depth;
     Mat4 eye_to_clip;          // camera eye coordinates -> the light's clip coordinates
 
     // The lit fraction of the pcf x pcf texels around p's position in the map.

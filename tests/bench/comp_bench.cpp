@@ -330,12 +330,13 @@ struct Row {
     double bound_s = NAN;     // the bandwidth bound of the same bytes, same run
     double rss_mb = NAN;      // peak resident set (commands only)
     Err err;
-    double mpix = 0;          // output megapixels per run (for the plot's throughput)
+    double mpix = 0;          // megapixel-operations per run: output pixels x binary ops (plot)
+    std::string tag;          // the plot's label; empty: not plotted
     std::string note;
 };
 std::vector<Row> rows;
 
-std::string fmt(const char* f, double v) {
+std::string num(const char* f, double v) {  // printf one number, "—" if not finite
     if (!std::isfinite(v)) return "—";
     char b[64];
     std::snprintf(b, sizeof b, f, v);
@@ -344,13 +345,13 @@ std::string fmt(const char* f, double v) {
 std::string fmt_err(double v) {
     if (!std::isfinite(v)) return "—";
     if (v == 0) return "0";
-    return fmt("%.2e", v);
+    return num("%.2e", v);
 }
 
 void print_row(const Row& r) {
     std::fprintf(stderr, "  %-28s %-36s %10s ms  ratio %s  bound %s  err %s\n", r.workload.c_str(), r.run.c_str(),
-                 fmt("%.1f", r.median_s * 1e3).c_str(), fmt("%.2f", r.ratio).c_str(),
-                 fmt("%.1f", r.bound_s * 1e3).c_str(), fmt_err(r.err.max_abs).c_str());
+                 num("%.1f", r.median_s * 1e3).c_str(), num("%.2f", r.ratio).c_str(),
+                 num("%.1f", r.bound_s * 1e3).c_str(), fmt_err(r.err.max_abs).c_str());
 }
 void add(Row r) {
     print_row(r);
@@ -365,12 +366,12 @@ std::string table() {
     for (const Row& r : rows) {
         const double frac = r.bound_s / r.median_s * 100;
         s << "| " << r.workload << " | " << r.run << (r.note.empty() ? "" : " (" + r.note + ")") << " | "
-          << fmt(r.median_s < 0.01 ? "%.2f" : "%.1f", r.median_s * 1e3) << " | " << fmt("%.2f×", r.ratio) << " | "
-          << fmt("%.1f", r.bound_s * 1e3) << " | " << fmt("%.0f %%", frac) << " | " << fmt("%.0f", r.rss_mb) << " | "
+          << num(r.median_s < 0.01 ? "%.2f" : "%.1f", r.median_s * 1e3) << " | " << num("%.2f×", r.ratio) << " | "
+          << num("%.1f", r.bound_s * 1e3) << " | " << num("%.0f %%", frac) << " | " << num("%.0f", r.rss_mb) << " | "
           << (r.err.valid ? fmt_err(r.err.max_abs) : "—") << " | " << (r.err.valid ? fmt_err(r.err.mean_abs) : "—")
-          << " | " << (r.err.valid && std::isnan(r.err.rounded_pct) ? fmt("%.2f", r.err.max_ulp) : "—") << " | "
+          << " | " << (r.err.valid && std::isnan(r.err.rounded_pct) ? num("%.2f", r.err.max_ulp) : "—") << " | "
           << (std::isfinite(r.err.rounded_pct)
-                  ? fmt("%.4f %%", r.err.rounded_pct) + " (±1: " + fmt("%.2f %%", r.err.within1_pct) + ")"
+                  ? num("%.4f %%", r.err.rounded_pct) + " (±1: " + num("%.2f %%", r.err.within1_pct) + ")"
                   : "—")
           << " |\n";
     }
@@ -450,7 +451,7 @@ void bench_chain(const std::vector<Image>& L, const std::string& workload) {
     const double bound = median(t[5]);
     auto ref = [&](int x, int y) { return ref_chain(L, x, y); };
     const double mpix = double(w) * h / 1e6;
-    auto row = [&](std::string run, int i, const Image& im, std::string note = {}) {
+    auto row = [&](std::string run, int i, const Image& im, std::string tag, std::string note = {}) {
         Row r;
         r.workload = workload;
         r.run = std::move(run);
@@ -458,18 +459,19 @@ void bench_chain(const std::vector<Image>& L, const std::string& workload) {
         r.ratio = pair_ratio(t[std::size_t(i)], t[0]);
         r.bound_s = bound;
         r.err = compare(im, frame, ref);
-        r.mpix = mpix;
+        r.mpix = mpix * double(L.size() - 1);
+        r.tag = std::move(tag);
         r.note = std::move(note);
         add(r);
     };
     const std::string th = std::to_string(S.threads) + " threads";
-    row("comp fused Graph, float32, " + th, 0, out);
-    row("comp fused Graph, float32, 1 thread", 1, out1,
-        "scaling 1→" + std::to_string(S.threads) + ": " + fmt("%.2f×", pair_ratio(t[1], t[0])) +
-            "; the bound itself scales " + fmt("%.2f×", pair_ratio(t[6], t[5])));
-    row("comp fused Graph, Float64 mode, " + th, 2, out64);
-    row("comp eager (one op at a time), " + th, 3, eager);
-    row("OIIO ImageBufAlgo::over chain, " + th, 4, oiio);
+    row("comp fused Graph, float32, " + th, 0, out, "comp fused f32");
+    row("comp fused Graph, float32, 1 thread", 1, out1, "comp fused f32, 1 thread",
+        "scaling 1→" + std::to_string(S.threads) + ": " + num("%.2f×", pair_ratio(t[1], t[0])) +
+            "; the bound itself scales " + num("%.2f×", pair_ratio(t[6], t[5])));
+    row("comp fused Graph, Float64 mode, " + th, 2, out64, "comp fused Float64");
+    row("comp eager (one op at a time), " + th, 3, eager, "comp eager");
+    row("OIIO ImageBufAlgo::over chain, " + th, 4, oiio, "OIIO IBA::over");
 }
 
 void bench_over2(const std::vector<Image>& L) {
@@ -506,7 +508,7 @@ void bench_over2(const std::vector<Image>& L) {
         add(r);
     };
     row("comp Graph into a touched buffer, " + std::to_string(S.threads) + " threads", 0, out);
-    row("comp Graph, 1 thread", 1, out1, "scaling: " + fmt("%.2f×", pair_ratio(t[1], t[0])));
+    row("comp Graph, 1 thread", 1, out1, "scaling: " + num("%.2f×", pair_ratio(t[1], t[0])));
     row("comp::over (new image: page faults)", 2, eager);
     row("OIIO ImageBufAlgo::over (new image)", 3, oiio);
 }
@@ -613,14 +615,14 @@ void bench_sprites() {
     r.bound_s = b;
     r.err = compare(out, frame, ref);
     r.mpix = double(frame.area()) / 1e6;
-    r.note = "bound = memcpy of the plate; " + fmt("%.2f×", pair_ratio(t[0], t[1])) + " of it";
+    r.note = "bound = memcpy of the plate; " + num("%.2f×", pair_ratio(t[0], t[1])) + " of it";
     add(r);
     Row e = r;
     e.run = "comp eager (64 calls)";
     e.median_s = median(t[2]);
     e.ratio = pair_ratio(t[2], t[0]);
     e.err = compare(eager, frame, ref);
-    e.note = fmt("%.2f×", pair_ratio(t[2], t[1])) + " of the memcpy";
+    e.note = num("%.2f×", pair_ratio(t[2], t[1])) + " of the memcpy";
     add(e);
 }
 
@@ -751,7 +753,8 @@ void bench_long_chain() {
         r.median_s = median(t[i]);
         r.ratio = pair_ratio(t[i], t[0]);
         r.err = compare(outs[i], frame, reff);
-        r.mpix = double(sz) * sz / 1e6;
+        r.mpix = double(sz) * sz * double(n - 1) / 1e6;
+        r.tag = std::string("10k layers ") + (i % 2 ? "front-to-back " : "back-to-front ") + (i < 2 ? "f32" : "Float64");
         if (i >= 2) r.note = r.err.max_abs < 1e-6 ? "target < 1e-6 met" : "target < 1e-6 MISSED";
         add(r);
     }
@@ -1034,6 +1037,7 @@ void bench_e2e(const std::vector<Image>& L) {
     struct Case {
         std::string workload;
         std::vector<Cmd> cmds;
+        std::string tag;  // for the plot
     };
     const std::string ns = std::to_string(n);
     std::vector<Case> cases = {
@@ -1042,17 +1046,20 @@ void bench_e2e(const std::vector<Image>& L) {
            W + "/o_comp.exr", Cmd::Float},
           {"oiiotool", oiio_cmd(".exr", W + "/o_oiio.exr", {}, {"-d", "float", "--compression", "none"}),
            W + "/o_oiio.exr", Cmd::Float},
-          {"vips (.v, premultiplied scRGB)", vips_cmd(".v", W + "/o_vips.v", true), W + "/o_vips.v", Cmd::Vips}}},
+          {"vips (.v, premultiplied scRGB)", vips_cmd(".v", W + "/o_vips.v", true), W + "/o_vips.v", Cmd::Vips}},
+         "EXR"},
         {ns + "-layer chain, float EXR (zip)",
          {{"comp", comp_cmd(".zip.exr", W + "/o_comp_zip.exr", {"--data-type", "float", "--compression", "zip"}),
            W + "/o_comp_zip.exr", Cmd::Float},
           {"oiiotool", oiio_cmd(".zip.exr", W + "/o_oiio_zip.exr", {}, {"-d", "float", "--compression", "zip"}),
-           W + "/o_oiio_zip.exr", Cmd::Float}}},
+           W + "/o_oiio_zip.exr", Cmd::Float}},
+         "EXR zip"},
         {ns + "-layer chain, EXR in, half EXR out",
          {{"comp", comp_cmd(".exr", W + "/o_comp_half.exr", {"--data-type", "half", "--compression", "none"}),
            W + "/o_comp_half.exr", Cmd::Half},
           {"oiiotool", oiio_cmd(".exr", W + "/o_oiio_half.exr", {}, {"-d", "half", "--compression", "none"}),
-           W + "/o_oiio_half.exr", Cmd::Half}}},
+           W + "/o_oiio_half.exr", Cmd::Half}},
+         "EXR→half"},
         {ns + "-layer chain, 8-bit PNG in/out",
          {{"comp", comp_cmd(".png", W + "/o_comp.png", {}), W + "/o_comp.png", Cmd::U8},
           {"oiiotool (linearized)",
@@ -1062,7 +1069,8 @@ void bench_e2e(const std::vector<Image>& L) {
           // vips 8.14 saves a float scRGB image to PNG as black, so: composite to .v, then
           // `vips colourspace ... srgb` to the PNG, both timed.
           {"vips (scrgb compositing, then colourspace srgb)", vips_cmd(".png", W + "/o_vips_png.v", false),
-           W + "/o_vips.png", Cmd::U8, {"vips", "colourspace", W + "/o_vips_png.v", W + "/o_vips.png", "srgb"}}}},
+           W + "/o_vips.png", Cmd::U8, {"vips", "colourspace", W + "/o_vips_png.v", W + "/o_vips.png", "srgb"}}},
+         "PNG 8-bit"},
     };
     if (S.quick) cases = {cases[0], cases[3]};  // under a minute: the float and the 8-bit chain
     // The exact 8-bit result: the chain over the decoded bytes.
@@ -1097,7 +1105,8 @@ void bench_e2e(const std::vector<Image>& L) {
             r.median_s = median(t[i]);
             r.ratio = pair_ratio(t[i], t[0]);
             r.bound_s = b;
-            r.mpix = double(w) * h / 1e6;
+            r.mpix = double(w) * h * double(n - 1) / 1e6;
+            r.tag = c.tag + ": " + cmd.run.substr(0, cmd.run.find(' '));
             std::vector<double> rss;
             bool failed = false;
             for (const RunResult& x : res[i]) {
@@ -1125,26 +1134,22 @@ void bench_e2e(const std::vector<Image>& L) {
 
 // ---- the plot's data -------------------------------------------------------------------
 
-// One point per run of the 8-layer chain (in memory and end to end) and of the long chain:
-// label, Mpixel/s, max error, group (0 comp in memory, 1 peer in memory, 2 comp command,
+// One point per tagged run (the 8-layer chain in memory and end to end, the long chain):
+// label, throughput in megapixel-operations per second (output pixels x binary operators,
+// so 8 layers and 10,000 layers share an axis), max error, group (0 comp in memory, 1 peer in memory, 2 comp command,
 // 3 peer command, 4 long chain).
 void write_plot_data(const std::string& path) {
     std::ofstream f(path);
-    f << "# label\tMpixel/s\tmax abs error (0 drawn at 1e-10)\tgroup\n";
+    f << "# label\tMpixel-ops/s\tmax abs error (0 drawn at 1e-10)\tgroup\n";
     for (const Row& r : rows) {
-        if (!r.err.valid || !(r.median_s > 0) || r.mpix <= 0) continue;
+        if (r.tag.empty() || !r.err.valid || !(r.median_s > 0) || r.mpix <= 0) continue;
         const bool e2e = r.workload.find("EXR") != std::string::npos || r.workload.find("PNG") != std::string::npos;
-        const bool mem = r.workload.find("8-layer over chain") != std::string::npos;
         const bool longc = r.workload.find("layers α") != std::string::npos;
-        if (!e2e && !mem && !longc) continue;
-        const bool comp = r.run.rfind("comp", 0) == 0;
-        std::string label = r.run;
-        if (e2e) label = r.workload.substr(r.workload.find(',') + 2) + ": " + r.run.substr(0, r.run.find(' '));
-        if (longc) label = "10k layers " + r.run;
-        if (mem) label = r.run.substr(0, r.run.rfind(','));
+        const bool comp = r.tag.find("comp") != std::string::npos;
+        const int group = longc ? 4 : e2e ? (comp ? 2 : 3) : (comp ? 0 : 1);
+        std::string label = r.tag;
         for (char& ch : label)
             if (ch == '"') ch = '\'';
-        const int group = longc ? 4 : e2e ? (comp ? 2 : 3) : (comp ? 0 : 1);
         f << '"' << label << "\"\t" << r.mpix / r.median_s << "\t" << std::max(r.err.max_abs, 1e-10) << "\t" << group
           << "\n";
     }
@@ -1219,7 +1224,7 @@ int main(int argc, char** argv) {
     std::ostringstream head;
     head << "Sizes: " << S.width << "×" << S.height << " float RGBA" << (S.quick ? " (--quick)" : "") << "; " << S.threads
          << " threads; medians of " << S.reps << " reps in memory, " << S.e2e_reps << " end to end.\n\n";
-    head << "Whole run: " << fmt("%.0f", now_s() - started) << " s.\n\n";
+    head << "Whole run: " << num("%.0f", now_s() - started) << " s.\n\n";
     const std::string t = head.str() + table();
     std::cout << t;
     if (!S.results.empty()) std::ofstream(S.results) << t;

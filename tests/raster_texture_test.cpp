@@ -235,3 +235,37 @@ TEST(RasterLights, SpotExponentAndAttenuationByHand) {
     }
     EXPECT_EQ(img.at(2, 2)[0], 0.f);  // outside the 40 degree cone
 }
+
+TEST(RasterLights, PointLightInsideTheSceneShadowsAllAround) {
+    // A point light 2 above the middle of a 20 x 20 floor (so inside the scene's bounds: a
+    // cube map), cubes at x = +-2 and z = -2 at height 1. Rays from the light through each
+    // cube hit the floor at 4 units out, 63 degrees off the vertical: beyond any single
+    // frustum aimed down, and in three different cube faces.
+    std::string json = R"({"image": {"width": 96, "height": 96},
+      "camera": {"perspective": {"fovy": 70, "near": 1, "far": 60}, "lookat": {"eye": [0, 9, 9], "at": [0, 0, 0]}},
+      "lights": [{"name": "Bulb", "type": "point", "position": [0, 2, 0], "shadow": {"size": 512, "bias": [2, 4]}}],
+      "objects": [{"name": "Floor", "type": "quad", "material": "white_plastic",
+                   "transform": [{"translate": [-10, 0, 10]}, {"rotate": [-90, 1, 0, 0]}, {"scale": 20}]},
+                  {"type": "cube", "material": "gold", "transform": [{"translate": [2, 1, 0]}]},
+                  {"type": "cube", "material": "gold", "transform": [{"translate": [-2, 1, 0]}]},
+                  {"type": "cube", "material": "gold", "transform": [{"translate": [0, 1, -2]}]}]})";
+    RenderRequest req;
+    req.pass = Pass::Shadow;
+    req.objects = {"Floor"};
+    req.samples = 1;
+    comp::Image img = render_text(json, req);
+    Mat4 proj = perspective(70, 1, 1, 60), view = look_at({0, 9, 9}, {0, 0, 0}, {0, 1, 0});
+    auto alpha_at = [&](Vec3 p) {
+        Vec4 c = proj * (view * Vec4(p, 1.f));
+        int x = int(std::floor((c.x / c.w + 1) / 2 * 96)), y = int(std::floor((1 - c.y / c.w) / 2 * 96));
+        return img.at(x, y)[3];
+    };
+    // Behind each cube as seen from the light: (+-4, 0, 0) and (0, 0, -4) are in shadow.
+    EXPECT_GT(alpha_at({4, 0, 0}), 0.9f);
+    EXPECT_GT(alpha_at({-4, 0, 0}), 0.9f);
+    EXPECT_GT(alpha_at({0, 0, -4}), 0.9f);
+    // Open floor in between, and right under the light.
+    EXPECT_EQ(alpha_at({3, 0, 3}), 0.f);
+    EXPECT_EQ(alpha_at({0, 0, 0.3f}), 0.f);
+    EXPECT_EQ(alpha_at({-4, 0, 4}), 0.f);
+}

@@ -80,7 +80,7 @@ struct Frame {
     Viewport vp;
     std::vector<DrawObject> objects;  // the chosen objects, scene order
     TriangleList list;
-    std::vector<ShadowMap> maps;
+    std::vector<LightShadow> maps;
     std::vector<int> map_of_light;    // index into maps per scene light, -1 without a map
     std::vector<bool> measured;       // shadow pass: lights whose loss is measured
     std::vector<std::array<int, 2>> pattern;
@@ -462,7 +462,7 @@ comp::Image render(const Scene& scene, const RenderRequest& request) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;
             f.map_of_light[i] = int(f.maps.size());
-            f.maps.push_back(build_shadow_map(scene, l, arena));
+            f.maps.push_back(build_light_shadow(scene, l, arena));
         }
 
     // Drawing order.

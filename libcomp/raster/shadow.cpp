@@ -43,37 +43,8 @@ void scene_sphere(const Scene& s, Vec3& centre, float& radius) {
     radius = std::max(1e-3f, length(hi - lo) * 0.5f);
 }
 
-}  // namespace
-
-ShadowMap build_shadow_map(const Scene& s, const Light& l, tbb::task_arena& arena) {
-    const ShadowSettings& ss = l.shadow;
-    Vec3 centre;
-    float r;
-    scene_sphere(s, centre, r);
-    Mat4 lv, lp;
-    auto up_for = [](Vec3 dir) { return std::abs(normalize(dir).y) > 0.99f ? Vec3{1, 0, 0} : Vec3{0, 1, 0}; };
-    if (l.type == LightType::Directional) {
-        // An orthographic box around the scene, looking along the light's rays.
-        Vec3 eye = centre + l.direction_world * (2.f * r);
-        lv = look_at(eye, centre, up_for(l.direction_world));
-        float n = ss.near > 0 ? ss.near : r * 0.5f, fa = ss.far > 0 ? ss.far : r * 3.5f;
-        if (ss.has_frustum) lp = ortho(ss.frustum[0], ss.frustum[1], ss.frustum[2], ss.frustum[3], n, fa);
-        else lp = ortho(-r, r, -r, r, n, fa);
-    } else {
-        Vec3 dir = l.type == LightType::Spot ? l.direction_world : centre - l.position_world;
-        if (length(dir) == 0) dir = {0, -1, 0};
-        lv = look_at(l.position_world, l.position_world + dir, up_for(dir));
-        float d = length(centre - l.position_world);
-        float fov = ss.fov;
-        if (fov <= 0) {
-            if (l.type == LightType::Spot) fov = std::min(170.f, 2.f * l.cutoff);
-            else if (d > r) fov = std::min(170.f, float(2.0 * std::asin(double(r / d)) * 180.0 / std::numbers::pi) * 1.05f);
-            else fov = 120.f;
-        }
-        float fa = ss.far > 0 ? ss.far : d + r;
-        float n = ss.near > 0 ? ss.near : std::max(fa * 1e-3f, d - r);
-        lp = perspective(fov, 1.f, n, fa);
-    }
+// Pass 1 for one view of the light: casters' depth, polygon offset on.
+ShadowMap render_map(const Scene& s, const ShadowSettings& ss, const Mat4& lv, const Mat4& lp, tbb::task_arena& arena) {
     ShadowMap map;
     map.size = ss.size;
     map.pcf = ss.pcf;
@@ -114,6 +85,50 @@ ShadowMap build_shadow_map(const Scene& s, const Light& l, tbb::task_arena& aren
         });
     });
     return map;
+}
+
+}  // namespace
+
+LightShadow build_light_shadow(const Scene& s, const Light& l, tbb::task_arena& arena) {
+    const ShadowSettings& ss = l.shadow;
+    Vec3 centre;
+    float r;
+    scene_sphere(s, centre, r);
+    auto up_for = [](Vec3 dir) { return std::abs(normalize(dir).y) > 0.99f ? Vec3{1, 0, 0} : Vec3{0, 1, 0}; };
+    LightShadow shadow;
+    if (l.type == LightType::Directional) {
+        // An orthographic box around the scene, looking along the light's rays.
+        Vec3 eye = centre + l.direction_world * (2.f * r);
+        Mat4 lv = look_at(eye, centre, up_for(l.direction_world));
+        float n = ss.near > 0 ? ss.near : r * 0.5f, fa = ss.far > 0 ? ss.far : r * 3.5f;
+        Mat4 lp = ss.has_frustum ? ortho(ss.frustum[0], ss.frustum[1], ss.frustum[2], ss.frustum[3], n, fa)
+                                 : ortho(-r, r, -r, r, n, fa);
+        shadow.faces.push_back(render_map(s, ss, lv, lp, arena));
+        return shadow;
+    }
+    float d = length(centre - l.position_world);
+    float fa = ss.far > 0 ? ss.far : d + r;
+    if (l.type == LightType::Point && ss.fov <= 0 && d <= r) {
+        // Inside the scene: a cube map, six 90-degree frusta that tile all directions.
+        float n = ss.near > 0 ? ss.near : fa * 1e-3f;
+        const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+        for (const Vec3& a : axes)
+            shadow.faces.push_back(render_map(s, ss, look_at(l.position_world, l.position_world + a, up_for(a)),
+                                              perspective(90.f, 1.f, n, fa), arena));
+        return shadow;
+    }
+    Vec3 dir = l.type == LightType::Spot ? l.direction_world : centre - l.position_world;
+    if (length(dir) == 0) dir = {0, -1, 0};
+    Mat4 lv = look_at(l.position_world, l.position_world + dir, up_for(dir));
+    float fov = ss.fov;
+    if (fov <= 0) {
+        // A spot's cone, or the cone from a point light that just holds the scene's sphere.
+        if (l.type == LightType::Spot) fov = std::min(170.f, 2.f * l.cutoff);
+        else fov = std::min(170.f, float(2.0 * std::asin(double(r / d)) * 180.0 / std::numbers::pi) * 1.05f);
+    }
+    float n = ss.near > 0 ? ss.near : std::max(fa * 1e-3f, d - r);
+    shadow.faces.push_back(render_map(s, ss, lv, perspective(fov, 1.f, n, fa), arena));
+    return shadow;
 }
 
 }  // namespace comp::raster

@@ -1,6 +1,6 @@
 // comp::raster — shadow mapping, as in the lecture's demo: pass 1 renders the casters' depth
 // from the light (perspective for point and spot lights, orthographic for directional ones)
-// with glPolygonOffset-style bias; pass 2 (ShadowMap::visibility, called while shading)
+// with glPolygonOffset-style bias; pass 2 (LightShadow::visibility, called while shading)
 // maps a fragment into the light's window and compares depths, optionally with PCF.
 #pragma once
 
@@ -28,25 +28,46 @@ struct ShadowMap {
     std::unique_ptr<float[], Free> depth;
     Mat4 eye_to_clip;          // camera eye coordinates -> the light's clip coordinates
 
-    // The lit fraction of the pcf x pcf texels around p's position in the map.
-    float visibility(Vec3 p_eye) const {
+    // Where p falls in the map (texel coordinates, window depth); false outside the
+    // light's frustum, where the map sees nothing.
+    bool project(Vec3 p_eye, float& tx, float& ty, float& z) const {
         Vec4 c = eye_to_clip * Vec4(p_eye, 1.f);
-        if (c.w <= 0) return 1.f;  // behind a point/spot light: outside its frustum
-        float x = c.x / c.w, y = c.y / c.w, z = (c.z / c.w + 1.f) * 0.5f;
-        if (x < -1 || x > 1 || y < -1 || y > 1 || z > 1) return 1.f;  // the map sees nothing there
+        if (c.w <= 0) return false;  // behind a point/spot light
+        float x = c.x / c.w, y = c.y / c.w;
+        z = (c.z / c.w + 1.f) * 0.5f;
+        if (x < -1 || x > 1 || y < -1 || y > 1 || z > 1) return false;
         // The bias matrix of the lecture (0.5 x + 0.5), then texels; rows go down like the map.
-        float tx = (x + 1.f) * 0.5f * float(size), ty = (1.f - y) * 0.5f * float(size);
+        tx = (x + 1.f) * 0.5f * float(size);
+        ty = (1.f - y) * 0.5f * float(size);
+        return true;
+    }
+    // The lit fraction of the pcf x pcf comparisons around (tx, ty); texels off the map are lit.
+    float filtered(float tx, float ty, float z) const {
         int i0 = int(std::floor(tx - 0.5f * float(pcf) + 0.5f)), j0 = int(std::floor(ty - 0.5f * float(pcf) + 0.5f));
         int lit = 0;
         for (int j = j0; j < j0 + pcf; ++j)
-            for (int i = i0; i < i0 + pcf; ++i) {
+            for (int i = i0; i < i0 + pcf; ++i)
                 if (i < 0 || j < 0 || i >= size || j >= size || z <= depth[std::size_t(j) * size + i]) ++lit;
-            }
         return float(lit) / float(pcf * pcf);
     }
 };
 
-// Renders light l's map from every object with cast_shadows, in parallel on `arena`.
-ShadowMap build_shadow_map(const Scene& scene, const Light& l, tbb::task_arena& arena);
+// A light's shadow: one map (directional and spot lights, and point lights outside the
+// scene's bounding sphere, aimed at it), or the six 90-degree faces of a cube map (a point
+// light inside the scene, which must see all around).
+struct LightShadow {
+    std::vector<ShadowMap> faces;
+
+    // 1 lit, 0 in shadow; points no face sees are lit.
+    float visibility(Vec3 p_eye) const {
+        float tx, ty, z;
+        for (const ShadowMap& f : faces)
+            if (f.project(p_eye, tx, ty, z)) return f.filtered(tx, ty, z);
+        return 1.f;
+    }
+};
+
+// Renders light l's map(s) from every object with cast_shadows, in parallel on `arena`.
+LightShadow build_light_shadow(const Scene& scene, const Light& l, tbb::task_arena& arena);
 
 }  // namespace comp::raster

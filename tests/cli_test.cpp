@@ -246,6 +246,45 @@ TEST_F(Cli, ListOperatorsMarkdownIsWhatTheLanguageDocContains) {
         << "docs/language.md is out of date: paste the output of `comp --list-operators --markdown`:\n" << r.out;
 }
 
+TEST_F(Cli, ColorspaceOverridesForBindingsAndLoadStatements) {
+    comp::Image im(comp::Box{0, 0, 4, 2}, comp::Box{0, 0, 4, 2});
+    for (int x = 0; x < 4; ++x) im.set(x, 0, {0.2f * float(x), 0.1f, 0.05f, 1.f});
+    comp::write(im, path("a.png"));  // 8-bit: sRGB-encoded by default
+    comp::Image as_linear = comp::read(path("a.png"), {.colorspace = "linear"});
+    comp::Image as_srgb = comp::read(path("a.png"));
+    ASSERT_FALSE(same_bits(as_linear, as_srgb));
+    Result r = comp({"-e", "A", "A=a.png", "--colorspace", "A=linear", "-o", "x.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("x.exr")), as_linear));
+    std::ofstream(path("l.comp")) << "L = load(\"a.png\")\nL\n";
+    r = comp({"l.comp", "-o", "y.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("y.exr")), as_srgb));
+    r = comp({"l.comp", "--colorspace", "L=linear", "-o", "z.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("z.exr")), as_linear));
+}
+
+TEST_F(Cli, ThreadsAndCompressionDoNotChangePixels) {
+    comp::Image a = write("a.exr", make(1)), b = write("b.exr", make(2, {0, 0, 8, 6}));
+    Result r = comp({"-e", "A atop B", "A=a.exr", "B=b.exr", "--threads", "1", "--compression", "zip", "-o", "x.exr",
+                     "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("x.exr")), comp::atop(a, b)));
+}
+
+TEST_F(Cli, LoadPathsFollowTheFrameAndTheScriptFolder) {
+    fs::create_directories(dir_ / "shot" / "plates");
+    comp::Image p1 = write("shot/plates/p.0001.exr", make(1)), p2 = write("shot/plates/p.0002.exr", make(2));
+    comp::Image b = write("b.exr", make(3, {0, 0, 8, 6}));
+    std::ofstream(path("shot/s.comp")) << "P = load(\"plates/p.####.exr\")\nk = frame / 4\ndarken(P, k) over B\n";
+    Result r = comp({"-v", "shot/s.comp", "B=b.exr", "--frames", "1-2", "-o", "o.####.exr", "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(same_bits(comp::read(path("o.0001.exr")), comp::over(comp::darken(p1, 0.25f), b)));
+    EXPECT_TRUE(same_bits(comp::read(path("o.0002.exr")), comp::over(comp::darken(p2, 0.5f), b)));
+    EXPECT_NE(r.err.find("# k = 0.5"), std::string::npos) << r.err;  // -v shows the folded numbers
+}
+
 // The corpus: one test per file, so CTest can run them side by side (each run of the
 // command costs its start-up, mostly the dynamic loader).
 std::vector<std::string> corpus(const char* kind) {

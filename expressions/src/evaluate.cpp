@@ -321,10 +321,11 @@ struct Evaluator::Impl {
                 l.statement_nodes[i] = lower(l, st.expr, frame, values, inputs, st.name);
             } catch (const ScriptError&) {
                 throw;
-            } catch (const IoError&) {
-                throw;
+            } catch (const IoError& e) {
+                // Say which statement it was: "shot.comp: line 3, col 5: plate.exr: no such file"
+                throw IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + " (" +
+                                            quoted_location(script, st.range) + ")");
             } catch (const Error& e) {
-                // Say which statement it was: "shot.comp: line 3, col 5: display windows differ ..."
                 throw Error(quoted_location(script, st.range) + ": " + e.what());
             }
         }
@@ -342,6 +343,12 @@ struct Evaluator::Impl {
         };
 
         Evaluation out;
+        // The numbers as folded for this frame, then the DAG of each value evaluated.
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            const StatementInfo& si = script.statements[i];
+            if (si.live && si.type == Type::Number && !ast().statements[i].name.empty())
+                out.description += "# " + ast().statements[i].name + " = " + std::to_string(values[i]) + "\n";
+        }
         NodeId root = l.statement_nodes.at(std::size_t(script.result));
         // Saved values first. Where the result depends on one, it reads the saved image instead
         // of computing it again: exact in float32, where an intermediate is rounded to float

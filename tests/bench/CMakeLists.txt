@@ -9,5 +9,7 @@ foreach(src ${COMP_BENCH_SOURCES})
     target_link_libraries(${name} PRIVATE comp_expressions)
   endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()

@@ -166,15 +166,17 @@ int run(const Options& o) {
     evaluator.check_scenes();
 
     auto input_path = [&](const Binding& b, int f) { return sequence ? expr::expand_frame(b.file, f) : b.file; };
+    // Every file any frame will read must be there before the first frame is written: a
+    // sequence missing frame 50 of a plate fails now, not half-way.
+    for (int f : frames) {
+        std::vector<std::string> files;
+        for (std::size_t i = 0; i < bindings.size(); ++i)
+            if (script.input_used[i]) files.push_back(input_path(bindings[i], f));
+        for (const auto& p : evaluator.files(f)) files.push_back(p);
+        for (const auto& p : files)
+            if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
+    }
     if (o.check) {
-        for (int f : frames) {
-            std::vector<std::string> files;
-            for (std::size_t i = 0; i < bindings.size(); ++i)
-                if (script.input_used[i]) files.push_back(input_path(bindings[i], f));
-            for (const auto& p : evaluator.files(f)) files.push_back(p);
-            for (const auto& p : files)
-                if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
-        }
         if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : script_path) << " is valid\n";
         return 0;
     }

@@ -285,6 +285,15 @@ TEST_F(Cli, LoadPathsFollowTheFrameAndTheScriptFolder) {
     EXPECT_NE(r.err.find("# k = 0.5"), std::string::npos) << r.err;  // -v shows the folded numbers
 }
 
+TEST_F(Cli, AMissingFrameOfAnInputFailsBeforeAnyFrameIsWritten) {
+    write("p.0001.exr", make(1));
+    write("p.0002.exr", make(2));  // p.0003.exr is missing
+    Result r = comp({"-e", "P", "P=p.####.exr", "--frames", "1-3", "-o", "o.####.exr"});
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.err.find("p.0003.exr"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("o.0001.exr")));
+}
+
 // The corpus: one test per file, so CTest can run them side by side (each run of the
 // command costs its start-up, mostly the dynamic loader).
 std::vector<std::string> corpus(const char* kind) {

@@ -5,8 +5,17 @@ file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 foreach(src ${COMP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE comp GTest::gtest GTest::gtest_main
-    PkgConfig::OIIO PkgConfig::OPENEXR nlohmann_json::nlohmann_json)
+  target_link_libraries(${name} PRIVATE comp GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  # Only tests that use OpenImageIO or OpenEXR themselves link them: loading Debian's
+  # OpenImageIO and its ~250 libraries costs about a second per process, and CTest runs
+  # every test case in a process of its own.
+  file(READ ${src} test_text)
+  if(test_text MATCHES "OpenImageIO|OIIO::")
+    target_link_libraries(${name} PRIVATE PkgConfig::OIIO)
+  endif()
+  if(test_text MATCHES "<Imf|<openexr|<Imath")
+    target_link_libraries(${name} PRIVATE PkgConfig::OPENEXR)
+  endif()
   if(TARGET comp_expressions)
     target_link_libraries(${name} PRIVATE comp_expressions)
   endif()

@@ -44,11 +44,13 @@ void ImageSource::read(Image& band) {
 }
 
 std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options) {
+    if (auto exr = open_exr_band_source(path, options)) return exr;
     return std::make_unique<ImageSource>(comp::read(path, options));
 }
 
 std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
                                          const WriteOptions& options) {
+    if (auto exr = open_exr_band_sink(path, display, data, options)) return exr;
     return std::make_unique<ImageSink>(path, display, data, options);
 }
 

@@ -56,13 +56,14 @@ class ImageSource : public BandSource {
     Image image_;
 };
 
-// Opens `path` for band reading. For now every file is read whole through comp::read (so
-// the same alpha and colour policy applies) and served from memory; band-by-band decoding
-// of scanline EXR is the next step.
+// Opens `path` for band reading: EXR files in comp's working space are decoded band by band
+// (open_exr_band_source in io.h); every other file is read whole through comp::read (so the
+// same alpha and colour policy applies) and served from memory.
 std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options = {});
 
-// Opens `path` for band writing. For now the bands are collected and written with
-// comp::write on commit (a temporary beside `path`, renamed on success).
+// Opens `path` for band writing, to a temporary beside it renamed on commit: EXR output is
+// written band by band (open_exr_band_sink); other formats collect the bands and call
+// comp::write on commit.
 std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
                                          const WriteOptions& options = {});
 

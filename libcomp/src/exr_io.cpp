@@ -14,6 +14,7 @@
 #include <immintrin.h>
 #endif
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
@@ -132,6 +133,8 @@ struct Reader::State {
     int32_t tile_w = 1, tile_h = 1;
     std::vector<ChunkBox> chunks;  // in increasing y (then x)
     std::atomic<std::int64_t> nonfinite{0};
+    // Declared after c, so destroyed before the context is finished.
+    tbb::enumerable_thread_specific<std::unique_ptr<Decoder>> decoders;
     // Chunks that straddle a band edge, decoded whole and kept until their last row is used.
     std::map<std::size_t, Image> partial;
 
@@ -144,7 +147,11 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
     std::mutex error_mutex;
     std::string error;
     auto decode_range = [&](const tbb::blocked_range<std::size_t>& range) {
-        Decoder d(c.ctx);
+        // One decoder per thread for the reader's life: its buffers are allocated (and
+        // first-touched) once, not once per range or band.
+        std::unique_ptr<Decoder>& mine = decoders.local();
+        if (!mine) mine = std::make_unique<Decoder>(c.ctx);
+        Decoder& d = *mine;
         std::int64_t local_bad = 0;
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
             const ChunkBox& cb = chunks[ids[k]];

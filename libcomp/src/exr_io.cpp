@@ -518,10 +518,7 @@ Writer::Writer(const std::string& path, const Box& display_in, const Box& data, 
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
     if (depth) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     try {
-        // Uncompressed blocks are single lines: handing each to a thread costs more in
-        // wake-ups than the copy it saves, so they are written on this thread.
-        s.out = std::make_unique<Imf::OutputFile>(path.c_str(), header,
-                                                  comp.value == Imf::NO_COMPRESSION ? 0 : exr_threads());
+        s.out = std::make_unique<Imf::OutputFile>(path.c_str(), header, exr_threads());
     } catch (const std::exception& e) {
         throw IoError(path, std::string("cannot write EXR: ") + e.what());
     }

@@ -136,6 +136,7 @@ D4 at(const Image& im, int x, int y) {
 struct Err {
     double max_abs = 0, mean_abs = 0, max_ulp = 0;
     double rounded_pct = NAN, within1_pct = NAN;  // 8-bit outputs only
+    double worst_miss = NAN;  // of the wrongly rounded bytes, the largest |exact*255 - nearest half|
     bool valid = false;
 };
 
@@ -332,6 +333,12 @@ struct Row {
     Err err;
     double mpix = 0;          // megapixel-operations per run: output pixels x binary ops (plot)
     std::string tag;          // the plot's label; empty: not plotted
+    // Operators on the DAG's longest path: float32 may be off by 1.5 ulps per operator
+    // (three roundings of at most half an ulp each: 1 - alpha, the product, the sum), so
+    // "within float32 rounding" means max ulps <= 1.5 * depth; Float64 mode rounds once
+    // (<= 0.5 ulp). 0: no such claim (half and 8-bit outputs).
+    int depth = 0;
+    bool wide = false;
     std::string note;
 };
 std::vector<Row> rows;
@@ -358,6 +365,12 @@ void add(Row r) {
     rows.push_back(std::move(r));
 }
 
+std::string rounding_verdict(const Row& r) {
+    if (r.depth <= 0) return "";
+    const double limit = r.wide ? 0.5 : 1.5 * r.depth;
+    return " (≤ " + num("%.1f", limit) + (r.err.max_ulp <= limit * (1 + 1e-9) ? " ✓)" : " ✗)");
+}
+
 std::string table() {
     std::ostringstream s;
     s << "| workload | run | median ms | ratio to comp (pairwise) | bound ms (same run) | % of bound | peak RSS MB "
@@ -369,9 +382,13 @@ std::string table() {
           << num(r.median_s < 0.01 ? "%.2f" : "%.1f", r.median_s * 1e3) << " | " << num("%.2f×", r.ratio) << " | "
           << num("%.1f", r.bound_s * 1e3) << " | " << num("%.0f %%", frac) << " | " << num("%.0f", r.rss_mb) << " | "
           << (r.err.valid ? fmt_err(r.err.max_abs) : "—") << " | " << (r.err.valid ? fmt_err(r.err.mean_abs) : "—")
-          << " | " << (r.err.valid && std::isnan(r.err.rounded_pct) ? num("%.2f", r.err.max_ulp) : "—") << " | "
+          << " | " << (r.err.valid && std::isnan(r.err.rounded_pct) ? num("%.2f", r.err.max_ulp) + rounding_verdict(r) : "—")
+          << " | "
           << (std::isfinite(r.err.rounded_pct)
-                  ? num("%.4f %%", r.err.rounded_pct) + " (±1: " + num("%.2f %%", r.err.within1_pct) + ")"
+                  ? num("%.4f %%", r.err.rounded_pct) + " (±1: " + num("%.2f %%", r.err.within1_pct) + ")" +
+                        (std::isfinite(r.err.worst_miss)
+                             ? "; misses ≤ " + num("%.1e", r.err.worst_miss) + " from a tie"
+                             : "")
                   : "—")
           << " |\n";
     }
@@ -458,7 +475,7 @@ void bench_chain(const std::vector<Image>& L, const std::string& workload) {
         r.median_s = median(t[std::size_t(i)]);
         r.ratio = pair_ratio(t[std::size_t(i)], t[0]);
         r.bound_s = bound;
-        r.err = compare(im, frame, ref);
+        r.err = compare(im, frame, ref), r.depth = int(L.size()) - 1, r.wide = i == 2;
         r.mpix = mpix * double(L.size() - 1);
         r.tag = std::move(tag);
         r.note = std::move(note);
@@ -502,7 +519,7 @@ void bench_over2(const std::vector<Image>& L) {
         r.median_s = median(t[std::size_t(i)]);
         r.ratio = pair_ratio(t[std::size_t(i)], t[0]);
         r.bound_s = bound;
-        r.err = compare(im, frame, ref);
+        r.err = compare(im, frame, ref), r.depth = 1;
         r.mpix = double(w) * h / 1e6;
         r.note = std::move(note);
         add(r);
@@ -563,7 +580,7 @@ void bench_image2() {
         r.median_s = median(t[std::size_t(i)]);
         r.ratio = pair_ratio(t[std::size_t(i)], t[0]);
         r.bound_s = b;
-        r.err = compare(*ims[i], frame, ref);
+        r.err = compare(*ims[i], frame, ref), r.depth = 3, r.wide = i == 1;
         r.mpix = double(frame.area()) / 1e6;
         add(r);
     }
@@ -613,7 +630,7 @@ void bench_sprites() {
     r.median_s = median(t[0]);
     r.ratio = 1;
     r.bound_s = b;
-    r.err = compare(out, frame, ref);
+    r.err = compare(out, frame, ref), r.depth = n;
     r.mpix = double(frame.area()) / 1e6;
     r.note = "bound = memcpy of the plate; " + num("%.2f×", pair_ratio(t[0], t[1])) + " of it";
     add(r);
@@ -691,7 +708,7 @@ void bench_dissolve() {
         r.median_s = median(t[std::size_t(i)]);
         r.ratio = pair_ratio(t[std::size_t(i)], t[0]);
         r.bound_s = b;
-        r.err = *errs[i];
+        r.err = *errs[i], r.depth = 2, r.wide = i == 1;
         r.mpix = double(w) * h * F / 1e6;
         add(r);
     }
@@ -752,7 +769,7 @@ void bench_long_chain() {
         r.run = cases[i].name;
         r.median_s = median(t[i]);
         r.ratio = pair_ratio(t[i], t[0]);
-        r.err = compare(outs[i], frame, reff);
+        r.err = compare(outs[i], frame, reff), r.depth = n - 1, r.wide = i >= 2;
         r.mpix = double(sz) * sz * double(n - 1) / 1e6;
         r.tag = std::string("10k layers ") + (i % 2 ? "front-to-back " : "back-to-front ") + (i < 2 ? "f32" : "Float64");
         if (i >= 2) r.note = r.err.max_abs < 1e-6 ? "target < 1e-6 met" : "target < 1e-6 MISSED";
@@ -930,6 +947,10 @@ void rounding(const std::vector<std::uint8_t>& got, const std::vector<D4>& exact
             const int have = got[i * 4 + std::size_t(k)];
             ++n;
             ok += have == want;
+            if (have != want) {
+                const double tie = std::fabs(v * 255 - (std::floor(v * 255) + 0.5));
+                e.worst_miss = std::isnan(e.worst_miss) ? tie : std::max(e.worst_miss, tie);
+            }
             if (have != want && shown++ < 3)  // say which bytes, for whoever fixes it
                 std::fprintf(stderr, "    %s: pixel %zu channel %d is %d, exact %.6f*255 = %.4f rounds to %d (alpha %.6f)\n",
                              who.c_str(), i, k, have, v, v * 255, want, a);
@@ -1124,7 +1145,7 @@ void bench_e2e(const std::vector<Image>& L) {
             } else {
                 Image got = cmd.kind == Cmd::Vips ? read_vips(cmd.out, frame) : read_float(cmd.out);
                 if (got.empty()) r.note = "unreadable output";
-                else r.err = compare(got, frame, ref_f);
+                else r.err = compare(got, frame, ref_f), r.depth = cmd.kind == Cmd::Half ? 0 : n - 1;
                 if (cmd.kind == Cmd::Half) r.note = "ulps are float32 ulps; half rounding is 8192 of them";
             }
             add(r);

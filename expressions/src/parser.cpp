@@ -491,7 +491,6 @@ class Parser {
         e.text = previous_.text;
         e.op_range = previous_.range;
         e.range.begin = previous_.range.begin;
-        Token open = current_;
         advance();  // '('
         while (current_.kind != Tok::RParen) {
             ExprId arg;
@@ -524,7 +523,6 @@ class Parser {
                 else
                     report(Code::ExpectedSeparator, current_.range,
                            "expected ',' or ')' after an argument of " + e.text + "(), found " + describe(current_));
-                (void)open;
                 return -1;
             }
         }

@@ -17,12 +17,22 @@ add_library(comp::comp ALIAS comp)
 target_include_directories(comp
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(comp PRIVATE PkgConfig::OIIO PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb
-  nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader)
+target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb
+  nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader ${CMAKE_DL_LIBS})
 target_compile_options(comp PRIVATE -O3)
 set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 install(TARGETS comp EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+# Everything OpenImageIO does for comp lives in a module that libcomp loads on first use
+# (io.cpp), from the folder libcomp.so is in: Debian's OpenImageIO costs about a second and
+# 120 MB of libraries per process, which EXR-only work should not pay.
+add_library(comp_oiio MODULE oiio/oiio_io.cpp)
+set_target_properties(comp_oiio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(comp_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(comp_oiio PRIVATE comp PkgConfig::OIIO TBB::tbb)
+target_compile_options(comp_oiio PRIVATE -O3)
+install(TARGETS comp_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/comp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The span kernels are compiled once per instruction set and picked at run time by CPU

@@ -12,7 +12,7 @@
 //                        (no alpha in the format: the colour over black, encoded)
 #include "comp/io.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <tbb/blocked_range.h>
@@ -33,23 +33,14 @@
 #include "comp/error.h"
 #include "comp/stream.h"
 #include "exr_io.h"
+#include "io_detail.h"
 
 namespace comp {
 namespace fs = std::filesystem;
 
-namespace {
+// The policy's building blocks, shared with the OpenImageIO plugin (io_detail.h).
+namespace detail {
 
-// Runs body(begin, end) over [0, count) in parallel spans; for per-pixel passes.
-template <class Body>
-void for_pixels(std::size_t count, Body body) {
-    constexpr std::size_t grain = 32768;
-    if (count <= grain) {
-        body(std::size_t(0), count);
-        return;
-    }
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
-                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-}
 
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -96,141 +87,8 @@ void convert_associated(float* rgba, std::size_t count, const std::string& from,
 
 // ---------------------------------------------------------------- reading
 
-// Which file channel feeds each of R, G, B, A, Z (-1: none).
-struct ChannelMap {
-    int r = -1, g = -1, b = -1, a = -1, z = -1;
-};
-
-ChannelMap map_channels(const std::string& path, const OIIO::ImageSpec& spec) {
-    // The first channel of each role (exr::channel_role), as the fast EXR path picks them.
-    int first[6] = {-1, -1, -1, -1, -1, -1};
-    for (int i = 0; i < spec.nchannels; ++i) {
-        exr::Role r = exr::channel_role(spec.channelnames[i]);
-        if (r != exr::Role::None && first[int(r)] < 0) first[int(r)] = i;
-    }
-    ChannelMap m;
-    m.a = first[int(exr::Role::A)];
-    if (m.a < 0 && spec.alpha_channel >= 0 && spec.alpha_channel < spec.nchannels) m.a = spec.alpha_channel;
-    m.z = first[int(exr::Role::Z)];
-    if (m.z < 0 && spec.z_channel >= 0 && spec.z_channel < spec.nchannels) m.z = spec.z_channel;
-    int r = first[int(exr::Role::R)], g = first[int(exr::Role::G)], b = first[int(exr::Role::B)],
-        y = first[int(exr::Role::Y)];
-    if (r >= 0 && g >= 0 && b >= 0) {
-        m.r = r, m.g = g, m.b = b;
-        return m;
-    }
-    if (y >= 0) {
-        m.r = m.g = m.b = y;
-        return m;
-    }
-    // Unnamed channels of a common layout go by position: grey, grey+alpha, RGB, RGBA.
-    int colour = spec.nchannels - (m.a >= 0) - (m.z >= 0);
-    if (spec.nchannels <= 4 && (colour == 1 || colour == 3)) {
-        std::vector<int> rest;
-        for (int i = 0; i < spec.nchannels; ++i)
-            if (i != m.a && i != m.z) rest.push_back(i);
-        if (colour == 1) m.r = m.g = m.b = rest[0];
-        else m.r = rest[0], m.g = rest[1], m.b = rest[2];
-        return m;
-    }
-    if (spec.nchannels == 2 && m.a < 0 && m.z < 0) {  // grey + alpha with unusual names
-        m.r = m.g = m.b = 0;
-        m.a = 1;
-        return m;
-    }
-    if (spec.nchannels == 4 && m.a < 0 && m.z < 0) {  // RGBA with unusual names
-        m.r = 0, m.g = 1, m.b = 2, m.a = 3;
-        return m;
-    }
-    std::string found;
-    for (int i = 0; i < spec.nchannels; ++i) found += (i ? ", " : "") + spec.channelnames[i];
-    throw IoError(path, "cannot tell colour channels apart: need R,G,B or Y (with optional A/alpha, Z); "
-                        "the file has " + std::to_string(spec.nchannels) + " channels: " + found);
-}
-
-bool is_float_type(OIIO::TypeDesc t) {
-    return t.basetype == OIIO::TypeDesc::HALF || t.basetype == OIIO::TypeDesc::FLOAT ||
-           t.basetype == OIIO::TypeDesc::DOUBLE;
-}
-
-Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport& report) {
-    // Ask for the file's values as stored: OpenImageIO would otherwise premultiply
-    // unassociated alpha itself, before (and so without) linearizing.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    auto in = OIIO::ImageInput::open(path, &config);
-    if (!in) throw IoError(path, "cannot read: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.deep) throw IoError(path, "deep images are not supported (comp images are flat)");
-    if (spec.depth > 1) throw IoError(path, "volume images are not supported");
-    if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) throw IoError(path, "image has no pixels");
-    report.channels.assign(spec.channelnames.begin(), spec.channelnames.end());
-    ChannelMap m = map_channels(path, spec);
-    report.had_alpha = m.a >= 0;
-    report.unassociated = m.a >= 0 && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) != 0;
-    report.colorspace = colorspace_for(path, options.colorspace, is_float_type(spec.format));
-
-    const int n = spec.nchannels;
-    Box data{spec.x, spec.y, spec.x + spec.width, spec.y + spec.height};
-    Box display = spec.full_width > 0 && spec.full_height > 0
-                      ? Box{spec.full_x, spec.full_y, spec.full_x + spec.full_width, spec.full_y + spec.full_height}
-                      : data;
-    Image img(display, data, Init::Uninitialized, m.z >= 0);
-    const std::size_t count = img.pixel_count();
-    if (n <= 4 && m.z < 0) {
-        // Up to four channels are read straight into the image (channel k at float k of
-        // each pixel) and then put in their places, with no second buffer to fill.
-        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, img.pixels(), 4 * sizeof(float),
-                            OIIO::stride_t(4 * sizeof(float)) * data.width()))
-            throw IoError(path, "cannot read pixels: " + in->geterror());
-        for_pixels(count, [&](std::size_t begin, std::size_t end) {
-            float* p = img.pixels() + begin * 4;
-            for (std::size_t i = begin; i < end; ++i, p += 4) {
-                const float v[4] = {p[0], n > 1 ? p[1] : 0.f, n > 2 ? p[2] : 0.f, n > 3 ? p[3] : 0.f};
-                p[0] = v[m.r];
-                p[1] = v[m.g];
-                p[2] = v[m.b];
-                p[3] = m.a >= 0 ? v[m.a] : 1.f;
-            }
-        });
-    } else {
-        // Not zero-filled: read_image writes every value.
-        std::unique_ptr<float[]> buf(new float[count * std::size_t(n)]);
-        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, buf.get()))
-            throw IoError(path, "cannot read pixels: " + in->geterror());
-        for_pixels(count, [&](std::size_t begin, std::size_t end) {
-            float* out = img.pixels() + begin * 4;
-            const float* src = buf.get() + begin * n;
-            for (std::size_t i = begin; i < end; ++i, out += 4, src += n) {
-                out[0] = src[m.r];
-                out[1] = src[m.g];
-                out[2] = src[m.b];
-                out[3] = m.a >= 0 ? src[m.a] : 1.f;
-            }
-        });
-        if (m.z >= 0)
-            for (int y = data.y0; y < data.y1; ++y) {
-                float* zr = img.depth_row(y);
-                const float* src = buf.get() + std::size_t(y - data.y0) * data.width() * n;
-                for (int x = 0; x < data.width(); ++x) zr[x] = src[std::size_t(x) * n + m.z];
-            }
-    }
-    in->close();
-    report.nonfinite = count_nonfinite(img);
-
-    if (report.unassociated) {
-        // Decode, linearize, premultiply: in that order, in float.
-        color::convert(img.pixels(), count, report.colorspace, working_space());
-        premultiply(img.pixels(), count);
-    } else {
-        convert_associated(img.pixels(), count, report.colorspace, working_space());
-    }
-    return img;
-}
-
 // ---------------------------------------------------------------- writing
 
-enum class DataType { UInt8, UInt16, Half, Float };
 
 bool is_exr_extension(const std::string& ext) { return ext == "exr" || ext == "sxr" || ext == "mxr"; }
 
@@ -243,17 +101,7 @@ DataType parse_data_type(const std::string& path, const std::string& name, const
     throw IoError(path, "unknown data type '" + name + "' (known: uint8, uint16, half, float)");
 }
 
-bool is_float(DataType t) { return t == DataType::Half || t == DataType::Float; }
 
-// Round-to-nearest of the exact value v * max (computed in double, where it is exact),
-// after clamping to the format's range [0, 1]; NaN stores as 0. The one place integer
-// output is quantized, so 8-bit files are correctly rounded.
-template <class T>
-T quantize(float v, double max) {
-    if (!(v > 0.f)) return T(0);  // also NaN
-    if (v >= 1.f) return T(max);
-    return T(std::floor(double(v) * max + 0.5));
-}
 
 // The process umask, read without changing it (umask() can only be read by setting it,
 // which would race with other threads creating files).
@@ -319,59 +167,7 @@ std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channel
     return rgba;
 }
 
-template <class T>
-std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
-    std::unique_ptr<T[]> q(new T[n]);
-    for_pixels(n, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) q[i] = quantize<T>(v[i], max);
-    });
-    return q;
-}
 
-void write_oiio(const Image& image, const std::string& path, const std::string& tmp,
-                std::unique_ptr<OIIO::ImageOutput> out, DataType type, const std::string& colorspace,
-                const WriteOptions& options) {
-    const std::string ext = extension_of(path);
-    const int channels = out->supports("alpha") ? 4 : 3;
-    const bool associated = is_float(type);  // float files hold associated alpha, integer files not
-    // Formats that can place a data window in a frame get both; the others store the frame.
-    const bool windows = out->supports("displaywindow") && out->supports("origin") && !image.empty();
-    Box box = windows ? image.data() : image.display();
-    if (box.empty()) box = image.data().empty() ? Box{0, 0, 1, 1} : image.data();
-
-    OIIO::TypeDesc format = type == DataType::UInt8    ? OIIO::TypeDesc::UINT8
-                            : type == DataType::UInt16 ? OIIO::TypeDesc::UINT16
-                            : type == DataType::Half   ? OIIO::TypeDesc::HALF
-                                                       : OIIO::TypeDesc::FLOAT;
-    OIIO::ImageSpec spec(box.width(), box.height(), channels, format);
-    spec.x = box.x0;
-    spec.y = box.y0;
-    const Box& frame = windows ? image.display() : box;
-    spec.full_x = frame.x0;
-    spec.full_y = frame.y0;
-    spec.full_width = frame.width();
-    spec.full_height = frame.height();
-    if (channels == 4 && !associated) spec.attribute("oiio:UnassociatedAlpha", 1);
-    spec.attribute("oiio:ColorSpace", colorspace);
-    if (!options.compression.empty()) spec.attribute("compression", options.compression);
-    if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", options.quality);
-
-    std::unique_ptr<float[]> values = prepare(image, box, channels, associated, colorspace);
-    const std::size_t n = std::size_t(box.area()) * channels;
-    if (!out->open(tmp, spec)) throw IoError(path, "cannot write: " + out->geterror());
-    bool ok;
-    if (type == DataType::UInt8) {
-        auto q = quantize_all<std::uint8_t>(values.get(), n, 255.0);
-        ok = out->write_image(OIIO::TypeDesc::UINT8, q.get());
-    } else if (type == DataType::UInt16) {
-        auto q = quantize_all<std::uint16_t>(values.get(), n, 65535.0);
-        ok = out->write_image(OIIO::TypeDesc::UINT16, q.get());
-    } else {
-        ok = out->write_image(OIIO::TypeDesc::FLOAT, values.get());
-    }
-    if (!ok) throw IoError(path, "cannot write pixels: " + out->geterror());
-    if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());
-}
 
 Image read_file(const std::string& path, const ReadOptions& options, ReadReport& report);
 
@@ -417,7 +213,27 @@ class ExrBandSink : public BandSink {
     bool committed_ = false;
 };
 
-}  // namespace
+// Finds libcomp_oiio.so beside the libcomp that is running (build tree and install alike).
+const OiioPlugin& oiio() {
+    static const OiioPlugin* plugin = [] {
+        Dl_info self{};
+        std::string dir;
+        if (dladdr(reinterpret_cast<void*>(&working_space), &self) && self.dli_fname)
+            dir = fs::path(self.dli_fname).parent_path().string();
+        const std::string file = (dir.empty() ? std::string() : dir + "/") + "libcomp_oiio.so";
+        void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle) throw Error("cannot load comp's OpenImageIO support " + file + ": " + dlerror());
+        auto entry = reinterpret_cast<const OiioPlugin* (*)()>(dlsym(handle, "comp_oiio_plugin"));
+        if (!entry) throw Error(file + ": no comp_oiio_plugin entry point");
+        return entry();
+    }();
+    return *plugin;
+}
+
+}  // namespace detail
+
+using namespace detail;
+
 
 // ---------------------------------------------------------------- public
 
@@ -462,7 +278,7 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
     }
 }
 
-namespace {
+namespace detail {
 
 Image read_file(const std::string& path, const ReadOptions& options, ReadReport& report) {
     report = ReadReport{};
@@ -477,10 +293,10 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
             return std::move(*img);
         }
     }
-    return read_oiio(path, options, report);
+    return oiio().read(path, options, report);
 }
 
-}  // namespace
+}  // namespace detail
 
 void write(const Image& image, const std::string& path, const WriteOptions& options) {
     const std::string ext = extension_of(path);
@@ -491,7 +307,6 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
         throw IoError(path, "folder '" + parent.string() + "' does not exist");
     DataType type = parse_data_type(path, options.data_type, ext);
     const bool is_exr = is_exr_extension(ext);
-    std::unique_ptr<OIIO::ImageOutput> out;
     if (is_exr) {
         if (type != DataType::Half && type != DataType::Float)
             throw IoError(path, "EXR stores half or float, not '" + options.data_type + "'");
@@ -501,11 +316,7 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
             throw IoError(path, e.what());
         }
     } else {
-        out = OIIO::ImageOutput::create(path);
-        if (!out) {
-            OIIO::geterror();  // clear OpenImageIO's pending message
-            throw IoError(path, "unknown image format for extension '." + ext + "'");
-        }
+        oiio().check_writer(path, ext);
         if ((ext == "png" || ext == "jpg" || ext == "jpeg") && is_float(type))
             throw IoError(path, "." + ext + " files store integers; use data type uint8 or uint16");
     }
@@ -525,7 +336,7 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
                            options.compression);
             }
         } else {
-            write_oiio(image, path, tmp, std::move(out), type, colorspace, options);
+            oiio().write(image, path, tmp, type, colorspace, options);
         }
         if (std::rename(tmp.c_str(), path.c_str()) != 0)
             throw IoError(path, std::string("cannot replace the file: ") + std::strerror(errno));

@@ -1,0 +1,217 @@
+// comp — reading and writing through OpenImageIO: everything but the fast EXR path.
+//
+// Built as its own module (libcomp_oiio.so) and loaded by io.cpp the first time a file
+// needs it, because Debian's OpenImageIO brings some 250 libraries that cost about a
+// second and 120 MB to load; EXR-only work never loads them. The alpha and colour policy
+// it applies is io.cpp's (io_detail.h), so both paths treat a file the same way.
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "color.h"
+#include "comp/error.h"
+#include "comp/io.h"
+#include "exr_io.h"
+#include "io_detail.h"
+
+namespace comp::detail {
+namespace {
+
+// Which file channel feeds each of R, G, B, A, Z (-1: none).
+struct ChannelMap {
+    int r = -1, g = -1, b = -1, a = -1, z = -1;
+};
+
+ChannelMap map_channels(const std::string& path, const OIIO::ImageSpec& spec) {
+    // The first channel of each role (exr::channel_role), as the fast EXR path picks them.
+    int first[6] = {-1, -1, -1, -1, -1, -1};
+    for (int i = 0; i < spec.nchannels; ++i) {
+        exr::Role r = exr::channel_role(spec.channelnames[i]);
+        if (r != exr::Role::None && first[int(r)] < 0) first[int(r)] = i;
+    }
+    ChannelMap m;
+    m.a = first[int(exr::Role::A)];
+    if (m.a < 0 && spec.alpha_channel >= 0 && spec.alpha_channel < spec.nchannels) m.a = spec.alpha_channel;
+    m.z = first[int(exr::Role::Z)];
+    if (m.z < 0 && spec.z_channel >= 0 && spec.z_channel < spec.nchannels) m.z = spec.z_channel;
+    int r = first[int(exr::Role::R)], g = first[int(exr::Role::G)], b = first[int(exr::Role::B)],
+        y = first[int(exr::Role::Y)];
+    if (r >= 0 && g >= 0 && b >= 0) {
+        m.r = r, m.g = g, m.b = b;
+        return m;
+    }
+    if (y >= 0) {
+        m.r = m.g = m.b = y;
+        return m;
+    }
+    // Unnamed channels of a common layout go by position: grey, grey+alpha, RGB, RGBA.
+    int colour = spec.nchannels - (m.a >= 0) - (m.z >= 0);
+    if (spec.nchannels <= 4 && (colour == 1 || colour == 3)) {
+        std::vector<int> rest;
+        for (int i = 0; i < spec.nchannels; ++i)
+            if (i != m.a && i != m.z) rest.push_back(i);
+        if (colour == 1) m.r = m.g = m.b = rest[0];
+        else m.r = rest[0], m.g = rest[1], m.b = rest[2];
+        return m;
+    }
+    if (spec.nchannels == 2 && m.a < 0 && m.z < 0) {  // grey + alpha with unusual names
+        m.r = m.g = m.b = 0;
+        m.a = 1;
+        return m;
+    }
+    if (spec.nchannels == 4 && m.a < 0 && m.z < 0) {  // RGBA with unusual names
+        m.r = 0, m.g = 1, m.b = 2, m.a = 3;
+        return m;
+    }
+    std::string found;
+    for (int i = 0; i < spec.nchannels; ++i) found += (i ? ", " : "") + spec.channelnames[i];
+    throw IoError(path, "cannot tell colour channels apart: need R,G,B or Y (with optional A/alpha, Z); "
+                        "the file has " + std::to_string(spec.nchannels) + " channels: " + found);
+}
+
+bool is_float_type(OIIO::TypeDesc t) {
+    return t.basetype == OIIO::TypeDesc::HALF || t.basetype == OIIO::TypeDesc::FLOAT ||
+           t.basetype == OIIO::TypeDesc::DOUBLE;
+}
+
+Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport& report) {
+    // Ask for the file's values as stored: OpenImageIO would otherwise premultiply
+    // unassociated alpha itself, before (and so without) linearizing.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
+    if (!in) throw IoError(path, "cannot read: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.deep) throw IoError(path, "deep images are not supported (comp images are flat)");
+    if (spec.depth > 1) throw IoError(path, "volume images are not supported");
+    if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) throw IoError(path, "image has no pixels");
+    report.channels.assign(spec.channelnames.begin(), spec.channelnames.end());
+    ChannelMap m = map_channels(path, spec);
+    report.had_alpha = m.a >= 0;
+    report.unassociated = m.a >= 0 && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) != 0;
+    report.colorspace = colorspace_for(path, options.colorspace, is_float_type(spec.format));
+
+    const int n = spec.nchannels;
+    Box data{spec.x, spec.y, spec.x + spec.width, spec.y + spec.height};
+    Box display = spec.full_width > 0 && spec.full_height > 0
+                      ? Box{spec.full_x, spec.full_y, spec.full_x + spec.full_width, spec.full_y + spec.full_height}
+                      : data;
+    Image img(display, data, Init::Uninitialized, m.z >= 0);
+    const std::size_t count = img.pixel_count();
+    if (n <= 4 && m.z < 0) {
+        // Up to four channels are read straight into the image (channel k at float k of
+        // each pixel) and then put in their places, with no second buffer to fill.
+        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, img.pixels(), 4 * sizeof(float),
+                            OIIO::stride_t(4 * sizeof(float)) * data.width()))
+            throw IoError(path, "cannot read pixels: " + in->geterror());
+        for_pixels(count, [&](std::size_t begin, std::size_t end) {
+            float* p = img.pixels() + begin * 4;
+            for (std::size_t i = begin; i < end; ++i, p += 4) {
+                const float v[4] = {p[0], n > 1 ? p[1] : 0.f, n > 2 ? p[2] : 0.f, n > 3 ? p[3] : 0.f};
+                p[0] = v[m.r];
+                p[1] = v[m.g];
+                p[2] = v[m.b];
+                p[3] = m.a >= 0 ? v[m.a] : 1.f;
+            }
+        });
+    } else {
+        // Not zero-filled: read_image writes every value.
+        std::unique_ptr<float[]> buf(new float[count * std::size_t(n)]);
+        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, buf.get()))
+            throw IoError(path, "cannot read pixels: " + in->geterror());
+        for_pixels(count, [&](std::size_t begin, std::size_t end) {
+            float* out = img.pixels() + begin * 4;
+            const float* src = buf.get() + begin * n;
+            for (std::size_t i = begin; i < end; ++i, out += 4, src += n) {
+                out[0] = src[m.r];
+                out[1] = src[m.g];
+                out[2] = src[m.b];
+                out[3] = m.a >= 0 ? src[m.a] : 1.f;
+            }
+        });
+        if (m.z >= 0)
+            for (int y = data.y0; y < data.y1; ++y) {
+                float* zr = img.depth_row(y);
+                const float* src = buf.get() + std::size_t(y - data.y0) * data.width() * n;
+                for (int x = 0; x < data.width(); ++x) zr[x] = src[std::size_t(x) * n + m.z];
+            }
+    }
+    in->close();
+    report.nonfinite = count_nonfinite(img);
+
+    if (report.unassociated) {
+        // Decode, linearize, premultiply: in that order, in float.
+        color::convert(img.pixels(), count, report.colorspace, working_space());
+        premultiply(img.pixels(), count);
+    } else {
+        convert_associated(img.pixels(), count, report.colorspace, working_space());
+    }
+    return img;
+}
+
+std::unique_ptr<OIIO::ImageOutput> create_output(const std::string& path, const std::string& ext) {
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) {
+        OIIO::geterror();  // clear OpenImageIO's pending message
+        throw IoError(path, "unknown image format for extension '." + ext + "'");
+    }
+    return out;
+}
+
+void check_writer(const std::string& path, const std::string& ext) { create_output(path, ext); }
+
+void write_oiio(const Image& image, const std::string& path, const std::string& tmp, DataType type,
+                const std::string& colorspace, const WriteOptions& options) {
+    const std::string ext = extension_of(path);
+    std::unique_ptr<OIIO::ImageOutput> out = create_output(path, ext);
+    const int channels = out->supports("alpha") ? 4 : 3;
+    const bool associated = is_float(type);  // float files hold associated alpha, integer files not
+    // Formats that can place a data window in a frame get both; the others store the frame.
+    const bool windows = out->supports("displaywindow") && out->supports("origin") && !image.empty();
+    Box box = windows ? image.data() : image.display();
+    if (box.empty()) box = image.data().empty() ? Box{0, 0, 1, 1} : image.data();
+
+    OIIO::TypeDesc format = type == DataType::UInt8    ? OIIO::TypeDesc::UINT8
+                            : type == DataType::UInt16 ? OIIO::TypeDesc::UINT16
+                            : type == DataType::Half   ? OIIO::TypeDesc::HALF
+                                                       : OIIO::TypeDesc::FLOAT;
+    OIIO::ImageSpec spec(box.width(), box.height(), channels, format);
+    spec.x = box.x0;
+    spec.y = box.y0;
+    const Box& frame = windows ? image.display() : box;
+    spec.full_x = frame.x0;
+    spec.full_y = frame.y0;
+    spec.full_width = frame.width();
+    spec.full_height = frame.height();
+    if (channels == 4 && !associated) spec.attribute("oiio:UnassociatedAlpha", 1);
+    spec.attribute("oiio:ColorSpace", colorspace);
+    if (!options.compression.empty()) spec.attribute("compression", options.compression);
+    if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", options.quality);
+
+    std::unique_ptr<float[]> values = prepare(image, box, channels, associated, colorspace);
+    const std::size_t n = std::size_t(box.area()) * channels;
+    if (!out->open(tmp, spec)) throw IoError(path, "cannot write: " + out->geterror());
+    bool ok;
+    if (type == DataType::UInt8) {
+        auto q = quantize_all<std::uint8_t>(values.get(), n, 255.0);
+        ok = out->write_image(OIIO::TypeDesc::UINT8, q.get());
+    } else if (type == DataType::UInt16) {
+        auto q = quantize_all<std::uint16_t>(values.get(), n, 65535.0);
+        ok = out->write_image(OIIO::TypeDesc::UINT16, q.get());
+    } else {
+        ok = out->write_image(OIIO::TypeDesc::FLOAT, values.get());
+    }
+    if (!ok) throw IoError(path, "cannot write pixels: " + out->geterror());
+    if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());
+}
+
+const OiioPlugin plugin{&read_oiio, &check_writer, &write_oiio};
+
+}  // namespace
+}  // namespace comp::detail
+
+extern "C" const comp::detail::OiioPlugin* comp_oiio_plugin() { return &comp::detail::plugin; }

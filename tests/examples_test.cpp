@@ -78,7 +78,8 @@ fs::path stage(const std::string& name, int width) {
     for (const auto& entry : fs::directory_iterator(work)) {
         if (entry.path().extension() != ".json") continue;
         nlohmann::json scene = nlohmann::json::parse(slurp(entry.path()));
-        const int w = scene["image"]["width"], h = scene["image"]["height"];
+        const nlohmann::json image = scene.value("image", nlohmann::json::object());
+        const int w = image.value("width", 256), h = image.value("height", 256);  // the format's defaults
         scene["image"] = {{"width", width}, {"height", int(std::lround(double(h) * width / w))}};
         if (scene.value("samples", 1) > 4) scene["samples"] = 4;
         std::ofstream(entry.path()) << scene.dump(1);

@@ -346,7 +346,9 @@ TEST(Examples, CppApiAgainstInstalledComp) {
                   work / "install.log"),
               0)
         << slurp(work / "install.log");
-    ASSERT_TRUE(fs::exists(prefix / "lib" / "cmake" / "comp" / "compConfig.cmake")) << slurp(work / "install.log");
+    std::string libdir = cache_value("CMAKE_INSTALL_LIBDIR");
+    if (libdir.empty()) libdir = "lib";
+    ASSERT_TRUE(fs::exists(prefix / libdir / "cmake" / "comp" / "compConfig.cmake")) << slurp(work / "install.log");
     ASSERT_EQ(run(quote(cmake) + " -S " + quote((kSource / "examples" / "07-cpp-api").string()) + " -B " +
                       quote(build.string()) + " -DCMAKE_PREFIX_PATH=" + quote(prefix.string()) +
                       (cxx.empty() ? "" : " -DCMAKE_CXX_COMPILER=" + quote(cxx)),

@@ -99,6 +99,35 @@ TEST(ExprParser, StatementsBySemicolonNewlineAndContinuation) {
     EXPECT_EQ(expr::to_string(p.ast, p.ast.statements[2]), "C = (over B A)");
 }
 
+TEST(ExprParser, LinesContinueInsideParenthesesAndBeforeALeadingOperator) {
+    EXPECT_EQ(tree("Image2 = (FFire plus (BFire out Planet))\n         over darken(Planet, .8)\n         over Stars\n"),
+              "Image2 = (over (over (plus FFire (out BFire Planet)) (darken Planet 0.8)) Stars)");
+    EXPECT_EQ(tree("P = render(\"s.json\",\n  pass=\"color\"\n)"), "P = (render \"s.json\" pass=\"color\")");
+    EXPECT_EQ(tree("X = (A over\n B\n)\nX"), "X");
+    EXPECT_EQ(tree("L = [\"a\"\n, \"b\"]"), "L = (list \"a\" \"b\")");
+    // A call or an assignment at the start of a line is a new statement.
+    Parsed p = parse("A = B\nover(B, C)");
+    EXPECT_TRUE(p.diagnostics.empty());
+    EXPECT_EQ(p.ast.statements.size(), 2u);
+    p = parse("A = B\nover = C");
+    ASSERT_EQ(p.diagnostics.size(), 1u);
+    EXPECT_EQ(p.diagnostics[0].code, expr::Code::ReservedName);
+    // A blank line ends the statement.
+    p = parse("A = B\n\nover C");
+    ASSERT_EQ(p.diagnostics.size(), 1u);
+    EXPECT_EQ(p.diagnostics[0].code, expr::Code::ExpectedExpression);
+}
+
+TEST(ExprParser, AnUnclosedParenthesisNamesWhereItWasOpened) {
+    Parsed p = parse("A = (B over C\nD = E\nF = G");
+    ASSERT_EQ(p.diagnostics.size(), 1u);
+    EXPECT_EQ(p.diagnostics[0].code, expr::Code::ExpectedClosing);
+    EXPECT_EQ(p.diagnostics[0].line, 2);
+    EXPECT_NE(p.diagnostics[0].message.find("'(' at line 1, col 5"), std::string::npos) << p.diagnostics[0].message;
+    ASSERT_EQ(p.ast.statements.size(), 2u);  // the next line was taken into it; the one after is fine
+    EXPECT_GE(p.ast.statements[1].expr, 0);
+}
+
 TEST(ExprParser, CallsWithKeywordArgumentsAndLists) {
     EXPECT_EQ(tree("P = render(\"scenes/planet.json\", pass=\"color\", objects=[\"Planet\", \"Moon\"], samples=4)"),
               "P = (render \"scenes/planet.json\" pass=\"color\" objects=(list \"Planet\" \"Moon\") samples=4)");
@@ -161,7 +190,7 @@ TEST(ExprParser, MisspeltOperatorGetsASuggestion) {
 }
 
 TEST(ExprParser, RecoversAtTheNextStatementAndReportsSeveralErrors) {
-    Parsed p = parse("A = (B over C\nC = D @ E\nF = G over H\nI = J over )\n");
+    Parsed p = parse("A = B ovr C\nC = D @ E\nF = G over H\nI = J over )\n");
     ASSERT_EQ(p.diagnostics.size(), 3u) << expr::format(p.diagnostics, p.source);
     EXPECT_EQ(p.diagnostics[0].line, 1);
     EXPECT_EQ(p.diagnostics[1].line, 2);

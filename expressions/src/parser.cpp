@@ -310,7 +310,8 @@ class Parser {
     }
 
     // A newline does not end a statement right after a token that needs more on its right
-    // (an operator, '(', '[', ',', '='): long expressions can be broken after an operator.
+    // (an operator, '(', '[', ',', '='), inside parentheses or brackets, or when the next line
+    // starts with an infix operator: long expressions can be broken before or after one.
     static bool continues(Tok kind) {
         switch (kind) {
             case Tok::Keyword: case Tok::Plus: case Tok::Minus: case Tok::Star: case Tok::Slash:
@@ -330,9 +331,22 @@ class Parser {
                 report(current_.error, current_.range, current_.message);
                 continue;
             }
-            if (current_.kind == Tok::Newline && !syncing_ && continues(previous_.kind)) continue;
+            if (current_.kind == Tok::Newline && !syncing_ &&
+                (continues(previous_.kind) || nesting_ > 0 || next_line_continues()))
+                continue;
             break;
         }
+    }
+
+    // The line after a newline starts with an infix operator (`over B`, but not a call
+    // `over(A, B)` nor the mistake `over = ...`): it continues the statement. Looks at most
+    // two tokens ahead, so runs of newlines cost nothing extra.
+    bool next_line_continues() const {
+        Lexer copy = lexer_;
+        Token t = copy.next();
+        if (t.kind != Tok::Keyword) return false;
+        Token u = copy.next();
+        return u.kind != Tok::LParen && u.kind != Tok::Equals;
     }
 
     Token peek() const {
@@ -399,6 +413,7 @@ class Parser {
         while (!at_statement_end()) advance();
         syncing_ = false;
         panic_ = false;
+        nesting_ = 0;  // an error may have left parentheses open
         s.range.end = previous_.range.end;
         if (failed_) s.expr = -1;
         ast_.statements.push_back(std::move(s));
@@ -491,6 +506,7 @@ class Parser {
         e.text = previous_.text;
         e.op_range = previous_.range;
         e.range.begin = previous_.range.begin;
+        ++nesting_;
         advance();  // '('
         while (current_.kind != Tok::RParen) {
             ExprId arg;
@@ -527,12 +543,14 @@ class Parser {
             }
         }
         e.range.end = current_.range.end;
+        --nesting_;
         advance();  // ')'
         return add(std::move(e));
     }
 
     ExprId grouping() {
         Token open = previous_;
+        ++nesting_;
         ExprId inner = expression("an expression after '('");
         if (inner < 0) return -1;
         if (current_.kind != Tok::RParen) {
@@ -542,6 +560,7 @@ class Parser {
                        ", found " + describe(current_));
             return -1;
         }
+        --nesting_;
         advance();
         ast_.nodes[std::size_t(inner)].range = {open.range.begin, previous_.range.end};
         return inner;
@@ -552,6 +571,7 @@ class Parser {
         e.kind = ExprKind::List;
         e.range.begin = e.op_range.begin = previous_.range.begin;
         e.op_range.end = previous_.range.end;
+        ++nesting_;
         while (current_.kind != Tok::RBracket) {
             ExprId item = expression("a list item");
             if (item < 0) return -1;
@@ -568,6 +588,7 @@ class Parser {
             }
         }
         e.range.end = current_.range.end;
+        --nesting_;
         advance();
         return add(std::move(e));
     }
@@ -623,6 +644,7 @@ class Parser {
     std::size_t before_end_ = 0;  // where the token before previous_ ended
     bool panic_ = false, failed_ = false, syncing_ = false;
     int errors_ = 0, depth_ = 0;
+    int nesting_ = 0;  // open '(' and '[': newlines inside them do not end the statement
 };
 
 const Rule& Parser::rule(Tok kind) {

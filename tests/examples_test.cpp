@@ -378,6 +378,21 @@ TEST(Examples, CppApiAgainstInstalledComp) {
     const comp::Image o = comp::read(out.string());
     expect_pixel_near(at(o, 0, 0), {0.5f, 0, 0.5f, 1}, 0, "red over blue");
     expect_pixel_near(at(o, 1, 0), {0, 0, 1, 1}, 0, "nothing over blue");
+    // PNG (8-bit sRGB, straight alpha) goes through the OpenImageIO module that libcomp
+    // loads from its own folder: this checks that it is installed beside it. Red at alpha
+    // 0.5 is stored as 128/255; over opaque blue that is (128/255, 0, 127/255, 1), within
+    // the 8-bit and sRGB rounding of the files.
+    const fs::path pa = work / "fg.png", pb = work / "bg.png", pout = work / "out.png";
+    comp::write(fg, pa.string());
+    comp::write(bg, pb.string());
+    ASSERT_EQ(run(quote((build / "over").string()) + " " + quote(pa.string()) + " " + quote(pb.string()) + " " +
+                      quote(pout.string()),
+                  work / "over-png.log"),
+              0)
+        << slurp(work / "over-png.log");
+    const comp::Image p = comp::read(pout.string());
+    expect_pixel_near(at(p, 0, 0), {128 / 255.f, 0, 127 / 255.f, 1}, 2 / 255.f, "red over blue, PNG");
+    expect_pixel_near(at(p, 1, 0), {0, 0, 1, 1}, 0, "nothing over blue, PNG");
     // A usage error is exit status 2, a missing file 1.
     EXPECT_EQ(run(quote((build / "over").string()), work / "usage.log"), 2);
     EXPECT_EQ(run(quote((build / "over").string()) + " nope.exr " + quote(b.string()) + " " + quote(out.string()),

@@ -8,6 +8,7 @@
 // and an existing output is left as it was (comp::write renames a finished temporary).
 #include <CLI/CLI.hpp>
 #include <oneapi/tbb/global_control.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -26,6 +27,7 @@
 #include "comp/expr/reference.h"
 #include "comp/expr/script.h"
 #include "comp/io.h"
+#include "comp/stream.h"
 
 namespace {
 
@@ -93,6 +95,119 @@ struct Options {
 std::string help_footer() {
     return "\nThe language:\n" + expr::language_summary() + "\n" + expr::operator_reference(false) +
            "\nExit status: 0 success, 2 usage or script error, 1 runtime error. See docs/cli.md.\n";
+}
+
+// A frame evaluated whole: every input read into memory, then the saves and the result
+// written (the path for --save, which needs intermediates as images).
+template <class InputPath>
+void whole_frame(const Options& o, expr::Evaluator& evaluator, const std::vector<Binding>& bindings,
+                 const std::vector<bool>& used, const std::map<std::string, std::string>& read_colorspace,
+                 std::map<std::string, comp::Image>& images, const InputPath& input_path, int f, bool sequence,
+                 const std::vector<Binding>& saves, const std::string& out_path, const comp::WriteOptions& wo) {
+    auto start = std::chrono::steady_clock::now();
+    expr::Inputs inputs;
+    std::map<std::string, comp::Image> next;
+    for (std::size_t i = 0; i < bindings.size(); ++i) {
+        if (!used[i]) continue;
+        std::string path = input_path(bindings[i], f);
+        auto cs = read_colorspace.find(bindings[i].name);
+        std::string key = path + "\n" + (cs == read_colorspace.end() ? "" : cs->second);
+        if (auto it = images.find(key); it != images.end()) {
+            next.emplace(key, std::move(it->second));
+        } else if (!next.count(key)) {
+            comp::ReadOptions ro;
+            if (cs != read_colorspace.end()) ro.colorspace = cs->second;
+            next.emplace(key, comp::read(path, ro));
+        }
+        inputs[bindings[i].name] = &next.at(key);
+    }
+    images = std::move(next);
+    auto read_done = std::chrono::steady_clock::now();
+    expr::Evaluation result = evaluator.run(inputs, f);
+    auto eval_done = std::chrono::steady_clock::now();
+    // Everything is evaluated: now write, saves first, the output last.
+    for (const auto& s : saves) comp::write(result.saved.at(s.name), sequence ? expr::expand_frame(s.file, f) : s.file, wo);
+    comp::write(result.result, out_path, wo);
+    auto done = std::chrono::steady_clock::now();
+    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    if (o.verbose) {
+        if (sequence) std::cerr << "frame " << f << ":\n";
+        std::cerr << result.description;
+        std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
+                  << comp::to_string(result.result.data()) << "\n";
+        std::fprintf(stderr, "time: read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n", ms(start, read_done),
+                     ms(read_done, eval_done), ms(eval_done, done), out_path.c_str());
+    }
+}
+
+// Peak resident memory of this process so far, in MiB.
+double peak_rss_mib() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;
+}
+
+// A frame evaluated band by band (comp::stream): inputs are read a band of rows at a time
+// (EXR; other formats are decoded whole by their source) and the output written a band at a
+// time, so peak memory is a few bands per input, not whole images. In a sequence, inputs
+// without a frame pattern stay the same and are read once, whole.
+template <class InputPath>
+void stream_frame(const Options& o, expr::Evaluator& evaluator, const std::vector<Binding>& bindings,
+                  const std::vector<bool>& used, const std::map<std::string, std::string>& read_colorspace,
+                  std::map<std::string, comp::Image>& images, const InputPath& input_path, int f, bool sequence,
+                  std::size_t frame_count, const std::string& out_path, const comp::EvalOptions& eval,
+                  const comp::WriteOptions& wo) {
+    auto start = std::chrono::steady_clock::now();
+    std::vector<std::unique_ptr<comp::BandSource>> sources;
+    std::vector<comp::Image> bands;
+    bands.reserve(bindings.size());  // the Graph keeps pointers to these
+    expr::BandExtents extents;
+    expr::Inputs inputs;
+    std::map<std::string, comp::Image> next;
+    for (std::size_t i = 0; i < bindings.size(); ++i) {
+        if (!used[i]) continue;
+        const std::string path = input_path(bindings[i], f);
+        comp::ReadOptions ro;
+        auto cs = read_colorspace.find(bindings[i].name);
+        if (cs != read_colorspace.end()) ro.colorspace = cs->second;
+        if (sequence && frame_count > 1 && !expr::has_frame_pattern(bindings[i].file)) {
+            const std::string key = path + "\n" + ro.colorspace;
+            if (auto it = images.find(key); it != images.end())
+                next.emplace(key, std::move(it->second));
+            else if (!next.count(key))
+                next.emplace(key, comp::read(path, ro));
+            inputs[bindings[i].name] = &next.at(key);
+            continue;
+        }
+        sources.push_back(comp::open_band_source(path, ro));
+        bands.emplace_back(sources.back()->display(), comp::Box{});
+        extents[bindings[i].name] = sources.back()->data();
+        inputs[bindings[i].name] = &bands.back();
+    }
+    images = std::move(next);
+    std::vector<comp::StreamInput> streamed;
+    for (std::size_t j = 0; j < sources.size(); ++j) streamed.push_back({sources[j].get(), &bands[j]});
+    auto opened = std::chrono::steady_clock::now();
+
+    expr::Lowered low = evaluator.lower(inputs, f, extents);  // renders what the script needs
+    auto lowered = std::chrono::steady_clock::now();
+    const comp::Box data = low.graph.extent(low.result);
+    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, wo);
+    const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, eval);
+    if (o.verbose) {
+        auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+        if (sequence) std::cerr << "frame " << f << ":\n";
+        std::cerr << low.description;
+        std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
+                  << "\n";
+        std::fprintf(stderr,
+                     "streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
+                     st.bands, st.band_rows, double(st.peak_bytes) / (1 << 20), peak_rss_mib());
+        std::fprintf(stderr,
+                     "time: open %.1f ms, render/load %.1f ms, read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
+                     ms(start, opened), ms(opened, lowered), st.read_seconds * 1e3, st.eval_seconds * 1e3,
+                     st.write_seconds * 1e3, out_path.c_str());
+    }
 }
 
 int run(const Options& o) {
@@ -189,41 +304,15 @@ int run(const Options& o) {
     std::map<std::string, comp::Image> images;  // by path: unchanged paths are read once
     for (std::size_t k = 0; k < frames.size(); ++k) {
         int f = frames[k];
-        auto start = std::chrono::steady_clock::now();
-        expr::Inputs inputs;
-        std::map<std::string, comp::Image> next;
-        for (std::size_t i = 0; i < bindings.size(); ++i) {
-            if (!script.input_used[i]) continue;
-            std::string path = input_path(bindings[i], f);
-            auto cs = read_colorspace.find(bindings[i].name);
-            std::string key = path + "\n" + (cs == read_colorspace.end() ? "" : cs->second);
-            if (auto it = images.find(key); it != images.end()) {
-                next.emplace(key, std::move(it->second));
-            } else if (!next.count(key)) {
-                comp::ReadOptions ro;
-                if (cs != read_colorspace.end()) ro.colorspace = cs->second;
-                next.emplace(key, comp::read(path, ro));
-            }
-            inputs[bindings[i].name] = &next.at(key);
-        }
-        images = std::move(next);
-        auto read_done = std::chrono::steady_clock::now();
-        expr::Evaluation result = evaluator.run(inputs, f);
-        auto eval_done = std::chrono::steady_clock::now();
-        // Everything is evaluated: now write, saves first, the output last.
-        for (const auto& s : saves) comp::write(result.saved.at(s.name), sequence ? expr::expand_frame(s.file, f) : s.file, wo);
         std::string out_path = sequence ? expr::expand_frame(o.output, f) : o.output;
-        comp::write(result.result, out_path, wo);
-        auto done = std::chrono::steady_clock::now();
-        auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-        if (o.verbose) {
-            if (sequence) std::cerr << "frame " << f << ":\n";
-            std::cerr << result.description;
-            std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
-                      << comp::to_string(result.result.data()) << "\n";
-            std::fprintf(stderr, "time: read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n", ms(start, read_done),
-                         ms(read_done, eval_done), ms(eval_done, done), out_path.c_str());
-        } else if (progress) {
+        if (saves.empty()) {
+            stream_frame(o, evaluator, bindings, script.input_used, read_colorspace, images, input_path, f, sequence,
+                         frames.size(), out_path, eo.eval, wo);
+        } else {
+            whole_frame(o, evaluator, bindings, script.input_used, read_colorspace, images, input_path, f, sequence,
+                        saves, out_path, wo);
+        }
+        if (progress) {
             std::fprintf(stderr, "\rcomp: frame %d (%zu/%zu)", f, k + 1, frames.size());
             if (k + 1 == frames.size()) std::fputc('\n', stderr);
         }

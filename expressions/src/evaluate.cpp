@@ -1,6 +1,7 @@
 // comp::expr — evaluation: fold numbers per frame, lower the live statements into one
 // comp::Graph, read and render only what the result needs, run the fused evaluation.
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -270,7 +271,7 @@ struct Evaluator::Impl {
                 auto in = inputs.find(e.text);
                 if (in == inputs.end() || !in->second)
                     throw Error("input '" + e.text + "' has no image (bind it: " + e.text + "=FILE)");
-                NodeId n = l.graph.input(*in->second, e.text);
+                NodeId n = bound_input(l, *in->second, e.text);
                 l.input_nodes.emplace(e.text, n);
                 return n;
             }
@@ -305,9 +306,49 @@ struct Evaluator::Impl {
         throw Error("comp::expr: cannot lower " + to_string(ast(), id));  // the checker rules this out
     }
 
+    // Streaming: bound inputs whose images are band buffers, with their whole data windows.
+    const BandExtents* bands = nullptr;
+
+    NodeId bound_input(Lowering& l, const Image& image, const std::string& name) {
+        if (bands)
+            if (auto b = bands->find(name); b != bands->end()) return l.graph.input_band(image, b->second, name);
+        return l.graph.input(image, name);
+    }
+
+    Lowered lower_only(const Inputs& inputs, int frame, const BandExtents& band_extents) {
+        std::vector<double> values = numbers(frame);
+        check(frame, values);
+        bands = &band_extents;
+        struct Reset {
+            const BandExtents*& b;
+            ~Reset() { b = nullptr; }
+        } reset{bands};
+        Lowering l = lower_statements(inputs, frame, values);
+        Lowered out{std::move(l.graph), l.statement_nodes.at(std::size_t(script.result))};
+        out.description = number_lines(values) + "# result\n" + out.graph.describe(out.result);
+        return out;
+    }
+
+    // "# NAME = value" for each live named number, as folded for this frame (for -v).
+    std::string number_lines(const std::vector<double>& values) const {
+        std::string lines;
+        for (std::size_t i = 0; i < script.statements.size(); ++i) {
+            const StatementInfo& si = script.statements[i];
+            if (si.live && si.type == Type::Number && !ast().statements[i].name.empty())
+                lines += "# " + ast().statements[i].name + " = " + std::to_string(values[i]) + "\n";
+        }
+        return lines;
+    }
+
     Evaluation run(const Inputs& inputs, int frame) {
         std::vector<double> values = numbers(frame);
         check(frame, values);
+        auto start = std::chrono::steady_clock::now();
+        Lowering l = lower_statements(inputs, frame, values);
+        return finish(l, inputs, values, start);
+    }
+
+    Lowering lower_statements(const Inputs& inputs, int frame, const std::vector<double>& values) {
         // load() files named by a frame pattern are re-read every frame; the rest stay.
         for (auto it = loads.begin(); it != loads.end();)
             it = it->second.per_frame ? loads.erase(it) : std::next(it);
@@ -329,7 +370,11 @@ struct Evaluator::Impl {
                 throw Error(quoted_location(script, st.range) + ": " + e.what());
             }
         }
+        return l;
+    }
 
+    Evaluation finish(Lowering& l, const Inputs& inputs, const std::vector<double>& values,
+                      std::chrono::steady_clock::time_point start) {
         auto node_of = [&](const std::string& name) {
             int s = script.find(name);
             if (s >= 0) return l.statement_nodes.at(std::size_t(s));
@@ -337,19 +382,16 @@ struct Evaluator::Impl {
             if (it != l.input_nodes.end()) return it->second;
             auto in = inputs.find(name);
             if (in == inputs.end() || !in->second) throw Error("input '" + name + "' has no image");
-            NodeId n = l.graph.input(*in->second, name);
+            NodeId n = bound_input(l, *in->second, name);
             l.input_nodes.emplace(name, n);
             return n;
         };
 
         Evaluation out;
         // The numbers as folded for this frame, then the DAG of each value evaluated.
-        for (std::size_t i = 0; i < script.statements.size(); ++i) {
-            const StatementInfo& si = script.statements[i];
-            if (si.live && si.type == Type::Number && !ast().statements[i].name.empty())
-                out.description += "# " + ast().statements[i].name + " = " + std::to_string(values[i]) + "\n";
-        }
+        out.description = number_lines(values);
         NodeId root = l.statement_nodes.at(std::size_t(script.result));
+        auto lowered = std::chrono::steady_clock::now();
         // Saved values first. Where the result depends on one, it reads the saved image instead
         // of computing it again: exact in float32, where an intermediate is rounded to float
         // either way; in float64 mode the result is computed whole, so it rounds once.
@@ -376,6 +418,9 @@ struct Evaluator::Impl {
         } else {
             out.result = l.graph.evaluate(root, options.eval);
         }
+        auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+        out.prepare_ms = ms(start, lowered);
+        out.composite_ms = ms(lowered, std::chrono::steady_clock::now());
         return out;
     }
 
@@ -442,6 +487,10 @@ double Evaluator::number(int index, int frame) const { return impl_->numbers(fra
 std::vector<std::string> Evaluator::files(int frame) const { return impl_->files(frame); }
 
 Evaluation Evaluator::run(const Inputs& inputs, int frame) { return impl_->run(inputs, frame); }
+
+Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands) {
+    return impl_->lower_only(inputs, frame, bands);
+}
 
 void Evaluator::check_scenes() { impl_->check_scenes(); }
 

@@ -97,6 +97,21 @@ struct Evaluation {
     Image result;
     std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
     std::string description;             // the DAG (Graph::describe) of what was evaluated
+    double prepare_ms = 0;               // building the graph: load() reads and render()s
+    double composite_ms = 0;             // the fused evaluation of the saved values and result
+};
+
+// For streaming (the CLI's band-by-band path): bound inputs whose Image is a band buffer
+// that the caller refills, by name, with each input's whole data window.
+using BandExtents = std::map<std::string, Box, std::less<>>;
+
+// A script lowered to a Graph for one frame but not evaluated: the caller runs it (e.g.
+// band by band with comp::stream). It points into the Evaluator's renders and loads and
+// into the inputs, so both must outlive it.
+struct Lowered {
+    Graph graph;
+    NodeId result = -1;
+    std::string description;  // Graph::describe of the result
 };
 
 // Evaluates a compiled script frame after frame. It keeps what does not change between
@@ -125,6 +140,8 @@ class Evaluator {
     void check_scenes();
 
     Evaluation run(const Inputs& inputs, int frame = 0);
+    // The result's Graph at `frame`, not evaluated (--save values are not part of it).
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {});
 
     // What the caches saved: how often each kind of work was actually done.
     struct Stats {

@@ -269,17 +269,7 @@ NodeId Graph::clear() {
     return add(std::move(n));
 }
 
-NodeId Graph::input(const Image& image, std::string name) {
-    const std::string label = name.empty() ? std::string("input ") + std::to_string(nodes_.size()) : "'" + name + "'";
-    check_display(image.display(), label);
-    if (options_.simplify && image.empty()) return clear();
-    Node n;
-    n.kind = Kind::Input;
-    n.image = &image;
-    n.name = std::move(name);
-    n.extent = image.data();
-    return add(std::move(n));
-}
+NodeId Graph::input(const Image& image, std::string name) { return input_band(image, image.data(), std::move(name)); }
 
 NodeId Graph::input_band(const Image& band, const Box& data, std::string name) {
     const std::string label = name.empty() ? std::string("input ") + std::to_string(nodes_.size()) : "'" + name + "'";

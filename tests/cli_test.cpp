@@ -294,6 +294,23 @@ TEST_F(Cli, AMissingFrameOfAnInputFailsBeforeAnyFrameIsWritten) {
     EXPECT_FALSE(fs::exists(path("o.0001.exr")));
 }
 
+TEST_F(Cli, DiagnosticsAreForPeopleAndAllReported) {
+    write("a.exr", make(1));
+    Result r = comp({"-e", "X = A over Plannet\nY = dissolve(X, 1.5)\nY over )", "A=a.exr", "-o", "o.exr"});
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err,
+              "-e: line 1, col 12: error E201: undefined name 'Plannet'\n"
+              "  1 | X = A over Plannet\n"
+              "    |            ^~~~~~~\n"
+              "-e: line 2, col 17: error E209: dissolve's sigma must be in [0, 1], got 1.5\n"
+              "  2 | Y = dissolve(X, 1.5)\n"
+              "    |                 ^~~\n"
+              "-e: line 3, col 8: error E104: expected an image after 'over', found ')'\n"
+              "  3 | Y over )\n"
+              "    |        ^\n");
+    EXPECT_FALSE(fs::exists(path("o.exr")));
+}
+
 // The corpus: one test per file, so CTest can run them side by side (each run of the
 // command costs its start-up, mostly the dynamic loader).
 std::vector<std::string> corpus(const char* kind) {

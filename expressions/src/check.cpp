@@ -325,14 +325,15 @@ class Checker {
         std::string what = e.text + "()";
         Value x = image_operand(args.positional[0], what, " as its first argument");
         Value p = number_operand(args.positional[1], what, " as its second argument (" + std::string(row.parameter) + ")");
-        if (x.type != Type::Image || p.type != Type::Number) return {};
-        if (!p.per_frame) {
+        // The range is checked even when X is in error: the two problems are independent.
+        if (p.type == Type::Number && !p.per_frame) {
             std::string problem = detail::range_problem(op, p.constant);
             if (!problem.empty()) {
                 error(Code::OutOfRange, s_.ast.at(args.positional[1]).range, problem);
                 return {};
             }
         }
+        if (x.type != Type::Image || p.type != Type::Number) return {};
         return {Type::Image};
     }
 

@@ -135,8 +135,8 @@ void whole_frame(const Options& o, expr::Evaluator& evaluator, const std::vector
         std::cerr << result.description;
         std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
                   << comp::to_string(result.result.data()) << "\n";
-        std::fprintf(stderr, "time: read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n", ms(start, read_done),
-                     ms(read_done, eval_done), ms(eval_done, done), out_path.c_str());
+        std::fprintf(stderr, "time: read %.1f ms, render/load %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
+                     ms(start, read_done), result.prepare_ms, result.composite_ms, ms(eval_done, done), out_path.c_str());
     }
 }
 

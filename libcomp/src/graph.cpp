@@ -168,7 +168,14 @@ void run_binary(const Step& s, const Value<T>& a, const Value<T>& b, Span at, T*
 template <typename T>
 void run_rows(const Program& p, const EvalOptions& options, Image& out) {
     const Box e = out.data();
-    const int span = std::max(1, options.span_pixels);
+    // Long spans amortize the per-node, per-span bookkeeping (a DAG of 65 nodes over 256-pixel
+    // spans spent more time deciding presence than copying pixels); the slot budget keeps
+    // every intermediate of the span in L2.
+    const int span = options.span_pixels > 0
+                         ? options.span_pixels
+                         : int(std::clamp<std::size_t>((std::size_t(192) << 10) /
+                                                           (std::size_t(std::max(p.slots, 1)) * 4 * sizeof(T)),
+                                                       256, 4096));
     const std::size_t slot_floats = std::size_t(span) * 4;
     tbb::enumerable_thread_specific<std::vector<T>> scratch(
         [&] { return std::vector<T>(std::size_t(std::max(p.slots, 1)) * slot_floats); });

@@ -32,7 +32,10 @@ enum class Precision {
 
 struct EvalOptions {
     int threads = 0;           // 0: all hardware threads
-    int span_pixels = 256;     // length of the spans the DAG runs over (a tile is one span)
+    // Length of the row spans the DAG runs over; 0: chosen from the DAG so that all its
+    // slot buffers together stay near 192 KiB (L2), between 256 and 4096 pixels. The
+    // result does not depend on it, only the speed.
+    int span_pixels = 0;
     Precision precision = Precision::Float32;
 };
 

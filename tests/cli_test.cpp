@@ -82,7 +82,9 @@ class Cli : public ::testing::Test {
 
     // Written as float EXR, so reading back is exact.
     comp::Image write(const std::string& name, const comp::Image& im) {
-        comp::write(im, path(name), {.data_type = "float"});
+        comp::WriteOptions float_exr;
+        float_exr.data_type = "float";
+        comp::write(im, path(name), float_exr);
         return comp::read(path(name));
     }
 
@@ -250,7 +252,9 @@ TEST_F(Cli, ColorspaceOverridesForBindingsAndLoadStatements) {
     comp::Image im(comp::Box{0, 0, 4, 2}, comp::Box{0, 0, 4, 2});
     for (int x = 0; x < 4; ++x) im.set(x, 0, {0.2f * float(x), 0.1f, 0.05f, 1.f});
     comp::write(im, path("a.png"));  // 8-bit: sRGB-encoded by default
-    comp::Image as_linear = comp::read(path("a.png"), {.colorspace = "linear"});
+    comp::ReadOptions linear;
+    linear.colorspace = "linear";
+    comp::Image as_linear = comp::read(path("a.png"), linear);
     comp::Image as_srgb = comp::read(path("a.png"));
     ASSERT_FALSE(same_bits(as_linear, as_srgb));
     Result r = comp({"-e", "A", "A=a.png", "--colorspace", "A=linear", "-o", "x.exr", "--data-type", "float"});

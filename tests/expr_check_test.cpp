@@ -233,7 +233,8 @@ TEST(ExprCheck, EveryCodeIsDocumentedAndEveryScriptErrorHasACorpusScript) {
         std::string id(c.id);
         EXPECT_NE(doc.find("| " + id + " |"), std::string::npos) << id << " is missing from docs/language.md";
         if (c.severity == expr::Severity::Error && c.code != expr::Code::UnknownCommandLineName &&
-            c.code != expr::Code::BadBindingName)
+            c.code != expr::Code::BadBindingName) {
             EXPECT_NE(expects.find("# expect: " + id), std::string::npos) << "no bad script expects " << id;
+        }
     }
 }

@@ -194,7 +194,9 @@ TEST(ExprEval, LoadReadsRelativeToTheScriptFolder) {
     std::filesystem::create_directories(dir / "plates");
     comp::Image a(6, 4);
     a.set(2, 1, {0.25f, 0.5f, 0.125f, 0.5f});
-    comp::write(a, (dir / "plates" / "a.exr").string(), {.data_type = "float"});
+    comp::WriteOptions float_exr;
+    float_exr.data_type = "float";
+    comp::write(a, (dir / "plates" / "a.exr").string(), float_exr);
     comp::Image b(6, 4);
     b.set(2, 1, {0.f, 0.f, 1.f, 1.f});
     {
@@ -275,8 +277,11 @@ TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
     EXPECT_EQ(ev.stats().scenes_loaded, 1);
     EXPECT_EQ(ev.stats().renders, 2);
     auto scene = comp::raster::load_scene((dir / "s.json").string());
-    comp::Image red = comp::raster::render(*scene, {.objects = {"Red"}});
-    comp::Image blue = comp::raster::render(*scene, {.objects = {"Blue"}});
+    comp::raster::RenderRequest red_only, blue_only;
+    red_only.objects = {"Red"};
+    blue_only.objects = {"Blue"};
+    comp::Image red = comp::raster::render(*scene, red_only);
+    comp::Image blue = comp::raster::render(*scene, blue_only);
     EXPECT_TRUE(same_bits(got, comp::plus(comp::over(red, blue), red)));
     ev.run({}, 2);  // another frame renders nothing again
     EXPECT_EQ(ev.stats().renders, 2);

@@ -160,7 +160,9 @@ std::string format(const Diagnostic& d, const Source& source) {
         std::size_t width = end > d.range.begin
                                 ? characters(source.slice({d.range.begin, end}))
                                 : 1;
-        out += "^" + std::string(width > 1 ? width - 1 : 0, '~') + "\n";
+        out += '^';
+        out.append(width > 1 ? width - 1 : 0, '~');
+        out += '\n';
     } else {
         out += "command line: " + kind + " " + std::string(ci.id) + ": " + d.message + "\n";
     }

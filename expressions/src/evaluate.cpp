@@ -324,7 +324,7 @@ struct Evaluator::Impl {
             ~Reset() { b = nullptr; }
         } reset{bands};
         Lowering l = lower_statements(inputs, frame, values);
-        Lowered out{std::move(l.graph), l.statement_nodes.at(std::size_t(script.result))};
+        Lowered out{std::move(l.graph), l.statement_nodes.at(std::size_t(script.result)), {}};
         out.description = number_lines(values) + "# result\n" + out.graph.describe(out.result);
         return out;
     }

@@ -364,7 +364,11 @@ class Parser {
             case Tok::String: return "string " + std::string(source_.slice(t.range));
             case Tok::Newline: return "end of line";
             case Tok::End: return "end of script";
-            default: return "'" + std::string(source_.slice(t.range)) + "'";
+            default: {
+                std::string quoted(1, '\'');
+                quoted.append(source_.slice(t.range));
+                return quoted + "'";
+            }
         }
     }
 
@@ -691,8 +695,12 @@ std::string to_string(const Ast& ast, ExprId id) {
     if (id < 0) return "<error>";
     const Expr& e = ast.at(id);
     auto children = [&](std::string head) {
-        std::string out = "(" + head;
-        for (ExprId c : e.children) out += " " + to_string(ast, c);
+        std::string out(1, '(');
+        out += head;
+        for (ExprId c : e.children) {
+            out += ' ';
+            out += to_string(ast, c);
+        }
         return out + ")";
     };
     switch (e.kind) {

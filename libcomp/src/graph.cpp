@@ -60,6 +60,7 @@ struct Step {
     const Image* image = nullptr;
     Box extent;
     int slot = -1;               // scratch slot, -1: none (float input read in place, or root)
+    bool in_output = false;      // writes straight into the output row (see compile)
 };
 
 struct Program {
@@ -85,6 +86,7 @@ Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_ne
     for (int i = 0; i < n; ++i)
         for (int o : {p.steps[std::size_t(i)].a, p.steps[std::size_t(i)].b})
             if (o >= 0) last_use[std::size_t(o)] = i;
+    const std::vector<int> last_reader = last_use;
     std::vector<int> free_slots;
     for (int i = 0; i < n; ++i) {
         Step& s = p.steps[std::size_t(i)];
@@ -106,6 +108,27 @@ Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_ne
             } else {
                 s.slot = p.slots++;
             }
+        }
+    }
+    // In float mode the output row is one more buffer: the root writes there, and so does
+    // the chain of operands below it that each die at their reader, in place. For
+    // `S64 over (... (S1 over Plate))` the plate is copied into the output once and every
+    // sprite is composited where it lies, instead of the plate passing through a slot per
+    // node. No other node writes the output row, so a chain member's value stays intact
+    // until its reader (the next member) overwrites it.
+    auto computed = [&](int i) {
+        const Graph::Kind k = p.steps[std::size_t(i)].kind;
+        return k == Graph::Kind::Binary || k == Graph::Kind::Unary;
+    };
+    if (!inputs_need_slots && n > 0 && computed(n - 1)) {
+        for (int cur = n - 1; cur >= 0;) {
+            Step& s = p.steps[std::size_t(cur)];
+            s.in_output = true;
+            s.slot = -1;
+            int next = -1;
+            for (int o : {s.b, s.a})
+                if (next < 0 && o >= 0 && computed(o) && last_reader[std::size_t(o)] == cur) next = o;
+            cur = next;
         }
     }
     return p;
@@ -197,11 +220,11 @@ void run_rows(const Program& p, const EvalOptions& options, Image& out) {
                     if (v.at.empty()) continue;
                     // Where this node writes: its slot (indexed from cx0, so that a node
                     // working in place on an operand's slot lines up pixel for pixel), or
-                    // for a float root the output row itself.
+                    // the output row itself (the root and its in-place chain, float only).
                     T* dst;
                     if (s.slot >= 0)
                         dst = buf.data() + std::size_t(s.slot) * slot_floats + std::size_t(v.at.x0 - cx0) * 4;
-                    else if (i == last && s.kind != Graph::Kind::Input)
+                    else if (s.in_output)
                         dst = reinterpret_cast<T*>(out.pixel(v.at.x0, y));
                     else
                         dst = nullptr;

@@ -454,7 +454,12 @@ __attribute__((target("avx,f16c"))) void to_half_f16c(const float* in, uint16_t*
 
 void to_half(const float* in, uint16_t* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
+#if defined(__clang__)
+    // clang 14 knows no "f16c" feature name here; every AVX2 CPU has F16C.
+    static const bool f16c = __builtin_cpu_supports("avx2");
+#else
     static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+#endif
     if (f16c) return to_half_f16c(in, out, n);
 #endif
     for (std::size_t i = 0; i < n; ++i) out[i] = Imath::half(in[i]).bits();

@@ -131,20 +131,13 @@ struct Evaluator::Impl {
     // Parameter ranges at `frame`, for the live statements.
     void check(int frame, const std::vector<double>& values) const {
         std::vector<Diagnostic> problems;
-        for (std::size_t i = 0; i < script.statements.size(); ++i) {
-            if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
-            std::vector<ExprId> calls;
-            collect_calls(ast(), ast().statements[i].expr, calls);
-            for (ExprId c : calls) {
-                const Expr& e = ast().at(c);
-                auto fn = detail::find_function(e.text);
-                if (!fn || fn->kind != FunctionKind::Unary) continue;
-                ExprId p = detail::arguments(ast(), e).positional.at(1);
-                std::string problem = detail::range_problem(fn->unary, fold(p, frame, values));
-                if (!problem.empty())
-                    problems.push_back(make_diagnostic(script.source, Code::OutOfRange, ast().at(p).range,
-                                                       problem + " at frame " + std::to_string(frame)));
-            }
+        for (ExprId c : live_calls({FunctionKind::Unary})) {
+            const Expr& e = ast().at(c);
+            ExprId p = detail::arguments(ast(), e).positional.at(1);
+            std::string problem = detail::range_problem(detail::find_function(e.text)->unary, fold(p, frame, values));
+            if (!problem.empty())
+                problems.push_back(make_diagnostic(script.source, Code::OutOfRange, ast().at(p).range,
+                                                   problem + " at frame " + std::to_string(frame)));
         }
         if (!problems.empty()) throw ScriptError(format(problems, script.source), problems);
     }
@@ -217,10 +210,11 @@ struct Evaluator::Impl {
     }
 
     void check_scenes() {
-        for (ExprId c : live_calls(FunctionKind::Render)) check_names(ast().at(c));
+        for (ExprId c : live_calls({FunctionKind::Render})) check_names(ast().at(c));
     }
 
-    std::vector<ExprId> live_calls(FunctionKind kind) const {
+    // The calls of the given kinds in the statements the result depends on, in source order.
+    std::vector<ExprId> live_calls(std::initializer_list<FunctionKind> kinds) const {
         std::vector<ExprId> out;
         for (std::size_t i = 0; i < script.statements.size(); ++i) {
             if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
@@ -228,7 +222,7 @@ struct Evaluator::Impl {
             collect_calls(ast(), ast().statements[i].expr, calls);
             for (ExprId c : calls) {
                 auto fn = detail::find_function(ast().at(c).text);
-                if (fn && fn->kind == kind) out.push_back(c);
+                if (fn && std::find(kinds.begin(), kinds.end(), fn->kind) != kinds.end()) out.push_back(c);
             }
         }
         return out;
@@ -455,19 +449,12 @@ struct Evaluator::Impl {
     std::vector<std::string> files(int frame) const {
         std::vector<std::string> out;
         std::set<std::string> seen;
-        for (std::size_t i = 0; i < script.statements.size(); ++i) {
-            if (!script.statements[i].live || script.statements[i].type != Type::Image) continue;
-            std::vector<ExprId> calls;
-            collect_calls(ast(), ast().statements[i].expr, calls);
-            for (ExprId c : calls) {
-                const Expr& e = ast().at(c);
-                auto fn = detail::find_function(e.text);
-                if (!fn || (fn->kind != FunctionKind::Load && fn->kind != FunctionKind::Render)) continue;
-                std::string path = ast().at(detail::arguments(ast(), e).positional.at(0)).text;
-                if (fn->kind == FunctionKind::Load) path = expand_frame(path, frame);
-                path = resolve(path);
-                if (seen.insert(path).second) out.push_back(path);
-            }
+        for (ExprId c : live_calls({FunctionKind::Load, FunctionKind::Render})) {
+            const Expr& e = ast().at(c);
+            std::string path = ast().at(detail::arguments(ast(), e).positional.at(0)).text;
+            if (detail::find_function(e.text)->kind == FunctionKind::Load) path = expand_frame(path, frame);
+            path = resolve(path);
+            if (seen.insert(path).second) out.push_back(path);
         }
         return out;
     }

@@ -125,6 +125,31 @@ TEST_F(Cli, SeedImage2MatchesTheEagerApi) {
     EXPECT_TRUE(same_bits(comp::read(path("image2.exr")), want));
 }
 
+TEST_F(Cli, SeedForegroundAndGlossyRoadMatchTheEagerApi) {
+    // Porter & Duff's other two seed expressions, end to end on files with offset windows.
+    comp::Image frgd = write("frgd.exr", make(11, {0, 3, 8, 6})), rock = write("rock.exr", make(12, {1, 1, 5, 5}));
+    comp::Image fence = write("fence.exr", make(13)), shadow = write("shadow.exr", make(14, {2, 2, 8, 6}));
+    comp::Image bkgd = write("bkgd.exr", make(15, {0, 0, 8, 6}));
+    Result r = comp({"-e", "Foreground = FrgdGrass over Rock over Fence over Shadow over BkgdGrass", "FrgdGrass=frgd.exr",
+                     "Rock=rock.exr", "Fence=fence.exr", "Shadow=shadow.exr", "BkgdGrass=bkgd.exr", "-o", "fg.exr",
+                     "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    // One precedence, left associative: (((FrgdGrass over Rock) over Fence) over Shadow) over BkgdGrass.
+    comp::Image fg = comp::over(comp::over(comp::over(comp::over(frgd, rock), fence), shadow), bkgd);
+    EXPECT_TRUE(same_bits(comp::read(path("fg.exr")), fg));
+
+    comp::Image puddle = write("puddle.exr", make(16, {3, 3, 7, 6})), post = write("post.exr", make(17, {0, 0, 4, 6}));
+    comp::Image plant = write("plant.exr", make(18, {1, 0, 8, 4})), road = write("road.exr", make(19, {0, 1, 8, 6}));
+    r = comp({"-e", "GlossyRoad = Puddle over (PostReflection atop (PlantReflection atop Road))", "Puddle=puddle.exr",
+              "PostReflection=post.exr", "PlantReflection=plant.exr", "Road=road.exr", "-o", "road_out.exr",
+              "--data-type", "float"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    comp::Image glossy = comp::over(puddle, comp::atop(post, comp::atop(plant, road)));
+    EXPECT_TRUE(same_bits(comp::read(path("road_out.exr")), glossy));
+    EXPECT_EQ(comp::read(path("road_out.exr")).data(), comp::hull(puddle.data(), road.data()))
+        << "atop stays inside Road; over adds Puddle";
+}
+
 TEST_F(Cli, ScriptFileWithSaveWritesIntermediatesToo) {
     comp::Image a = write("a.exr", make(5)), b = write("b.exr", make(6, {0, 0, 5, 6})), c = write("c.exr", make(7));
     std::ofstream(path("d.comp")) << "# Porter & Duff's first example\nAC = A in C\nD = AC over B\n";

@@ -230,3 +230,31 @@ TEST(FusedEvaluation, RegionOfInterestOutsideTheExtentIsZero) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(FusedEvaluation, LargeOutputsStreamedToMemoryEqualBandedEvaluation) {
+    // Outputs of 32 MiB and more are stored with non-temporal stores from a slot; smaller
+    // ones (bands) are worked on in place. Both must give the same bits.
+    std::mt19937 rng(21);
+    const Box frame{0, 0, 1536, 1400};  // 34 MB of float RGBA
+    std::vector<Image> inputs;
+    inputs.push_back(hostile_image(rng, frame, frame));
+    for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    Graph g;
+    NodeId acc = g.input(inputs[0], "plate");
+    for (int i = 1; i < 4; ++i) acc = g.binary(BinaryOp::Over, g.input(inputs[std::size_t(i)]), acc);
+    acc = g.binary(BinaryOp::Atop, g.unary(comp::UnaryOp::Darken, g.input(inputs[1]), 0.5f), acc);
+    const Image whole = g.evaluate(acc);
+    Image banded(frame, g.extent(acc), comp::Init::Uninitialized);
+    for (int y0 = banded.data().y0; y0 < banded.data().y1; y0 += 100) {
+        Image band(frame, Box{banded.data().x0, y0, banded.data().x1, std::min(y0 + 100, banded.data().y1)},
+                   comp::Init::Uninitialized);
+        g.evaluate_into(acc, band);
+        for (int y = band.data().y0; y < band.data().y1; ++y)
+            std::memcpy(banded.row(y), band.row(y), std::size_t(band.data().width()) * 16);
+    }
+    EXPECT_TRUE(identical(whole, banded));
+}
+
+}  // namespace

@@ -16,6 +16,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -66,9 +70,13 @@ struct Step {
 struct Program {
     std::vector<Step> steps;     // operands before users; the root is last
     int slots = 0;
+    bool stream_output = false;  // store the root to the output with non-temporal stores
 };
 
-Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_need_slots) {
+// inputs_need_slots: double mode (inputs are widened into slots). output_chain: the root
+// and its in-place chain work in the output row; otherwise the root has a slot too and
+// the loop stores it to the output at the end of each span.
+Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_need_slots, bool output_chain) {
     Program p;
     std::map<NodeId, int> index;
     for (NodeId id : order) {
@@ -101,7 +109,7 @@ Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_ne
         const bool root = i == n - 1;
         const bool needs = s.kind == Graph::Kind::Binary || s.kind == Graph::Kind::Unary ||
                            (s.kind == Graph::Kind::Input && inputs_need_slots);
-        if (needs && !(root && !inputs_need_slots)) {
+        if (needs && !(root && output_chain)) {
             if (!free_slots.empty()) {
                 s.slot = free_slots.back();
                 free_slots.pop_back();
@@ -120,7 +128,7 @@ Program compile(const Graph& g, const std::vector<NodeId>& order, bool inputs_ne
         const Graph::Kind k = p.steps[std::size_t(i)].kind;
         return k == Graph::Kind::Binary || k == Graph::Kind::Unary;
     };
-    if (!inputs_need_slots && n > 0 && computed(n - 1)) {
+    if (output_chain && n > 0 && computed(n - 1)) {
         for (int cur = n - 1; cur >= 0;) {
             Step& s = p.steps[std::size_t(cur)];
             s.in_output = true;
@@ -149,6 +157,17 @@ template <typename T>
 void copy_pixels(const T* from, T* to, int n) {
     if (from != to) std::memmove(to, from, std::size_t(n) * 4 * sizeof(T));
 }
+// Copies pixels with non-temporal stores (SSE2, in every x86-64): the destination lines
+// are not read first and do not displace the caches. Pixels are 16 bytes and images are
+// 64-byte aligned, so every store is aligned.
+void stream_pixels(const float* from, float* to, int n) {
+#if defined(__SSE2__)
+    for (int i = 0; i < n; ++i) _mm_stream_ps(to + 4 * i, _mm_loadu_ps(from + 4 * i));
+#else
+    std::memcpy(to, from, std::size_t(n) * 16);
+#endif
+}
+
 template <typename T>
 void zero_pixels(T* to, int n) {
     std::memset(to, 0, std::size_t(n) * 4 * sizeof(T));
@@ -265,12 +284,18 @@ void run_rows(const Program& p, const EvalOptions& options, Image& out) {
                 float* o = out.pixel(root.at.x0, y);
                 const int n = root.at.x1 - root.at.x0;
                 if constexpr (std::is_same_v<T, float>) {
-                    if (root.ptr != o) copy_pixels(root.ptr, o, n);
+                    if (p.stream_output)
+                        stream_pixels(root.ptr, o, n);
+                    else if (root.ptr != o)
+                        copy_pixels(root.ptr, o, n);
                 } else {
                     for (int k = 0; k < n * 4; ++k) o[k] = float(root.ptr[k]);
                 }
             }
         }
+#if defined(__SSE2__)
+        if (p.stream_output) _mm_sfence();  // this task's streamed stores are visible when it ends
+#endif
     });
 }
 
@@ -419,7 +444,13 @@ void Graph::evaluate_into(NodeId root, Image& out, const EvalOptions& options) c
     check_id(root);
     if (out.empty()) return;
     const bool wide = options.precision == Precision::Float64;
-    const Program p = compile(*this, schedule(root), wide);
+    // A large float output is written once and not read back soon: the root is stored to
+    // it with non-temporal stores, which skip the read-for-ownership of every output line
+    // (a third of the memory traffic of a copy). A band or small output stays in cache for
+    // whoever reads it next (the EXR writer), so there the root works in place in it.
+    const bool stream_output = !wide && out.pixel_count() * sizeof(float) * 4 >= (std::size_t(32) << 20);
+    Program p = compile(*this, schedule(root), wide, !wide && !stream_output);
+    p.stream_output = stream_output;
     auto run = [&] {
         if (wide)
             run_rows<double>(p, options, out);

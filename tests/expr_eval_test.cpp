@@ -262,6 +262,31 @@ std::filesystem::path write_scene(const std::string& tag) {
 
 }  // namespace
 
+TEST(ExprEval, RendersTheGraphSimplifiesAwayAreNeverDrawn) {
+    // dissolve(X, 0) is clear and `clear(A, B)` nothing: their renders are planned (for the
+    // extents) but not shaded. The matte in `Blue in R` is needed and is drawn.
+    auto dir = write_scene("lazy");
+    expr::Script s = expr::compile(
+        "R = render(\"s.json\", objects=[\"Red\"])\n"
+        "B = render(\"s.json\", objects=[\"Blue\"])\n"
+        "M = render(\"s.json\", pass=\"matte\")\n"
+        "dissolve(R, 0) plus clear(M, R) plus B\n",
+        "lazy.comp", {}, dir.string());
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::Evaluator ev(s);
+    comp::Image got = ev.run({}).result;
+    EXPECT_EQ(ev.stats().renders, 1) << "only B is drawn";
+    auto scene = comp::raster::load_scene((dir / "s.json").string());
+    comp::raster::RenderRequest blue_only;
+    blue_only.objects = {"Blue"};
+    EXPECT_TRUE(same_bits(got, comp::raster::render(*scene, blue_only)));
+    // The rasterizer's planned extent is the data window it then renders.
+    comp::raster::RenderRequest matte;
+    matte.pass = comp::raster::Pass::Matte;
+    EXPECT_EQ(comp::raster::render_extent(*scene, matte), comp::raster::render(*scene, matte).data());
+    std::filesystem::remove_all(dir);
+}
+
 TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
     auto dir = write_scene("once");
     expr::Script s = expr::compile(

@@ -77,7 +77,17 @@ struct Evaluator::Impl {
     // Kept across frames: what does not depend on the frame number.
     std::map<std::string, std::shared_ptr<const raster::Scene>> scenes;
     using RenderKey = std::tuple<std::string, int, std::vector<std::string>, std::vector<std::string>, int>;
-    std::map<RenderKey, Image> renders;
+    // A render is planned while lowering (its data window comes from the rasterizer's vertex
+    // stage alone) and drawn only once the Graph is built and still needs it: a render that
+    // simplification removes (clear(X, Y), dissolve(X, 0), X in <disjoint>) is never shaded.
+    struct Render {
+        std::string path;
+        raster::RenderRequest request;
+        Box extent;      // what render() will cover
+        Image image;     // the Graph's input: empty until drawn (same object afterwards)
+        bool drawn = false;
+    };
+    std::map<RenderKey, Render> renders;
     struct Loaded {
         Image image;
         bool per_frame;
@@ -228,7 +238,7 @@ struct Evaluator::Impl {
         return out;
     }
 
-    const Image& render(const Expr& call) {
+    Render& plan_render(const Expr& call) {
         detail::Arguments args = detail::arguments(ast(), call);
         std::string path = resolve(ast().at(args.positional.at(0)).text);
         raster::RenderRequest request;
@@ -241,9 +251,26 @@ struct Evaluator::Impl {
         RenderKey key{path, int(request.pass), request.objects, request.lights, request.samples};
         if (auto it = renders.find(key); it != renders.end()) return it->second;
         check_names(call);
-        Image image = raster::render(scene(path), request);
-        ++stats.renders;
-        return renders.emplace(key, std::move(image)).first->second;
+        const raster::Scene& sc = scene(path);
+        Render r{path, request, raster::render_extent(sc, request), Image(raster::scene_display(sc), Box{}), false};
+        return renders.emplace(key, std::move(r)).first->second;
+    }
+
+    // Draws the planned renders that the values at `roots` still read.
+    void draw_needed_renders(const Graph& g, const std::vector<NodeId>& roots) {
+        std::set<const Image*> needed;
+        for (NodeId root : roots)
+            for (NodeId n : g.schedule(root))
+                if (g.node(n).kind == Graph::Kind::Input) needed.insert(g.node(n).image);
+        for (auto& [key, r] : renders) {
+            if (r.drawn || !needed.count(&r.image)) continue;
+            Image image = raster::render(scene(r.path), r.request);
+            if (!(image.data() == r.extent))
+                throw Error(r.path + ": render covered " + to_string(image.data()) + ", planned " + to_string(r.extent));
+            r.image = std::move(image);  // the Graph keeps pointing at r.image
+            r.drawn = true;
+            ++stats.renders;
+        }
     }
 
     // ---- lowering ----
@@ -289,8 +316,9 @@ struct Evaluator::Impl {
                         return l.graph.input(img, label.empty() ? "load(\"" + ast().at(args.positional[0]).text + "\")" : label);
                     }
                     case FunctionKind::Render: {
-                        const Image& img = render(e);
-                        return l.graph.input(img, label.empty() ? std::string(script.source.slice(e.range)) : label);
+                        Render& r = plan_render(e);
+                        return l.graph.input_band(r.image, r.extent,
+                                                  label.empty() ? std::string(script.source.slice(e.range)) : label);
                     }
                 }
                 break;
@@ -319,6 +347,7 @@ struct Evaluator::Impl {
         } reset{bands};
         Lowering l = lower_statements(inputs, frame, values);
         Lowered out{std::move(l.graph), l.statement_nodes.at(std::size_t(script.result)), {}};
+        draw_needed_renders(out.graph, {out.result});
         out.description = number_lines(values) + "# result\n" + out.graph.describe(out.result);
         return out;
     }
@@ -385,6 +414,9 @@ struct Evaluator::Impl {
         // The numbers as folded for this frame, then the DAG of each value evaluated.
         out.description = number_lines(values);
         NodeId root = l.statement_nodes.at(std::size_t(script.result));
+        std::vector<NodeId> wanted{root};
+        for (const auto& name : script.options.saves) wanted.push_back(node_of(name));
+        draw_needed_renders(l.graph, wanted);
         auto lowered = std::chrono::steady_clock::now();
         // Saved values first. Where the result depends on one, it reads the saved image instead
         // of computing it again: exact in float32, where an intermediate is rounded to float

@@ -417,10 +417,10 @@ std::vector<int> resolve_names(const std::vector<std::string>& wanted, const std
     return r;
 }
 
-}  // namespace
-
-comp::Image render(const Scene& scene, const RenderRequest& request) {
-    Frame f;
+// The vertex stage of a request: the chosen objects and lights, and their clipped
+// triangles, whose bounds are the render's data window. Shared by render() and
+// render_extent(), so the two always agree.
+void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     f.scene = &scene;
     f.pass = request.pass;
     f.vp = {scene.width, scene.height};
@@ -444,6 +444,20 @@ comp::Image render(const Scene& scene, const RenderRequest& request) {
         f.objects.push_back(d);
         build_object(f, scene.objects[i], index, f.objects.back(), f.list);
     }
+}
+
+}  // namespace
+
+comp::Box render_extent(const Scene& scene, const RenderRequest& request) {
+    Frame f;
+    start_frame(f, scene, request);
+    return intersect(f.list.bounds, scene_display(scene));
+}
+
+comp::Image render(const Scene& scene, const RenderRequest& request) {
+    Frame f;
+    start_frame(f, scene, request);
+    const bool lit_pass = f.pass == Pass::Color || f.pass == Pass::Shadow;
 
     comp::Box display = scene_display(scene);
     comp::Box data = intersect(f.list.bounds, display);

@@ -56,6 +56,10 @@ comp::Box scene_display(const Scene& scene);
 // are shaded. Throws comp::Error for unknown object or light names.
 comp::Image render(const Scene& scene, const RenderRequest& request);
 
+// The data window render() will give for this request, from the vertex stage alone (no
+// pixel is shaded): lets a script find out what a render covers before deciding to render.
+comp::Box render_extent(const Scene& scene, const RenderRequest& request);
+
 // Object names in scene order.
 std::vector<std::string> object_names(const Scene& scene);
 std::vector<std::string> light_names(const Scene& scene);

@@ -72,16 +72,17 @@ struct Vec<float> {
     typedef float V __attribute__((vector_size(64)));
     typedef int I __attribute__((vector_size(64)));
     static constexpr int pixels = 4;
-    static constexpr I alpha_lanes = {3, 3, 3, 3, 7, 7, 7, 7, 11, 11, 11, 11, 15, 15, 15, 15};
     static constexpr I is_alpha = {0, 0, 0, -1, 0, 0, 0, -1, 0, 0, 0, -1, 0, 0, 0, -1};
+    // Each pixel's alpha in all four of its lanes (GCC >= 12 and clang both have this builtin).
+    static V alpha(V v) { return __builtin_shufflevector(v, v, 3, 3, 3, 3, 7, 7, 7, 7, 11, 11, 11, 11, 15, 15, 15, 15); }
 };
 template <>
 struct Vec<double> {
     typedef double V __attribute__((vector_size(64)));
     typedef long long I __attribute__((vector_size(64)));
     static constexpr int pixels = 2;
-    static constexpr I alpha_lanes = {3, 3, 3, 3, 7, 7, 7, 7};
     static constexpr I is_alpha = {0, 0, 0, -1, 0, 0, 0, -1};
+    static V alpha(V v) { return __builtin_shufflevector(v, v, 3, 3, 3, 3, 7, 7, 7, 7); }
 };
 
 // A span: the vector body over groups of pixels, then the scalar tail. Loads complete
@@ -96,7 +97,7 @@ void span_kernel(const T* a, const T* b, T* out, std::size_t n) {
         V pa, pb;
         std::memcpy(&pa, a + 4 * i, sizeof pa);
         std::memcpy(&pb, b + 4 * i, sizeof pb);
-        const V rawA = __builtin_shuffle(pa, W::alpha_lanes), rawB = __builtin_shuffle(pb, W::alpha_lanes);
+        const V rawA = W::alpha(pa), rawB = W::alpha(pb);
         const V aA = rawA < zero ? zero : (rawA > one ? one : rawA);
         const V aB = rawB < zero ? zero : (rawB > one ? one : rawB);
         const V fa = FA == Factor::OtherAlpha ? aB : one - aB;

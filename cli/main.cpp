@@ -97,6 +97,23 @@ std::string help_footer() {
            "\nExit status: 0 success, 2 usage or script error, 1 runtime error. See docs/cli.md.\n";
 }
 
+// How a bound input is read: its --colorspace override, if any.
+comp::ReadOptions read_options(const std::map<std::string, std::string>& read_colorspace, const std::string& name) {
+    comp::ReadOptions ro;
+    if (auto cs = read_colorspace.find(name); cs != read_colorspace.end()) ro.colorspace = cs->second;
+    return ro;
+}
+
+// Reads a whole input once for as long as frames keep asking for the same file: `images`
+// holds the previous frame's reads, `next` collects this frame's (carried over unchanged).
+const comp::Image& read_cached(std::map<std::string, comp::Image>& images, std::map<std::string, comp::Image>& next,
+                               const std::string& path, const comp::ReadOptions& ro) {
+    const std::string key = path + "\n" + ro.colorspace;
+    if (auto it = next.find(key); it != next.end()) return it->second;
+    if (auto it = images.find(key); it != images.end()) return next.emplace(key, std::move(it->second)).first->second;
+    return next.emplace(key, comp::read(path, ro)).first->second;
+}
+
 // A frame evaluated whole: every input read into memory, then the saves and the result
 // written (the path for --save, which needs intermediates as images).
 template <class InputPath>
@@ -107,20 +124,10 @@ void whole_frame(const Options& o, expr::Evaluator& evaluator, const std::vector
     auto start = std::chrono::steady_clock::now();
     expr::Inputs inputs;
     std::map<std::string, comp::Image> next;
-    for (std::size_t i = 0; i < bindings.size(); ++i) {
-        if (!used[i]) continue;
-        std::string path = input_path(bindings[i], f);
-        auto cs = read_colorspace.find(bindings[i].name);
-        std::string key = path + "\n" + (cs == read_colorspace.end() ? "" : cs->second);
-        if (auto it = images.find(key); it != images.end()) {
-            next.emplace(key, std::move(it->second));
-        } else if (!next.count(key)) {
-            comp::ReadOptions ro;
-            if (cs != read_colorspace.end()) ro.colorspace = cs->second;
-            next.emplace(key, comp::read(path, ro));
-        }
-        inputs[bindings[i].name] = &next.at(key);
-    }
+    for (std::size_t i = 0; i < bindings.size(); ++i)
+        if (used[i])
+            inputs[bindings[i].name] = &read_cached(images, next, input_path(bindings[i], f),
+                                                    read_options(read_colorspace, bindings[i].name));
     images = std::move(next);
     auto read_done = std::chrono::steady_clock::now();
     expr::Evaluation result = evaluator.run(inputs, f);
@@ -167,16 +174,9 @@ void stream_frame(const Options& o, expr::Evaluator& evaluator, const std::vecto
     for (std::size_t i = 0; i < bindings.size(); ++i) {
         if (!used[i]) continue;
         const std::string path = input_path(bindings[i], f);
-        comp::ReadOptions ro;
-        auto cs = read_colorspace.find(bindings[i].name);
-        if (cs != read_colorspace.end()) ro.colorspace = cs->second;
+        const comp::ReadOptions ro = read_options(read_colorspace, bindings[i].name);
         if (sequence && frame_count > 1 && !expr::has_frame_pattern(bindings[i].file)) {
-            const std::string key = path + "\n" + ro.colorspace;
-            if (auto it = images.find(key); it != images.end())
-                next.emplace(key, std::move(it->second));
-            else if (!next.count(key))
-                next.emplace(key, comp::read(path, ro));
-            inputs[bindings[i].name] = &next.at(key);
+            inputs[bindings[i].name] = &read_cached(images, next, path, ro);
             continue;
         }
         sources.push_back(comp::open_band_source(path, ro));

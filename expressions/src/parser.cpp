@@ -470,29 +470,24 @@ class Parser {
     }
 
     // -- prefix rules --
-    ExprId number() {
+    // A leaf from the token just consumed: a number keeps its value, a string or name its text.
+    ExprId leaf(ExprKind kind) {
         Expr e;
-        e.kind = ExprKind::Number;
+        e.kind = kind;
         e.range = e.op_range = previous_.range;
-        e.number = previous_.number;
+        if (kind == ExprKind::Number)
+            e.number = previous_.number;
+        else
+            e.text = previous_.text;
         return add(std::move(e));
     }
 
-    ExprId string() {
-        Expr e;
-        e.kind = ExprKind::String;
-        e.range = e.op_range = previous_.range;
-        e.text = previous_.text;
-        return add(std::move(e));
-    }
+    ExprId number() { return leaf(ExprKind::Number); }
+    ExprId string() { return leaf(ExprKind::String); }
 
     ExprId name() {
         if (current_.kind == Tok::LParen) return call();
-        Expr e;
-        e.kind = ExprKind::Name;
-        e.range = e.op_range = previous_.range;
-        e.text = previous_.text;
-        return add(std::move(e));
+        return leaf(ExprKind::Name);
     }
 
     ExprId keyword() {

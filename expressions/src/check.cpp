@@ -1,6 +1,7 @@
 // comp::expr — the check phase: names, types, arities, keyword arguments, constant ranges
 // and liveness. Every value gets a type and a lifetime (constant number, per-frame number,
-// image), so the evaluator knows what to fold once and what to fold per frame.
+// image), so the evaluator knows what to fold once and what to fold per frame. What it
+// resolves it keeps, per expression, in the checked form (Script::checked, checked.h).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "comp/expr/script.h"
 #include "comp/raster/render.h"
 #include "functions.h"
+#include "numbers.h"
 
 namespace comp::expr {
 
@@ -40,15 +42,28 @@ int Script::find(std::string_view name) const {
     return it == names.end() ? -1 : it->second;
 }
 
+bool Script::is_load_statement(std::string_view name) const {
+    int i = find(name);
+    if (i < 0) return false;
+    ExprId id = ast.statements[std::size_t(i)].expr;
+    if (id < 0) return false;
+    const auto& fn = checked.at(id).function;
+    return ast.at(id).kind == ExprKind::Call && fn && fn->kind == FunctionKind::Load;
+}
+
 namespace {
 
-using detail::FunctionKind;
 
 struct Value {
     Type type = Type::Error;
     bool per_frame = false;
     double constant = 0;  // when type == Number && !per_frame
 };
+
+Lifetime lifetime(const Value& v) {
+    if (v.type == Type::Image) return Lifetime::Image;
+    return v.per_frame ? Lifetime::PerFrame : Lifetime::Constant;
+}
 
 class Checker {
   public:
@@ -68,6 +83,7 @@ class Checker {
         if (!s_.ast.statements.empty()) s_.result = int(s_.ast.statements.size()) - 1;
         check_result_and_saves();
         liveness();
+        collect_live_calls();
         if (!has_errors(s_.diagnostics)) warn_unused();
     }
 
@@ -142,7 +158,19 @@ class Checker {
         defined_.emplace(st.name, index);
     }
 
+    CheckedExpr& checked(ExprId id) { return s_.checked.exprs[std::size_t(id)]; }
+
+    // Checks expression `id` and records what it is in the checked form.
     Value expr(ExprId id) {
+        Value v = visit(id);
+        CheckedExpr& c = checked(id);
+        c.type = v.type;
+        c.lifetime = lifetime(v);
+        c.value = v.constant;
+        return v;
+    }
+
+    Value visit(ExprId id) {
         const Expr& e = s_.ast.at(id);
         switch (e.kind) {
             case ExprKind::Number: return {Type::Number, false, e.number};
@@ -152,7 +180,7 @@ class Checker {
                 return {Type::List};
             }
             case ExprKind::Keyword: return expr(e.children.at(0));  // reported by the call
-            case ExprKind::Name: return name(e);
+            case ExprKind::Name: return name(id, e);
             case ExprKind::Negate: {
                 Value v = number_operand(e.children[0], "'-'", "");
                 if (v.type != Type::Number) return {};
@@ -160,31 +188,38 @@ class Checker {
             }
             case ExprKind::Arith: return arith(e);
             case ExprKind::Binary: {
+                checked(id).function = Function{FunctionKind::Binary, e.op};
+                checked(id).args.a = e.children[0];
+                checked(id).args.b = e.children[1];
                 Value a = image_operand(e.children[0], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its left");
                 Value b = image_operand(e.children[1], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its right");
                 if (a.type != Type::Image || b.type != Type::Image) return {};
                 return {Type::Image};
             }
-            case ExprKind::Call: return call(e);
+            case ExprKind::Call: return call(id, e);
         }
         return {};
     }
 
-    Value name(const Expr& e) {
+    Value name(ExprId id, const Expr& e) {
+        Reference& refers = checked(id).refers;
         if (e.text == "frame") {
             if (!s_.options.frames) {
                 error(Code::FrameWithoutSequence, e.range, "'frame' is only defined when processing a sequence",
                       "give the frame range with --frames A-B");
                 return {};
             }
+            refers = {Reference::Kind::Frame, -1};
             return {Type::Number, true, 0};
         }
         if (auto it = defined_.find(e.text); it != defined_.end()) {
+            refers = {Reference::Kind::Statement, it->second};
             refs_[std::size_t(current_)].push_back(it->second);
             const StatementInfo& si = s_.statements[std::size_t(it->second)];
             return {si.type, si.per_frame, si.value};
         }
         if (auto it = inputs_.find(e.text); it != inputs_.end()) {
+            refers = {Reference::Kind::Input, it->second};
             input_refs_[std::size_t(current_)].push_back(it->second);
             return {Type::Image};
         }
@@ -231,20 +266,18 @@ class Checker {
         if (a.type != Type::Number || b.type != Type::Number) return {};
         Value v{Type::Number, a.per_frame || b.per_frame, 0};
         if (!v.per_frame) {
-            if (e.arith == '/' && b.constant == 0) {
+            if (detail::divides_by_zero(e.arith, b.constant)) {
                 error(Code::DivisionByZero, s_.ast.at(e.children[1]).range, "division by zero");
                 return {};
             }
-            v.constant = e.arith == '+' ? a.constant + b.constant
-                       : e.arith == '-' ? a.constant - b.constant
-                       : e.arith == '*' ? a.constant * b.constant
-                                        : a.constant / b.constant;
+            v.constant = detail::arith(e.arith, a.constant, b.constant);
         }
         return v;
     }
 
-    Value call(const Expr& e) {
+    Value call(ExprId id, const Expr& e) {
         auto fn = detail::find_function(e.text);
+        checked(id).function = fn;
         if (!fn) {
             for (ExprId c : e.children) expr(c);
             std::string note = capped() ? std::string() : did_you_mean(closest(e.text, detail::function_names()));
@@ -265,7 +298,7 @@ class Checker {
                 return {};
             }
         }
-        detail::Arguments args = detail::arguments(s_.ast, e);
+        detail::WrittenArguments args = detail::written_arguments(s_.ast, e);
         const auto& specs = detail::keywords(fn->kind);
         // Keyword names, duplicates.
         for (std::size_t i = 0; i < args.keyword.size(); ++i) {
@@ -290,16 +323,17 @@ class Checker {
                     return {};
                 }
         }
+        Arguments& slots = checked(id).args;
         switch (fn->kind) {
-            case FunctionKind::Binary: return binary_call(e, args, fn->binary);
-            case FunctionKind::Unary: return unary_call(e, args, fn->unary);
+            case FunctionKind::Binary: return binary_call(e, args, fn->binary, slots);
+            case FunctionKind::Unary: return unary_call(e, args, fn->unary, slots);
             case FunctionKind::Load:
-            case FunctionKind::Render: return file_call(e, args, fn->kind);
+            case FunctionKind::Render: return file_call(e, args, fn->kind, slots);
         }
         return {};
     }
 
-    bool count(const Expr& e, const detail::Arguments& args, std::size_t n, const std::string& signature) {
+    bool count(const Expr& e, const detail::WrittenArguments& args, std::size_t n, const std::string& signature) {
         if (args.positional.size() == n) return true;
         SourceRange where = args.positional.size() > n ? s_.ast.at(args.positional[n]).range : e.range;
         error(Code::ArgumentCount, where,
@@ -310,8 +344,10 @@ class Checker {
         return false;
     }
 
-    Value binary_call(const Expr& e, const detail::Arguments& args, BinaryOp op) {
+    Value binary_call(const Expr& e, const detail::WrittenArguments& args, BinaryOp op, Arguments& slots) {
         if (!count(e, args, 2, e.text + "(A, B): " + std::string(info(op).formula))) return {};
+        slots.a = args.positional[0];
+        slots.b = args.positional[1];
         std::string what = e.text + "()";
         Value a = image_operand(args.positional[0], what, " as its first argument");
         Value b = image_operand(args.positional[1], what, " as its second argument");
@@ -319,9 +355,11 @@ class Checker {
         return {Type::Image};
     }
 
-    Value unary_call(const Expr& e, const detail::Arguments& args, UnaryOp op) {
+    Value unary_call(const Expr& e, const detail::WrittenArguments& args, UnaryOp op, Arguments& slots) {
         const UnaryOpInfo& row = info(op);
         if (!count(e, args, 2, e.text + "(X, " + std::string(row.parameter) + ")")) return {};
+        slots.x = args.positional[0];
+        slots.parameter = args.positional[1];
         std::string what = e.text + "()";
         Value x = image_operand(args.positional[0], what, " as its first argument");
         Value p = number_operand(args.positional[1], what, " as its second argument (" + std::string(row.parameter) + ")");
@@ -337,10 +375,11 @@ class Checker {
         return {Type::Image};
     }
 
-    Value file_call(const Expr& e, const detail::Arguments& args, FunctionKind kind) {
+    Value file_call(const Expr& e, const detail::WrittenArguments& args, FunctionKind kind, Arguments& slots) {
         const char* what = kind == FunctionKind::Load ? "load(\"file\", colorspace=\"sRGB\")"
                                                       : "render(\"scene.json\", pass=\"color\", objects=[\"Name\"])";
         if (!count(e, args, 1, what)) return {};
+        slots.path = args.positional[0];
         bool ok = true;
         Value path = expr(args.positional[0]);
         if (path.type != Type::String && path.type != Type::Error) {
@@ -352,6 +391,7 @@ class Checker {
             const auto& specs = detail::keywords(kind);
             auto spec = std::find_if(specs.begin(), specs.end(), [&](const auto& sp) { return sp.name == kw.first; });
             ok = keyword_value(e, kw.first, spec->kind, kw.second) && ok;
+            slots.*spec->slot = kw.second;
         }
         return ok ? Value{Type::Image} : Value{};
     }
@@ -378,6 +418,7 @@ class Checker {
                     error(Code::BadArgumentValue, v.range, "unknown pass \"" + v.text + "\"", note);
                     return false;
                 }
+                expr(id);  // a string: recorded, nothing to report
                 return true;
             case K::StringList:
                 if (v.kind != ExprKind::List) {
@@ -389,6 +430,7 @@ class Checker {
                         error(Code::TypeMismatch, s_.ast.at(item).range, where + " needs names in quotes");
                         return false;
                     }
+                expr(id);  // a list of strings: recorded, nothing to report
                 return true;
             case K::Count: {
                 Value n = expr(id);
@@ -416,13 +458,18 @@ class Checker {
                       "the last statement must be an image; numbers are parameters");
         }
         for (const auto& name : s_.options.saves) {
+            Reference& saved = s_.checked.saves.emplace_back();
             int i = s_.find(name);
             if (i >= 0) {
+                saved = {Reference::Kind::Statement, i};
                 if (s_.statements[std::size_t(i)].type == Type::Number)
                     command_line(Code::ResultNotImage, "--save " + name + ": '" + name + "' is a number, not an image");
                 continue;
             }
-            if (inputs_.count(name)) continue;
+            if (auto it = inputs_.find(name); it != inputs_.end()) {
+                saved = {Reference::Kind::Input, it->second};
+                continue;
+            }
             std::vector<std::string> names = visible(int(s_.ast.statements.size()));
             command_line(Code::UnknownCommandLineName, "--save " + name + ": the script defines no '" + name + "'",
                          did_you_mean(closest(name, names)));
@@ -444,6 +491,19 @@ class Checker {
             for (int r : refs_[i]) s_.statements[std::size_t(r)].live = true;
             for (int r : input_refs_[i]) used[std::size_t(r)] = true;
         }
+    }
+
+    // The calls the evaluator reads files, renders and checks ranges for, in source order.
+    void collect_live_calls() {
+        for (std::size_t i = 0; i < s_.ast.statements.size(); ++i)
+            if (s_.statements[i].live && s_.statements[i].type == Type::Image)
+                collect_calls(s_.ast.statements[i].expr);
+    }
+    void collect_calls(ExprId id) {
+        if (id < 0) return;
+        const Expr& e = s_.ast.at(id);
+        if (e.kind == ExprKind::Call) s_.checked.live_calls.push_back(id);
+        for (ExprId c : e.children) collect_calls(c);
     }
 
     void warn_unused() {
@@ -480,6 +540,7 @@ Script compile(std::string text, std::string source_name, CompileOptions options
     s.base_dir = std::move(base_dir);
     s.ast = parse(s.source, s.diagnostics);
     s.statements.resize(s.ast.statements.size());
+    s.checked.exprs.resize(s.ast.nodes.size());
     Checker(s).run();
     // Source order; command-line diagnostics last.
     std::stable_sort(s.diagnostics.begin(), s.diagnostics.end(), [](const Diagnostic& a, const Diagnostic& b) {

@@ -1,4 +1,4 @@
-// comp::expr (internal) — callable names and the parameter range policy.
+// comp::expr (internal) — callable names, keyword arguments and the parameter range policy.
 #include "functions.h"
 
 #include <cmath>
@@ -28,9 +28,11 @@ std::vector<std::string> function_names() {
 const std::vector<KeywordSpec>& keywords(FunctionKind kind) {
     using K = KeywordSpec::Kind;
     static const std::vector<KeywordSpec> none;
-    static const std::vector<KeywordSpec> load = {{"colorspace", K::String}};
-    static const std::vector<KeywordSpec> render = {
-        {"pass", K::String}, {"objects", K::StringList}, {"lights", K::StringList}, {"samples", K::Count}};
+    static const std::vector<KeywordSpec> load = {{"colorspace", K::String, &Arguments::colorspace}};
+    static const std::vector<KeywordSpec> render = {{"pass", K::String, &Arguments::pass},
+                                                    {"objects", K::StringList, &Arguments::objects},
+                                                    {"lights", K::StringList, &Arguments::lights},
+                                                    {"samples", K::Count, &Arguments::samples}};
     switch (kind) {
         case FunctionKind::Load: return load;
         case FunctionKind::Render: return render;
@@ -57,8 +59,8 @@ std::string range_text(UnaryOp op) {
     return info(op).scales_alpha ? "[0, 1]" : ">= 0 (above 1 brightens)";
 }
 
-Arguments arguments(const Ast& ast, const Expr& call) {
-    Arguments a;
+WrittenArguments written_arguments(const Ast& ast, const Expr& call) {
+    WrittenArguments a;
     for (ExprId c : call.children) {
         const Expr& e = ast.at(c);
         if (e.kind == ExprKind::Keyword)

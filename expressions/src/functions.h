@@ -1,5 +1,6 @@
-// comp::expr (internal) — what a call can name, and the parameter range policy. The check
-// phase and the evaluator both use these, so each rule is written once.
+// comp::expr (internal) — what a call can name, its keyword arguments, and the parameter
+// range policy. The check phase resolves calls with these and the evaluator applies the
+// same range policy per frame, so each rule is written once.
 #pragma once
 
 #include <optional>
@@ -8,27 +9,22 @@
 #include <vector>
 
 #include "comp/expr/ast.h"
+#include "comp/expr/checked.h"
 #include "comp/ops.h"
 
 namespace comp::expr::detail {
-
-enum class FunctionKind { Binary, Unary, Load, Render };
-
-struct Function {
-    FunctionKind kind;
-    BinaryOp binary = BinaryOp::Over;
-    UnaryOp unary = UnaryOp::Darken;
-};
 
 // The function a call names, from the operator table plus load and render. Case-sensitive.
 std::optional<Function> find_function(std::string_view name);
 // Every callable name, for suggestions.
 std::vector<std::string> function_names();
 
-// Keyword arguments of load() and render(), and what each must be.
+// Keyword arguments of load() and render(), what each must be, and the argument slot of the
+// checked form it fills.
 struct KeywordSpec {
     std::string_view name;
     enum class Kind { String, StringList, Count } kind;
+    ExprId Arguments::*slot;
 };
 const std::vector<KeywordSpec>& keywords(FunctionKind kind);
 
@@ -40,16 +36,11 @@ std::string range_problem(UnaryOp op, double value);
 // The same policy in words, for --help and the docs: "[0, 1]" or ">= 0 (above 1 brightens)".
 std::string range_text(UnaryOp op);
 
-// The call's arguments, split: positional ones in order, keyword ones by name.
-struct Arguments {
+// The call's arguments as written: positional ones in order, keyword ones with their names.
+struct WrittenArguments {
     std::vector<ExprId> positional;
     std::vector<std::pair<std::string, ExprId>> keyword;  // (name, value expression)
-    ExprId find(std::string_view name) const {
-        for (const auto& [k, v] : keyword)
-            if (k == name) return v;
-        return -1;
-    }
 };
-Arguments arguments(const Ast& ast, const Expr& call);
+WrittenArguments written_arguments(const Ast& ast, const Expr& call);
 
 }  // namespace comp::expr::detail

@@ -21,14 +21,12 @@
 
 #include "comp/error.h"
 #include "comp/expr/ast.h"
+#include "comp/expr/checked.h"
 #include "comp/expr/diagnostic.h"
 #include "comp/graph.h"
 #include "comp/image.h"
 
 namespace comp::expr {
-
-enum class Type { Error, Number, Image, String, List };
-std::string_view type_name(Type t);  // "a number", "an image", ...
 
 struct CompileOptions {
     std::vector<std::string> inputs;  // names bound outside the script (NAME=FILE)
@@ -55,11 +53,15 @@ struct Script {
     std::vector<bool> input_used;          // parallel to options.inputs
     int result = -1;                       // the statement whose value is the result
     std::map<std::string, int, std::less<>> names;  // statement name -> first statement defining it
+    CheckedScript checked;                 // what the check phase resolved (comp/expr/checked.h)
 
     bool ok() const { return !has_errors(diagnostics); }
     std::string format_diagnostics() const { return format(diagnostics, source); }
     // The statement defining `name`, or -1.
     int find(std::string_view name) const;
+    // Whether `name` is defined by a statement whose value is a load() call (`P = load(...)`),
+    // which is what --colorspace NAME=CS can apply to. Answered even for a script with errors.
+    bool is_load_statement(std::string_view name) const;
 };
 
 // Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder

@@ -1,0 +1,58 @@
+// comp::expr (internal) — lowering: a plain walk of the checked form into one comp::Graph
+// for one frame. What the script's names stand for comes in explicitly (Bindings); the
+// numbers come folded for the frame.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "comp/expr/script.h"
+#include "resources.h"
+
+namespace comp::expr::detail {
+
+// What a frame's lowering binds the script to.
+struct Bindings {
+    const Inputs& images;      // the script's inputs, by name
+    const BandExtents& bands;  // the inputs among them that are band buffers (streaming), with their whole data windows
+    Resources& resources;      // load() images and planned render()s
+};
+
+// The numbers of one frame: every number statement's value (fold_statements).
+struct FrameNumbers {
+    int frame = 0;
+    std::vector<double> values;
+};
+
+// The Graph of one frame's live image statements, and the inputs they name.
+class Lowering {
+  public:
+    Lowering(const Script& script, const Bindings& bindings, const FrameNumbers& numbers, const GraphOptions& options);
+
+    // Lowers every live image statement, in order. A failure says which statement it was in.
+    void lower_statements();
+    // The node of statement `index` (after lower_statements; -1 if it is not live).
+    NodeId statement(int index) const { return statements_.at(std::size_t(index)); }
+    NodeId result() const { return statement(script_.result); }
+    // The node of the value CompileOptions::saves[save] names.
+    NodeId saved(std::size_t save);
+
+    const Graph& graph() const { return graph_; }
+    Graph release_graph() { return std::move(graph_); }
+
+  private:
+    NodeId lower(ExprId id, const std::string& label);
+    NodeId call(ExprId id, const std::string& label);
+    // The node of input `index`, added on first use. Throws if the caller bound no image to
+    // it (with `bind_hint`, the message says how to bind one).
+    NodeId input(int index, bool bind_hint);
+
+    const Script& script_;
+    const Bindings& bindings_;
+    const FrameNumbers& numbers_;
+    Graph graph_;
+    std::vector<NodeId> statements_;  // parallel to Ast::statements; -1 where not lowered
+    std::vector<NodeId> inputs_;      // parallel to CompileOptions::inputs; -1 until named
+};
+
+}  // namespace comp::expr::detail

@@ -1,0 +1,184 @@
+// comp::expr — the files and renders a script reads: frame patterns in file names, paths
+// relative to the script, and the scene, load and render caches kept across frames.
+#include "resources.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include "comp/io.h"
+
+namespace comp::expr {
+
+std::string expand_frame(std::string_view pattern, int frame) {
+    std::string out;
+    for (std::size_t i = 0; i < pattern.size();) {
+        if (pattern[i] == '#') {
+            std::size_t j = i;
+            while (j < pattern.size() && pattern[j] == '#') ++j;
+            std::string digits = std::to_string(frame < 0 ? -frame : frame);
+            if (digits.size() < j - i) digits.insert(0, j - i - digits.size(), '0');
+            out += (frame < 0 ? "-" : "") + digits;
+            i = j;
+            continue;
+        }
+        if (pattern[i] == '%') {
+            // %d or %0Nd (N: one or two digits)
+            std::size_t j = i + 1;
+            int width = 0;
+            if (j < pattern.size() && pattern[j] == '0') {
+                ++j;
+                std::size_t start = j;
+                while (j < pattern.size() && j - start < 2 && std::isdigit(static_cast<unsigned char>(pattern[j])))
+                    width = width * 10 + (pattern[j++] - '0');
+                if (j == start) width = 0;
+            }
+            if (j < pattern.size() && pattern[j] == 'd') {
+                std::string digits = std::to_string(frame < 0 ? -frame : frame);
+                if (int(digits.size()) < width) digits.insert(0, std::size_t(width) - digits.size(), '0');
+                out += (frame < 0 ? "-" : "") + digits;
+                i = j + 1;
+                continue;
+            }
+        }
+        out += pattern[i++];
+    }
+    return out;
+}
+
+bool has_frame_pattern(std::string_view path) { return expand_frame(path, 1) != expand_frame(path, 2); }
+
+namespace detail {
+
+Resources::Resources(const Script& script, const EvaluateOptions& options) : script_(script), options_(options) {}
+
+std::string Resources::resolve(const std::string& path) const {
+    if (script_.base_dir.empty() || std::filesystem::path(path).is_absolute()) return path;
+    return (std::filesystem::path(script_.base_dir) / path).string();
+}
+
+std::vector<std::string> Resources::strings(ExprId list) const {
+    std::vector<std::string> out;
+    if (list < 0) return out;
+    for (ExprId item : script_.ast.at(list).children) out.push_back(text(item));
+    return out;
+}
+
+void Resources::start_frame() {
+    for (auto it = loads_.begin(); it != loads_.end();) it = it->second.per_frame ? loads_.erase(it) : std::next(it);
+}
+
+const Image& Resources::load(ExprId call, int frame, const std::string& statement) {
+    const Arguments& args = script_.checked.at(call).args;
+    const std::string& pattern = text(args.path);
+    std::string path = resolve(expand_frame(pattern, frame));
+    std::string cs;
+    if (auto it = options_.colorspaces.find(statement); it != options_.colorspaces.end())
+        cs = it->second;
+    else if (args.colorspace >= 0)
+        cs = text(args.colorspace);
+    auto key = std::make_pair(path, cs);
+    auto it = loads_.find(key);
+    if (it == loads_.end()) {
+        ReadOptions ro;
+        ro.colorspace = cs;
+        it = loads_.emplace(key, Loaded{read(path, ro), has_frame_pattern(pattern)}).first;
+        ++stats_.files_read;
+    }
+    return it->second.image;
+}
+
+const raster::Scene& Resources::scene(const std::string& path) {
+    auto& scene = scenes_[path];
+    if (!scene) {
+        scene = raster::load_scene(path);
+        ++stats_.scenes_loaded;
+    }
+    return *scene;
+}
+
+// objects= and lights= name things in the scene: an unknown one is a script error,
+// pointed at in the script, with the closest name the scene has.
+void Resources::check_names(ExprId call) {
+    const Arguments& args = script_.checked.at(call).args;
+    const raster::Scene& sc = scene(resolve(text(args.path)));
+    std::vector<Diagnostic> problems;
+    for (const char* key : {"objects", "lights"}) {
+        bool objects = std::string(key) == "objects";
+        ExprId list = objects ? args.objects : args.lights;
+        if (list < 0) continue;
+        std::vector<std::string> names = objects ? raster::object_names(sc) : raster::light_names(sc);
+        for (ExprId item : script_.ast.at(list).children) {
+            const std::string& n = text(item);
+            if (std::find(names.begin(), names.end(), n) != names.end()) continue;
+            std::string guess = closest(n, names), note;
+            if (!guess.empty()) {
+                note = "did you mean '" + guess + "'?";
+            } else {
+                note = std::string("the scene's ") + key + ":";
+                for (const auto& m : names) note += " " + m;
+            }
+            problems.push_back(make_diagnostic(script_.source, Code::BadArgumentValue, script_.ast.at(item).range,
+                                               std::string("the scene has no ") + (objects ? "object" : "light") +
+                                                   " named \"" + n + "\"",
+                                               note));
+        }
+    }
+    if (!problems.empty()) throw ScriptError(format(problems, script_.source), problems);
+}
+
+void Resources::check_scenes() {
+    for (ExprId call : script_.checked.live_calls)
+        if (script_.checked.at(call).function->kind == FunctionKind::Render) check_names(call);
+}
+
+PlannedRender& Resources::plan_render(ExprId call) {
+    const Arguments& args = script_.checked.at(call).args;
+    std::string path = resolve(text(args.path));
+    raster::RenderRequest request;
+    if (args.pass >= 0) request.pass = *raster::find_pass(text(args.pass));
+    request.objects = strings(args.objects);
+    request.lights = strings(args.lights);
+    if (args.samples >= 0) request.samples = int(script_.checked.at(args.samples).value);  // a constant
+    request.threads = options_.render_threads;
+    RenderKey key{path, int(request.pass), request.objects, request.lights, request.samples};
+    if (auto it = renders_.find(key); it != renders_.end()) return it->second;
+    check_names(call);
+    const raster::Scene& sc = scene(path);
+    PlannedRender r{path, request, raster::render_extent(sc, request), Image(raster::scene_display(sc), Box{}), false};
+    return renders_.emplace(key, std::move(r)).first->second;
+}
+
+void Resources::draw_needed(const Graph& g, const std::vector<NodeId>& roots) {
+    std::set<const Image*> needed;
+    for (NodeId root : roots)
+        for (NodeId n : g.schedule(root))
+            if (g.node(n).kind == Graph::Kind::Input) needed.insert(g.node(n).image);
+    for (auto& [key, r] : renders_) {
+        if (r.drawn || !needed.count(&r.image)) continue;
+        Image image = raster::render(scene(r.path), r.request);
+        if (!(image.data() == r.extent))
+            throw Error(r.path + ": render covered " + to_string(image.data()) + ", planned " + to_string(r.extent));
+        r.image = std::move(image);  // the Graph keeps pointing at r.image
+        r.drawn = true;
+        ++stats_.renders;
+    }
+}
+
+std::vector<std::string> Resources::files(int frame) const {
+    std::vector<std::string> out;
+    std::set<std::string> seen;
+    for (ExprId call : script_.checked.live_calls) {
+        const CheckedExpr& c = script_.checked.at(call);
+        if (c.function->kind != FunctionKind::Load && c.function->kind != FunctionKind::Render) continue;
+        std::string path = text(c.args.path);
+        if (c.function->kind == FunctionKind::Load) path = expand_frame(path, frame);
+        path = resolve(path);
+        if (seen.insert(path).second) out.push_back(path);
+    }
+    return out;
+}
+
+}  // namespace detail
+
+}  // namespace comp::expr

@@ -1,0 +1,72 @@
+// comp::expr (internal) — what a script reads and draws, kept across frames: the scene
+// files, the load() images and the render() plans. A render is planned while lowering (its
+// data window comes from the rasterizer's vertex stage alone) and drawn only once the Graph
+// is built and still needs it, so a render that simplification removes is never shaded.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "comp/expr/script.h"
+#include "comp/raster/render.h"
+
+namespace comp::expr::detail {
+
+// A render() call as the Graph sees it: `image` is the input node's image, empty until
+// drawn (the same object afterwards); `extent` is the data window it will have.
+struct PlannedRender {
+    std::string path;
+    raster::RenderRequest request;
+    Box extent;
+    Image image;
+    bool drawn = false;
+};
+
+class Resources {
+  public:
+    Resources(const Script& script, const EvaluateOptions& options);
+
+    // A new frame: load() files named by a frame pattern are read again; the rest stay.
+    void start_frame();
+    // The image of load() call `call` at `frame`, read once per (path, colour space).
+    // `statement` names the statement whose whole value the call is (its --colorspace
+    // override applies), or is empty.
+    const Image& load(ExprId call, int frame, const std::string& statement);
+    // The plan of render() call `call`: one per distinct request, across statements and frames.
+    // Checks objects= and lights= against the scene the first time.
+    PlannedRender& plan_render(ExprId call);
+    // Draws the planned renders that the values at `roots` still read.
+    void draw_needed(const Graph& graph, const std::vector<NodeId>& roots);
+
+    // Loads the scene of every live render() call and checks its objects= and lights=.
+    void check_scenes();
+    // The files a frame reads through load() and render() (patterns expanded), each once.
+    std::vector<std::string> files(int frame) const;
+
+    const Evaluator::Stats& stats() const { return stats_; }
+
+  private:
+    std::string resolve(const std::string& path) const;
+    const std::string& text(ExprId id) const { return script_.ast.at(id).text; }
+    std::vector<std::string> strings(ExprId list) const;
+    const raster::Scene& scene(const std::string& path);
+    void check_names(ExprId call);
+
+    const Script& script_;
+    const EvaluateOptions& options_;
+    std::map<std::string, std::shared_ptr<const raster::Scene>> scenes_;
+    using RenderKey = std::tuple<std::string, int, std::vector<std::string>, std::vector<std::string>, int>;
+    std::map<RenderKey, PlannedRender> renders_;
+    struct Loaded {
+        Image image;
+        bool per_frame;
+    };
+    std::map<std::pair<std::string, std::string>, Loaded> loads_;  // (path, colour space)
+    Evaluator::Stats stats_;
+};
+
+}  // namespace comp::expr::detail

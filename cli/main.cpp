@@ -78,13 +78,6 @@ FrameRange parse_frames(const std::string& text) {
     return r;
 }
 
-bool readable_file(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) return false;
-    std::ifstream in(path, std::ios::binary);
-    return bool(in);
-}
-
 struct Options {
     std::string script_file, text, output, output_colorspace, data_type, compression, frames;
     std::vector<std::string> positional, saves, colorspaces;
@@ -97,12 +90,114 @@ std::string help_footer() {
            "\nExit status: 0 success, 2 usage or script error, 1 runtime error. See docs/cli.md.\n";
 }
 
-// How a bound input is read: its --colorspace override, if any.
-comp::ReadOptions read_options(const std::map<std::string, std::string>& read_colorspace, const std::string& name) {
-    comp::ReadOptions ro;
-    if (auto cs = read_colorspace.find(name); cs != read_colorspace.end()) ro.colorspace = cs->second;
-    return ro;
+// What to run, from the command line alone: the script, its bindings and saves, the frames.
+struct Job {
+    std::string script_path;  // empty with -e
+    std::vector<Binding> bindings, saves;
+    bool sequence = false;    // --frames: file names have frame patterns, `frame` is defined
+    std::vector<int> frames;  // {0} without --frames
+    std::map<std::string, std::string> read_colorspace;  // --colorspace of bound inputs
+
+    std::string at_frame(const std::string& path, int f) const { return sequence ? expr::expand_frame(path, f) : path; }
+};
+
+Job parse_job(const Options& o) {
+    Job job;
+    std::vector<std::string> binding_args = o.positional;
+    if (!o.text_given) {
+        if (binding_args.empty()) throw UsageError{"no script: give SCRIPT_FILE or -e 'TEXT'"};
+        job.script_path = binding_args.front();
+        binding_args.erase(binding_args.begin());
+    }
+    for (const auto& b : binding_args) {
+        Binding bd = split_binding(b, "NAME=FILE");
+        for (const auto& other : job.bindings)
+            if (other.name == bd.name) throw UsageError{"'" + bd.name + "' is bound twice"};
+        job.bindings.push_back(bd);
+    }
+    for (const auto& s : o.saves) job.saves.push_back(split_binding(s, "--save NAME=FILE"));
+    job.sequence = !o.frames.empty();
+    FrameRange range = job.sequence ? parse_frames(o.frames) : FrameRange{};
+    for (int f = range.first; f <= range.last; ++f) job.frames.push_back(f);
+    if (!o.check && o.output.empty()) throw UsageError{"no output: give -o FILE (or --check)"};
+    if (job.sequence && range.last > range.first) {
+        std::vector<std::string> outs{o.output};
+        for (const auto& s : job.saves) outs.push_back(s.file);
+        for (const auto& path : outs)
+            if (!path.empty() && !expr::has_frame_pattern(path))
+                throw UsageError{"'" + path + "' has no #### or %04d: every frame would overwrite it"};
+    }
+    return job;
 }
+
+expr::Script compile_script(const Options& o, const Job& job) {
+    expr::CompileOptions co;
+    for (const auto& b : job.bindings) co.inputs.push_back(b.name);
+    for (const auto& s : job.saves) co.saves.push_back(s.name);
+    co.frames = job.sequence;
+    return o.text_given ? expr::compile(o.text, "-e", co) : expr::compile_file(job.script_path, co);
+}
+
+// --colorspace NAME=CS: a bound input (the command reads it so), or a `NAME = load(...)`
+// statement (the evaluator reads it so); any other name is a script diagnostic.
+void apply_colorspaces(const Options& o, Job& job, expr::Script& script, expr::EvaluateOptions& eo) {
+    for (const auto& c : o.colorspaces) {
+        Binding cs = split_binding(c, "--colorspace NAME=COLORSPACE");
+        bool bound = std::any_of(job.bindings.begin(), job.bindings.end(),
+                                 [&](const Binding& b) { return b.name == cs.name; });
+        if (bound)
+            job.read_colorspace[cs.name] = cs.file;
+        else if (script.is_load_statement(cs.name))
+            eo.colorspaces[cs.name] = cs.file;
+        else
+            script.diagnostics.push_back(expr::make_command_line_diagnostic(
+                expr::Code::UnknownCommandLineName,
+                "--colorspace " + c + ": '" + cs.name + "' is neither a bound input nor a NAME = load(...) statement"));
+    }
+}
+
+bool readable_file(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) return false;
+    std::ifstream in(path, std::ios::binary);
+    return bool(in);
+}
+
+// Nothing is written before every frame is known to be able to run.
+void check_before_writing(const Job& job, const expr::Script& script, expr::Evaluator& evaluator) {
+    // Every frame's parameters are checked before the first is rendered: a transition whose
+    // dissolve leaves [0, 1] at frame 40 fails now, not after 39 frames were written.
+    for (int f : job.frames) evaluator.check_frame(f);
+    evaluator.check_scenes();
+    // Every file any frame will read must be there before the first frame is written: a
+    // sequence missing frame 50 of a plate fails now, not half-way.
+    for (int f : job.frames) {
+        std::vector<std::string> files;
+        for (std::size_t i = 0; i < job.bindings.size(); ++i)
+            if (script.input_used[i]) files.push_back(job.at_frame(job.bindings[i].file, f));
+        for (const auto& p : evaluator.files(f)) files.push_back(p);
+        for (const auto& p : files)
+            if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
+    }
+}
+
+// What every frame shares while the frames are written.
+struct Session {
+    const Options& options;
+    const Job& job;
+    const std::vector<bool>& used;  // which bindings the script reads (Script::input_used)
+    expr::Evaluator& evaluator;
+    comp::EvalOptions eval;
+    comp::WriteOptions write;
+    std::map<std::string, comp::Image> images;  // whole inputs by path: unchanged paths are read once
+
+    // How a bound input is read: its --colorspace override, if any.
+    comp::ReadOptions read_options(const std::string& name) const {
+        comp::ReadOptions ro;
+        if (auto cs = job.read_colorspace.find(name); cs != job.read_colorspace.end()) ro.colorspace = cs->second;
+        return ro;
+    }
+};
 
 // Reads a whole input once for as long as frames keep asking for the same file: `images`
 // holds the previous frame's reads, `next` collects this frame's (carried over unchanged).
@@ -114,31 +209,31 @@ const comp::Image& read_cached(std::map<std::string, comp::Image>& images, std::
     return next.emplace(key, comp::read(path, ro)).first->second;
 }
 
+double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
 // A frame evaluated whole: every input read into memory, then the saves and the result
 // written (the path for --save, which needs intermediates as images).
-template <class InputPath>
-void whole_frame(const Options& o, expr::Evaluator& evaluator, const std::vector<Binding>& bindings,
-                 const std::vector<bool>& used, const std::map<std::string, std::string>& read_colorspace,
-                 std::map<std::string, comp::Image>& images, const InputPath& input_path, int f, bool sequence,
-                 const std::vector<Binding>& saves, const std::string& out_path, const comp::WriteOptions& wo) {
+void whole_frame(Session& s, int f, const std::string& out_path) {
+    const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
     expr::Inputs inputs;
     std::map<std::string, comp::Image> next;
-    for (std::size_t i = 0; i < bindings.size(); ++i)
-        if (used[i])
-            inputs[bindings[i].name] = &read_cached(images, next, input_path(bindings[i], f),
-                                                    read_options(read_colorspace, bindings[i].name));
-    images = std::move(next);
+    for (std::size_t i = 0; i < job.bindings.size(); ++i)
+        if (s.used[i])
+            inputs[job.bindings[i].name] = &read_cached(s.images, next, job.at_frame(job.bindings[i].file, f),
+                                                        s.read_options(job.bindings[i].name));
+    s.images = std::move(next);
     auto read_done = std::chrono::steady_clock::now();
-    expr::Evaluation result = evaluator.run(inputs, f);
+    expr::Evaluation result = s.evaluator.run(inputs, f);
     auto eval_done = std::chrono::steady_clock::now();
     // Everything is evaluated: now write, saves first, the output last.
-    for (const auto& s : saves) comp::write(result.saved.at(s.name), sequence ? expr::expand_frame(s.file, f) : s.file, wo);
-    comp::write(result.result, out_path, wo);
+    for (const auto& save : job.saves) comp::write(result.saved.at(save.name), job.at_frame(save.file, f), s.write);
+    comp::write(result.result, out_path, s.write);
     auto done = std::chrono::steady_clock::now();
-    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    if (o.verbose) {
-        if (sequence) std::cerr << "frame " << f << ":\n";
+    if (s.options.verbose) {
+        if (job.sequence) std::cerr << "frame " << f << ":\n";
         std::cerr << result.description;
         std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
                   << comp::to_string(result.result.data()) << "\n";
@@ -154,49 +249,56 @@ double peak_rss_mib() {
     return double(u.ru_maxrss) / 1024.0;
 }
 
+// The inputs of one streamed frame: band buffers refilled by their sources, and the whole
+// images of inputs that stay the same across a sequence.
+struct StreamedInputs {
+    std::vector<std::unique_ptr<comp::BandSource>> sources;
+    std::vector<comp::Image> bands;  // parallel to sources; the Graph keeps pointers to these
+    expr::BandExtents extents;
+    expr::Inputs inputs;
+};
+
+StreamedInputs open_inputs(Session& s, int f) {
+    const Job& job = s.job;
+    StreamedInputs in;
+    in.bands.reserve(job.bindings.size());
+    std::map<std::string, comp::Image> next;
+    for (std::size_t i = 0; i < job.bindings.size(); ++i) {
+        if (!s.used[i]) continue;
+        const Binding& b = job.bindings[i];
+        const std::string path = job.at_frame(b.file, f);
+        const comp::ReadOptions ro = s.read_options(b.name);
+        if (job.sequence && job.frames.size() > 1 && !expr::has_frame_pattern(b.file)) {
+            in.inputs[b.name] = &read_cached(s.images, next, path, ro);
+            continue;
+        }
+        in.sources.push_back(comp::open_band_source(path, ro));
+        in.bands.emplace_back(in.sources.back()->display(), comp::Box{});
+        in.extents[b.name] = in.sources.back()->data();
+        in.inputs[b.name] = &in.bands.back();
+    }
+    s.images = std::move(next);
+    return in;
+}
+
 // A frame evaluated band by band (comp::stream): inputs are read a band of rows at a time
 // (EXR; other formats are decoded whole by their source) and the output written a band at a
 // time, so peak memory is a few bands per input, not whole images. In a sequence, inputs
 // without a frame pattern stay the same and are read once, whole.
-template <class InputPath>
-void stream_frame(const Options& o, expr::Evaluator& evaluator, const std::vector<Binding>& bindings,
-                  const std::vector<bool>& used, const std::map<std::string, std::string>& read_colorspace,
-                  std::map<std::string, comp::Image>& images, const InputPath& input_path, int f, bool sequence,
-                  std::size_t frame_count, const std::string& out_path, const comp::EvalOptions& eval,
-                  const comp::WriteOptions& wo) {
+void stream_frame(Session& s, int f, const std::string& out_path) {
     auto start = std::chrono::steady_clock::now();
-    std::vector<std::unique_ptr<comp::BandSource>> sources;
-    std::vector<comp::Image> bands;
-    bands.reserve(bindings.size());  // the Graph keeps pointers to these
-    expr::BandExtents extents;
-    expr::Inputs inputs;
-    std::map<std::string, comp::Image> next;
-    for (std::size_t i = 0; i < bindings.size(); ++i) {
-        if (!used[i]) continue;
-        const std::string path = input_path(bindings[i], f);
-        const comp::ReadOptions ro = read_options(read_colorspace, bindings[i].name);
-        if (sequence && frame_count > 1 && !expr::has_frame_pattern(bindings[i].file)) {
-            inputs[bindings[i].name] = &read_cached(images, next, path, ro);
-            continue;
-        }
-        sources.push_back(comp::open_band_source(path, ro));
-        bands.emplace_back(sources.back()->display(), comp::Box{});
-        extents[bindings[i].name] = sources.back()->data();
-        inputs[bindings[i].name] = &bands.back();
-    }
-    images = std::move(next);
+    StreamedInputs in = open_inputs(s, f);
     std::vector<comp::StreamInput> streamed;
-    for (std::size_t j = 0; j < sources.size(); ++j) streamed.push_back({sources[j].get(), &bands[j]});
+    for (std::size_t j = 0; j < in.sources.size(); ++j) streamed.push_back({in.sources[j].get(), &in.bands[j]});
     auto opened = std::chrono::steady_clock::now();
 
-    expr::Lowered low = evaluator.lower(inputs, f, extents);  // renders what the script needs
+    expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents);  // renders what the script needs
     auto lowered = std::chrono::steady_clock::now();
     const comp::Box data = low.graph.extent(low.result);
-    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, wo);
-    const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, eval);
-    if (o.verbose) {
-        auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-        if (sequence) std::cerr << "frame " << f << ":\n";
+    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, s.write);
+    const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
+    if (s.options.verbose) {
+        if (s.job.sequence) std::cerr << "frame " << f << ":\n";
         std::cerr << low.description;
         std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
                   << "\n";
@@ -210,113 +312,45 @@ void stream_frame(const Options& o, expr::Evaluator& evaluator, const std::vecto
     }
 }
 
-int run(const Options& o) {
-    // ---- what to run, with which bindings ----
-    std::vector<std::string> binding_args = o.positional;
-    std::string script_path;
-    if (!o.text_given) {
-        if (binding_args.empty()) throw UsageError{"no script: give SCRIPT_FILE or -e 'TEXT'"};
-        script_path = binding_args.front();
-        binding_args.erase(binding_args.begin());
-    }
-    std::vector<Binding> bindings;
-    std::map<std::string, std::string> read_colorspace;
-    for (const auto& b : binding_args) {
-        Binding bd = split_binding(b, "NAME=FILE");
-        for (const auto& other : bindings)
-            if (other.name == bd.name) throw UsageError{"'" + bd.name + "' is bound twice"};
-        bindings.push_back(bd);
-    }
-    std::vector<Binding> saves;
-    for (const auto& s : o.saves) saves.push_back(split_binding(s, "--save NAME=FILE"));
-    bool sequence = !o.frames.empty();
-    FrameRange range = sequence ? parse_frames(o.frames) : FrameRange{};
-    if (!o.check && o.output.empty()) throw UsageError{"no output: give -o FILE (or --check)"};
-    if (sequence && range.last > range.first) {
-        for (const auto& path : [&] {
-                 std::vector<std::string> outs{o.output};
-                 for (const auto& s : saves) outs.push_back(s.file);
-                 return outs;
-             }())
-            if (!path.empty() && !expr::has_frame_pattern(path))
-                throw UsageError{"'" + path + "' has no #### or %04d: every frame would overwrite it"};
-    }
-
-    // ---- compile ----
-    expr::CompileOptions co;
-    for (const auto& b : bindings) co.inputs.push_back(b.name);
-    for (const auto& s : saves) co.saves.push_back(s.name);
-    co.frames = sequence;
-    expr::Script script = o.text_given ? expr::compile(o.text, "-e", co) : expr::compile_file(script_path, co);
-
-    // --colorspace NAME=CS: a bound input, or a `NAME = load(...)` statement.
-    expr::EvaluateOptions eo;
-    for (const auto& c : o.colorspaces) {
-        Binding cs = split_binding(c, "--colorspace NAME=COLORSPACE");
-        bool bound = std::any_of(bindings.begin(), bindings.end(), [&](const Binding& b) { return b.name == cs.name; });
-        int statement = script.find(cs.name);
-        bool loads = statement >= 0 && script.ast.statements[std::size_t(statement)].expr >= 0 &&
-                     script.ast.at(script.ast.statements[std::size_t(statement)].expr).kind == expr::ExprKind::Call &&
-                     script.ast.at(script.ast.statements[std::size_t(statement)].expr).text == "load";
-        if (bound)
-            read_colorspace[cs.name] = cs.file;
-        else if (loads)
-            eo.colorspaces[cs.name] = cs.file;
+void write_frames(Session& s) {
+    const std::vector<int>& frames = s.job.frames;
+    bool progress = s.job.sequence && frames.size() > 1 && isatty(2) && !s.options.verbose;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        int f = frames[k];
+        std::string out_path = s.job.at_frame(s.options.output, f);
+        if (s.job.saves.empty())
+            stream_frame(s, f, out_path);
         else
-            script.diagnostics.push_back(expr::make_command_line_diagnostic(
-                expr::Code::UnknownCommandLineName,
-                "--colorspace " + c + ": '" + cs.name + "' is neither a bound input nor a NAME = load(...) statement"));
+            whole_frame(s, f, out_path);
+        if (progress) {
+            std::fprintf(stderr, "\rcomp: frame %d (%zu/%zu)", f, k + 1, frames.size());
+            if (k + 1 == frames.size()) std::fputc('\n', stderr);
+        }
     }
+}
+
+int run(const Options& o) {
+    Job job = parse_job(o);
+    expr::Script script = compile_script(o, job);
+    expr::EvaluateOptions eo;
+    apply_colorspaces(o, job, script, eo);
     std::cerr << script.format_diagnostics();
     if (!script.ok()) return exit_usage;
 
     eo.eval.threads = o.threads;
     eo.render_threads = o.threads;
     expr::Evaluator evaluator(script, eo);
-    std::vector<int> frames;
-    for (int f = range.first; f <= range.last; ++f) frames.push_back(f);
-    // Every frame's parameters are checked before the first is rendered: a transition whose
-    // dissolve leaves [0, 1] at frame 40 fails now, not after 39 frames were written.
-    for (int f : frames) evaluator.check_frame(f);
-    evaluator.check_scenes();
-
-    auto input_path = [&](const Binding& b, int f) { return sequence ? expr::expand_frame(b.file, f) : b.file; };
-    // Every file any frame will read must be there before the first frame is written: a
-    // sequence missing frame 50 of a plate fails now, not half-way.
-    for (int f : frames) {
-        std::vector<std::string> files;
-        for (std::size_t i = 0; i < bindings.size(); ++i)
-            if (script.input_used[i]) files.push_back(input_path(bindings[i], f));
-        for (const auto& p : evaluator.files(f)) files.push_back(p);
-        for (const auto& p : files)
-            if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
-    }
+    check_before_writing(job, script, evaluator);
     if (o.check) {
-        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : script_path) << " is valid\n";
+        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
         return 0;
     }
-
     comp::WriteOptions wo;
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
-    bool progress = sequence && frames.size() > 1 && isatty(2) && !o.verbose;
-    std::map<std::string, comp::Image> images;  // by path: unchanged paths are read once
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-        int f = frames[k];
-        std::string out_path = sequence ? expr::expand_frame(o.output, f) : o.output;
-        if (saves.empty()) {
-            stream_frame(o, evaluator, bindings, script.input_used, read_colorspace, images, input_path, f, sequence,
-                         frames.size(), out_path, eo.eval, wo);
-        } else {
-            whole_frame(o, evaluator, bindings, script.input_used, read_colorspace, images, input_path, f, sequence,
-                        saves, out_path, wo);
-        }
-        if (progress) {
-            std::fprintf(stderr, "\rcomp: frame %d (%zu/%zu)", f, k + 1, frames.size());
-            if (k + 1 == frames.size()) std::fputc('\n', stderr);
-        }
-    }
+    Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
+    write_frames(session);
     return 0;
 }
 

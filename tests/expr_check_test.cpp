@@ -2,7 +2,9 @@
 // Tests match codes and positions; the wording is checked only where it is the point.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -198,6 +200,113 @@ TEST(ExprCheck, CommandLineNamesAreChecked) {
     EXPECT_EQ(codes(s), "E216");
     s = compile("t = 2\nA", {"A"}, false, {"t"});
     EXPECT_EQ(codes(s), "E214");
+}
+
+// The checked form: every name knows what it refers to, every operation its function and
+// its arguments by role, every number its lifetime and (when constant) its value.
+TEST(ExprCheck, TheCheckedFormResolvesNamesAndCalls) {
+    expr::Script s = compile("t = 0.25 * 2\nX = dissolve(A, t)\nY = X over B\nY plus dissolve(C, frame / 10)",
+                             {"A", "B", "C"}, true);
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    using Kind = expr::Reference::Kind;
+    const expr::CheckedExpr& t = s.checked.at(s.ast.statements[0].expr);
+    EXPECT_EQ(t.type, expr::Type::Number);
+    EXPECT_EQ(t.lifetime, expr::Lifetime::Constant);
+    EXPECT_DOUBLE_EQ(t.value, 0.5);
+
+    const expr::CheckedExpr& x = s.checked.at(s.ast.statements[1].expr);
+    ASSERT_TRUE(x.function.has_value());
+    EXPECT_EQ(x.function->kind, expr::FunctionKind::Unary);
+    EXPECT_EQ(x.function->unary, comp::UnaryOp::Dissolve);
+    EXPECT_EQ(x.type, expr::Type::Image);
+    EXPECT_EQ(x.lifetime, expr::Lifetime::Image);
+    EXPECT_EQ(s.checked.at(x.args.x).refers.kind, Kind::Input);
+    EXPECT_EQ(s.checked.at(x.args.x).refers.index, 0);  // A
+    const expr::CheckedExpr& p = s.checked.at(x.args.parameter);
+    EXPECT_EQ(p.refers.kind, Kind::Statement);
+    EXPECT_EQ(p.refers.index, 0);  // t
+    EXPECT_EQ(p.lifetime, expr::Lifetime::Constant);
+    EXPECT_DOUBLE_EQ(p.value, 0.5);
+
+    // `X over B` and `over(X, B)` resolve alike.
+    const expr::CheckedExpr& y = s.checked.at(s.ast.statements[2].expr);
+    ASSERT_TRUE(y.function.has_value());
+    EXPECT_EQ(y.function->kind, expr::FunctionKind::Binary);
+    EXPECT_EQ(y.function->binary, comp::BinaryOp::Over);
+    EXPECT_EQ(s.checked.at(y.args.a).refers.kind, Kind::Statement);
+    EXPECT_EQ(s.checked.at(y.args.a).refers.index, 1);  // X
+    EXPECT_EQ(s.checked.at(y.args.b).refers.index, 1);  // B, the second input
+
+    // A number that depends on `frame` is folded per frame.
+    const expr::CheckedExpr& last = s.checked.at(s.ast.statements[3].expr);
+    const expr::CheckedExpr& fade = s.checked.at(last.args.b);
+    const expr::CheckedExpr& sigma = s.checked.at(fade.args.parameter);
+    EXPECT_EQ(sigma.lifetime, expr::Lifetime::PerFrame);
+    EXPECT_EQ(s.checked.at(s.ast.at(fade.args.parameter).children[0]).refers.kind, Kind::Frame);
+    // The live calls, in source order: the two dissolves.
+    ASSERT_EQ(s.checked.live_calls.size(), 2u);
+    EXPECT_EQ(s.checked.live_calls[0], s.ast.statements[1].expr);
+    EXPECT_EQ(s.checked.live_calls[1], last.args.b);
+}
+
+TEST(ExprCheck, TheCheckedFormGivesKeywordArgumentsTheirSlots) {
+    expr::Script s = compile("R = render(\"s.json\", samples=2 * 2, pass=\"matte\")\nP = load(\"p.exr\")\nR over P",
+                             {}, false, {"P"});
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    const expr::CheckedExpr& r = s.checked.at(s.ast.statements[0].expr);
+    ASSERT_TRUE(r.function.has_value());
+    EXPECT_EQ(r.function->kind, expr::FunctionKind::Render);
+    EXPECT_EQ(s.ast.at(r.args.path).text, "s.json");
+    EXPECT_EQ(s.ast.at(r.args.pass).text, "matte");
+    EXPECT_DOUBLE_EQ(s.checked.at(r.args.samples).value, 4.0);
+    EXPECT_EQ(r.args.objects, -1);
+    EXPECT_EQ(r.args.lights, -1);
+    const expr::CheckedExpr& p = s.checked.at(s.ast.statements[1].expr);
+    EXPECT_EQ(p.function->kind, expr::FunctionKind::Load);
+    EXPECT_EQ(p.args.colorspace, -1);
+    // --save P names statement 1.
+    ASSERT_EQ(s.checked.saves.size(), 1u);
+    EXPECT_EQ(s.checked.saves[0].kind, expr::Reference::Kind::Statement);
+    EXPECT_EQ(s.checked.saves[0].index, 1);
+}
+
+// What --colorspace NAME=CS asks of a script: whether NAME is a `NAME = load(...)` statement.
+TEST(ExprCheck, IsLoadStatementAnswersForLoadStatementsOnly) {
+    expr::Script s = compile("P = load(\"p.exr\")\nQ = darken(load(\"q.exr\"), 1)\nP over Q over A", {"A"});
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    EXPECT_TRUE(s.is_load_statement("P"));
+    EXPECT_FALSE(s.is_load_statement("Q"));  // a load inside another call
+    EXPECT_FALSE(s.is_load_statement("A"));  // an input
+    EXPECT_FALSE(s.is_load_statement("Z"));  // nothing
+    // Answered for a script with errors too: the call is a load(), however wrong its arguments.
+    s = compile("P = load(1, 2)\nP over A", {"A"});
+    EXPECT_FALSE(s.ok());
+    EXPECT_TRUE(s.is_load_statement("P"));
+    s = compile("P = load(\nP over A", {"A"});  // did not parse
+    EXPECT_FALSE(s.is_load_statement("P"));
+}
+
+// One number evaluator, one division rule: a division by a constant zero is an error when the
+// script is compiled; one that is zero only at some frame gives inf or nan there, which the
+// range check reports at that frame, and only where a parameter uses it.
+TEST(ExprCheck, DivisionByZeroIsACompileErrorWhenConstantAndARangeErrorPerFrame) {
+    EXPECT_EQ(codes(compile("t = 1 / (2 - 2)\ndissolve(A, t)", {"A"})), "E211");
+    EXPECT_EQ(codes(compile("dissolve(A, 0 / 0)", {"A"})), "E211");
+    expr::Script s = compile("t = 1 / (frame - 1)\nu = frame / 0\ndissolve(A, t)\n", {"A"}, true);
+    EXPECT_EQ(codes(s), "W302") << s.format_diagnostics();  // u is unused: per frame, not an error
+    expr::Evaluator ev(s);
+    EXPECT_DOUBLE_EQ(ev.number(0, 2), 1.0);
+    EXPECT_EQ(ev.number(0, 1), std::numeric_limits<double>::infinity());
+    EXPECT_TRUE(std::isnan(ev.number(1, 0)));
+    EXPECT_NO_THROW(ev.check_frame(2));
+    try {
+        ev.check_frame(1);
+        FAIL() << "expected a range error at frame 1";
+    } catch (const expr::ScriptError& e) {
+        ASSERT_EQ(e.diagnostics().size(), 1u);
+        EXPECT_EQ(id(e.diagnostics()[0]), "E209");
+        EXPECT_EQ(e.diagnostics()[0].message, "dissolve's sigma must be a finite number, got inf at frame 1");
+    }
 }
 
 TEST(ExprCheck, EveryCodeIsInTheTableWithAUniqueId) {

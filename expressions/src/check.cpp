@@ -47,12 +47,11 @@ bool Script::is_load_statement(std::string_view name) const {
     if (i < 0) return false;
     ExprId id = ast.statements[std::size_t(i)].expr;
     if (id < 0) return false;
-    const auto& fn = checked.at(id).function;
-    return ast.at(id).kind == ExprKind::Call && fn && fn->kind == FunctionKind::Load;
+    const auto& fn = checked.at(id).function;  // the checker resolves every call's function first
+    return fn && fn->kind == FunctionKind::Load;
 }
 
 namespace {
-
 
 struct Value {
     Type type = Type::Error;

@@ -1,12 +1,26 @@
 # Every tests/<area>_test.cpp is one GoogleTest binary, registered with CTest.
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+# The helpers every test shares (tests/support/: images, comparisons, files and the comp
+# command, scenes). It links comp and GoogleTest only: no OpenImageIO or OpenEXR.
+add_library(comp_test_support STATIC support/images.cpp support/compare.cpp support/files.cpp)
+target_include_directories(comp_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(comp_test_support PUBLIC comp GTest::gtest)
+target_compile_definitions(comp_test_support PRIVATE COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
+
+# Tests of private units, which alone see libcomp's internal headers (src/, raster/); each
+# says at its include why it reaches in. Every other test compiles against the public API.
+set(COMP_PRIVATE_UNIT_TESTS
+  color_test io_test raster_pipeline_test raster_scene_test raster_shading_test raster_texture_test)
+
 file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 foreach(src ${COMP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE comp GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   add_dependencies(${name} comp_oiio)  # loaded at run time by libcomp
+  target_link_libraries(${name} PRIVATE comp_test_support)
   # Only tests that use OpenImageIO or OpenEXR themselves link them: loading Debian's
   # OpenImageIO and its ~250 libraries costs about a second per process, and CTest runs
   # every test case in a process of its own.
@@ -20,7 +34,9 @@ foreach(src ${COMP_TEST_SOURCES})
   if(TARGET comp_expressions)
     target_link_libraries(${name} PRIVATE comp_expressions)
   endif()
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libcomp)
+  if(name IN_LIST COMP_PRIVATE_UNIT_TESTS)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
+  endif()
   target_compile_definitions(${name} PRIVATE
     COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COMP_BINARY_DIR="${PROJECT_BINARY_DIR}"
     COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")

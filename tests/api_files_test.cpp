@@ -2,41 +2,31 @@
 // comp::read, composited with each of the sixteen operations, written and read again.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <filesystem>
 #include <random>
 
-#include <unistd.h>
-
 #include "comp/composite.h"
 #include "comp/io.h"
+#include "support/compare.h"
+#include "support/files.h"
+#include "support/images.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using comp::Box;
 using comp::Image;
+using comp::test::Alpha;
+using comp::test::same_bits;
 
 Image layer(unsigned seed, Box data) {
     std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    Image img(Box{0, 0, 48, 32}, data);
-    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
-        const float a = u(rng) < 0.2f ? (u(rng) < 0.5f ? 0.f : 1.f) : u(rng);
-        float* p = img.pixels() + 4 * i;
-        p[0] = u(rng) * a, p[1] = u(rng) * a, p[2] = u(rng) * a, p[3] = a;
-    }
-    return img;
-}
-
-bool same(const Image& x, const Image& y) {
-    return x.data() == y.data() && x.display() == y.display() &&
-           std::memcmp(x.pixels(), y.pixels(), x.pixel_count() * 16) == 0;
+    return comp::test::random_image(rng, Box{0, 0, 48, 32}, data, {.alpha = Alpha::ZeroOrOne, .edge = 0.2f});
 }
 
 TEST(ApiFiles, SixteenOperationsOnTwoRealFiles) {
-    const fs::path dir = fs::temp_directory_path() / ("comp_api_" + std::to_string(::getpid()));
-    fs::create_directories(dir);
+    const comp::test::TempDir tmp("comp_api");
+    const fs::path& dir = tmp.path();
     comp::WriteOptions f32;
     f32.data_type = "float";
     comp::write(layer(1, {0, 0, 40, 32}), (dir / "a.exr").string(), f32);
@@ -54,7 +44,7 @@ TEST(ApiFiles, SixteenOperationsOnTwoRealFiles) {
             // An empty result is stored as one transparent pixel (EXR needs a data window).
             EXPECT_EQ(back.at(0, 0), (comp::Pixel{0, 0, 0, 0})) << name;
         } else {
-            EXPECT_TRUE(same(back, result)) << name << ": float EXR round trip is exact";
+            EXPECT_TRUE(same_bits(back, result)) << name << ": float EXR round trip is exact";
         }
         ++written;
     };
@@ -83,7 +73,6 @@ TEST(ApiFiles, SixteenOperationsOnTwoRealFiles) {
     EXPECT_EQ(op.display(), (Box{0, 0, 48, 32}));
     const comp::Pixel want = comp::over(ap, bp).at(20, 10), got = op.at(20, 10);
     EXPECT_NEAR(got[3], want[3], 0.5f / 255.f + 1e-6f);
-    fs::remove_all(dir);
 }
 
 }  // namespace

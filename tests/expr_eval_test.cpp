@@ -3,7 +3,6 @@
 // load() relative to the script; per-frame numbers.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,36 +14,28 @@
 #include "comp/expr/script.h"
 #include "comp/io.h"
 #include "comp/raster/render.h"
+#include "support/compare.h"
+#include "support/files.h"
+#include "support/images.h"
 
 namespace expr = comp::expr;
+using comp::test::same_bits;
+using comp::test::TempDir;
 
 namespace {
-
-bool same_bits(const comp::Image& a, const comp::Image& b) {
-    if (!(a.display() == b.display()) || !(a.data() == b.data())) return false;
-    return a.pixel_count() == 0 ||
-           std::memcmp(a.pixels(), b.pixels(), a.pixel_count() * comp::Image::channels * sizeof(float)) == 0;
-}
 
 std::string describe(const comp::Image& im) {
     return "display " + comp::to_string(im.display()) + " data " + comp::to_string(im.data());
 }
 
+// An image with an offset data window (often past the display's edges, sometimes empty),
+// alpha 0 or 1 in half of its pixels.
 comp::Image random_image(std::mt19937& rng, const comp::Box& display) {
     std::uniform_int_distribution<int> coord(-4, 12);
     comp::Box data{display.x0 + coord(rng), display.y0 + coord(rng), 0, 0};
     data.x1 = data.x0 + std::uniform_int_distribution<int>(0, display.width())(rng);
     data.y1 = data.y0 + std::uniform_int_distribution<int>(0, display.height())(rng);
-    comp::Image im(display, data);
-    std::uniform_real_distribution<float> unit(0.f, 1.f);
-    std::uniform_int_distribution<int> kind(0, 3);
-    for (int y = data.y0; y < data.y1; ++y)
-        for (int x = data.x0; x < data.x1; ++x) {
-            int k = kind(rng);
-            float a = k == 0 ? 0.f : k == 1 ? 1.f : unit(rng);
-            im.set(x, y, {a * unit(rng), a * unit(rng), a * unit(rng), a});
-        }
-    return im;
+    return comp::test::random_image(rng, display, data, {.alpha = comp::test::Alpha::Quarters});
 }
 
 // A random expression as script text and, alongside, its value computed eagerly.
@@ -190,7 +181,8 @@ TEST(ExprEval, PerFrameTransitionMatchesEagerDissolves) {
 }
 
 TEST(ExprEval, LoadReadsRelativeToTheScriptFolder) {
-    auto dir = std::filesystem::temp_directory_path() / ("comp_expr_eval_" + std::to_string(::getpid()));
+    const TempDir tmp("comp_expr_eval");
+    const std::filesystem::path& dir = tmp.path();
     std::filesystem::create_directories(dir / "plates");
     comp::Image a(6, 4);
     a.set(2, 1, {0.25f, 0.5f, 0.125f, 0.5f});
@@ -209,7 +201,6 @@ TEST(ExprEval, LoadReadsRelativeToTheScriptFolder) {
     comp::Image read_back = comp::read((dir / "plates" / "a.exr").string());
     comp::Image got = expr::evaluate(s, {{"B", &b}});
     EXPECT_TRUE(same_bits(got, comp::over(read_back, b)));
-    std::filesystem::remove_all(dir);
 }
 
 TEST(ExprEval, MismatchedDisplayWindowsAreARuntimeErrorNamingTheStatement) {
@@ -245,11 +236,10 @@ TEST(ExprEval, FramePatterns) {
 
 namespace {
 
-// A tiny 2D scene: two overlapping rectangles, one sample per pixel.
-std::filesystem::path write_scene(const std::string& tag) {
-    auto dir = std::filesystem::temp_directory_path() / ("comp_expr_render_" + tag + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    std::ofstream(dir / "s.json") << R"({
+// A tiny 2D scene, s.json in `dir`: two overlapping rectangles, one sample per pixel.
+// Returns the folder.
+const std::filesystem::path& write_scene(const TempDir& dir) {
+    std::ofstream(dir.path() / "s.json") << R"({
       "image": {"width": 16, "height": 12}, "samples": 1,
       "camera": {"ortho": {"left": -5, "right": 5, "bottom": -5, "top": 5, "near": -1, "far": 1}},
       "depth_test": false,
@@ -257,7 +247,7 @@ std::filesystem::path write_scene(const std::string& tag) {
         {"name": "Blue", "type": "rect2d", "left": -4, "right": 2.5, "bottom": -4, "top": 2.5, "color": [0.259, 0.259, 0.435, 0.8]},
         {"name": "Red", "type": "rect2d", "left": -3.5, "right": 3, "bottom": -3.5, "top": 3, "color": [1, 0.2, 0, 0.55]}
       ]})";
-    return dir;
+    return dir.path();
 }
 
 }  // namespace
@@ -265,7 +255,8 @@ std::filesystem::path write_scene(const std::string& tag) {
 TEST(ExprEval, RendersTheGraphSimplifiesAwayAreNeverDrawn) {
     // dissolve(X, 0) is clear and `clear(A, B)` nothing: their renders are planned (for the
     // extents) but not shaded. The matte in `Blue in R` is needed and is drawn.
-    auto dir = write_scene("lazy");
+    const TempDir tmp("comp_expr_render_lazy");
+    const std::filesystem::path& dir = write_scene(tmp);
     expr::Script s = expr::compile(
         "R = render(\"s.json\", objects=[\"Red\"])\n"
         "B = render(\"s.json\", objects=[\"Blue\"])\n"
@@ -284,11 +275,11 @@ TEST(ExprEval, RendersTheGraphSimplifiesAwayAreNeverDrawn) {
     comp::raster::RenderRequest matte;
     matte.pass = comp::raster::Pass::Matte;
     EXPECT_EQ(comp::raster::render_extent(*scene, matte), comp::raster::render(*scene, matte).data());
-    std::filesystem::remove_all(dir);
 }
 
 TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
-    auto dir = write_scene("once");
+    const TempDir tmp("comp_expr_render_once");
+    const std::filesystem::path& dir = write_scene(tmp);
     expr::Script s = expr::compile(
         "R = render(\"s.json\", objects=[\"Red\"])\n"
         "B = render(\"s.json\", objects=[\"Blue\"])\n"
@@ -310,11 +301,11 @@ TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
     EXPECT_TRUE(same_bits(got, comp::plus(comp::over(red, blue), red)));
     ev.run({}, 2);  // another frame renders nothing again
     EXPECT_EQ(ev.stats().renders, 2);
-    std::filesystem::remove_all(dir);
 }
 
 TEST(ExprEval, UnknownObjectIsAScriptErrorWithASuggestion) {
-    auto dir = write_scene("unknown");
+    const TempDir tmp("comp_expr_render_unknown");
+    const std::filesystem::path& dir = write_scene(tmp);
     expr::Script s = expr::compile("render(\"s.json\", objects=[\"Redd\"])", "r.comp", {}, dir.string());
     ASSERT_TRUE(s.ok());
     expr::Evaluator ev(s);
@@ -327,5 +318,4 @@ TEST(ExprEval, UnknownObjectIsAScriptErrorWithASuggestion) {
         EXPECT_EQ(e.diagnostics()[0].column, 27);
         EXPECT_EQ(e.diagnostics()[0].note, "did you mean 'Red'?");
     }
-    std::filesystem::remove_all(dir);
 }

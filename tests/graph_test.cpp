@@ -5,12 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <random>
 #include <vector>
 
 #include "comp/composite.h"
 #include "comp/graph.h"
+#include "support/compare.h"
+#include "support/images.h"
 
 namespace {
 
@@ -19,31 +20,18 @@ using comp::Box;
 using comp::Graph;
 using comp::Image;
 using comp::NodeId;
+using comp::test::random_image;
+using comp::test::same_bits;
+using comp::test::solid_image;
 
-// Values include NaN, Inf, denormals, alpha 0 and 1 and above 1, negative colour.
-Image hostile_image(std::mt19937& rng, Box display, Box data) {
-    Image img(display, data);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    const float specials[] = {0.f, 1.f, std::numeric_limits<float>::denorm_min(), 1e-30f, 1.5f, -0.25f,
-                              std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()};
-    for (int y = data.y0; y < data.y1; ++y)
-        for (int x = data.x0; x < data.x1; ++x) {
-            comp::Pixel p;
-            for (int k = 0; k < 4; ++k) p[std::size_t(k)] = u(rng) < 0.05f ? specials[rng() % 8] : u(rng);
-            img.set(x, y, p);
-        }
-    return img;
-}
+// Hostile inputs: one channel in twenty is special. Values include NaN, Inf, denormals,
+// alpha 0 and 1 and above 1, negative colour.
+const comp::test::RandomPixels hostile{.hostile = 0.05f};
 
 Box random_box(std::mt19937& rng, const Box& frame) {
     auto pick = [&](int lo, int hi) { return lo + int(rng() % unsigned(hi - lo + 1)); };
     const int x0 = pick(frame.x0, frame.x1 - 1), y0 = pick(frame.y0, frame.y1 - 1);
     return {x0, y0, pick(x0 + 1, frame.x1), pick(y0 + 1, frame.y1)};
-}
-
-bool identical(const Image& x, const Image& y) {
-    if (!(x.data() == y.data()) || !(x.display() == y.display())) return false;
-    return std::memcmp(x.pixels(), y.pixels(), x.pixel_count() * 4 * sizeof(float)) == 0;
 }
 
 // A random DAG over `inputs`, built twice in lockstep: as one Graph (fused), and eagerly,
@@ -85,11 +73,11 @@ TEST(FusedEvaluation, EqualsEagerBitForBitOnRandomDags) {
     for (int trial = 0; trial < 200; ++trial) {
         std::vector<Image> inputs;
         const int n = 1 + int(rng() % 5);
-        for (int i = 0; i < n; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+        for (int i = 0; i < n; ++i) inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
         RandomDag dag;
         build_random(rng, inputs, 1 + int(rng() % 12), dag);
         const Image fused = dag.graph.evaluate(dag.root);
-        ASSERT_TRUE(identical(fused, dag.eager)) << "trial " << trial << "\n" << dag.graph.describe(dag.root);
+        ASSERT_TRUE(same_bits(fused, dag.eager)) << "trial " << trial << "\n" << dag.graph.describe(dag.root);
     }
 }
 
@@ -97,7 +85,7 @@ TEST(FusedEvaluation, SpanWidthAndThreadsDoNotChangeTheResult) {
     std::mt19937 rng(7);
     const Box frame{0, 0, 300, 40};
     std::vector<Image> inputs;
-    for (int i = 0; i < 4; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    for (int i = 0; i < 4; ++i) inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
     RandomDag dag;
     build_random(rng, inputs, 10, dag);
     const Image ref = dag.graph.evaluate(dag.root);
@@ -106,7 +94,7 @@ TEST(FusedEvaluation, SpanWidthAndThreadsDoNotChangeTheResult) {
             comp::EvalOptions o;
             o.span_pixels = span;
             o.threads = threads;
-            EXPECT_TRUE(identical(dag.graph.evaluate(dag.root, o), ref)) << "span " << span << " threads " << threads;
+            EXPECT_TRUE(same_bits(dag.graph.evaluate(dag.root, o), ref)) << "span " << span << " threads " << threads;
         }
 }
 
@@ -148,8 +136,7 @@ TEST(Precision, Float64ModeKeepsALongChainAccurate) {
     // colour = alpha = 1 - 0.999^10000 for layers of colour (c = a).
     const int layers = 10000;
     const Box frame{0, 0, 4, 1};
-    Image layer(frame, frame);
-    for (int x = 0; x < 4; ++x) layer.set(x, 0, {0.001f, 0.0005f, 0.f, 0.001f});
+    const Image layer = solid_image(frame, frame, {0.001f, 0.0005f, 0.f, 0.001f});
     Graph g;
     NodeId acc = g.input(layer, "L");
     const NodeId l = acc;
@@ -178,7 +165,7 @@ TEST(FusedEvaluation, BandByBandEqualsWholeImage) {
     std::mt19937 rng(11);
     const Box frame{0, 0, 70, 53};
     std::vector<Image> inputs;
-    for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    for (int i = 0; i < 3; ++i) inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
     auto build = [&](Graph& g, const std::vector<const Image*>& images, bool bands) {
         std::vector<NodeId> in;
         for (std::size_t i = 0; i < images.size(); ++i)
@@ -209,14 +196,12 @@ TEST(FusedEvaluation, BandByBandEqualsWholeImage) {
         g.evaluate_into(root, band);
         for (int y = y0; y < y1; ++y) std::memcpy(out.row(y), band.row(y), std::size_t(band.data().width()) * 16);
     }
-    EXPECT_TRUE(identical(out, ref));
+    EXPECT_TRUE(same_bits(out, ref));
 }
 
 TEST(FusedEvaluation, RegionOfInterestOutsideTheExtentIsZero) {
     const Box frame{0, 0, 20, 20};
-    Image A(frame, Box{5, 5, 10, 10});
-    for (int y = 5; y < 10; ++y)
-        for (int x = 5; x < 10; ++x) A.set(x, y, {0.5f, 0.5f, 0.5f, 0.5f});
+    const Image A = solid_image(frame, Box{5, 5, 10, 10}, {0.5f, 0.5f, 0.5f, 0.5f});
     Graph g;
     const NodeId r = g.unary(comp::UnaryOp::Darken, g.input(A), 0.5f);
     Image roi(frame, frame, comp::Init::Uninitialized);
@@ -239,8 +224,8 @@ TEST(FusedEvaluation, LargeOutputsStreamedToMemoryEqualBandedEvaluation) {
     std::mt19937 rng(21);
     const Box frame{0, 0, 1536, 1400};  // 34 MB of float RGBA
     std::vector<Image> inputs;
-    inputs.push_back(hostile_image(rng, frame, frame));
-    for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+    inputs.push_back(random_image(rng, frame, frame, hostile));
+    for (int i = 0; i < 3; ++i) inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
     Graph g;
     NodeId acc = g.input(inputs[0], "plate");
     for (int i = 1; i < 4; ++i) acc = g.binary(BinaryOp::Over, g.input(inputs[std::size_t(i)]), acc);
@@ -254,7 +239,7 @@ TEST(FusedEvaluation, LargeOutputsStreamedToMemoryEqualBandedEvaluation) {
         for (int y = band.data().y0; y < band.data().y1; ++y)
             std::memcpy(banded.row(y), band.row(y), std::size_t(band.data().width()) * 16);
     }
-    EXPECT_TRUE(identical(whole, banded));
+    EXPECT_TRUE(same_bits(whole, banded));
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <functional>
 #include <limits>
 #include <random>
@@ -12,6 +11,8 @@
 #include "comp/composite.h"
 #include "comp/graph.h"
 #include "comp/ops.h"
+#include "support/compare.h"
+#include "support/images.h"
 
 namespace {
 
@@ -19,6 +20,12 @@ using comp::BinaryOp;
 using comp::Box;
 using comp::Image;
 using comp::Pixel;
+using comp::test::Alpha;
+using comp::test::max_abs_error;
+using comp::test::random_image;
+using comp::test::RandomPixels;
+using comp::test::same_bits;
+using comp::test::same_or_both_nan;
 
 // The paper's formulas, written out by hand (not read from the table under test). Alpha
 // in a factor is clamped to [0, 1]; a zero factor drops its term.
@@ -46,11 +53,6 @@ Pixel reference(BinaryOp op, const Pixel& A, const Pixel& B) {
         }
     }
     return o;
-}
-
-bool same_bits(float x, float y) {
-    if (std::isnan(x) && std::isnan(y)) return true;
-    return std::memcmp(&x, &y, sizeof x) == 0;
 }
 
 // The hard cases: alpha 0, 1, 1e-30, a denormal, 0.5 and its neighbours, above 1 (after
@@ -87,7 +89,7 @@ TEST(Operators, EveryOperatorMatchesTheFormulaOnHardCases) {
             for (int x = 0; x < n; ++x) {
                 const Pixel got = O.at(x, y), want = reference(row.op, A.at(x, y), B.at(x, y));
                 for (int k = 0; k < 4; ++k)
-                    ASSERT_TRUE(same_bits(got[k], want[k]))
+                    ASSERT_TRUE(same_or_both_nan(got[k], want[k]))
                         << row.name << " at A=" << x << " B=" << y << " channel " << k << ": got " << got[k]
                         << " want " << want[k];
             }
@@ -136,59 +138,44 @@ TEST(Operators, TableLookupByNameAndKeyword) {
 
 // ---- identities ----
 
-Image random_image(std::mt19937& rng, Box display, Box data, bool emissive = true) {
-    Image img(display, data);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    for (int y = data.y0; y < data.y1; ++y)
-        for (int x = data.x0; x < data.x1; ++x) {
-            float a = u(rng);
-            if (u(rng) < 0.1f) a = 0.f;
-            if (u(rng) < 0.1f) a = 1.f;
-            const float k = emissive ? 1.3f : 1.f;
-            img.set(x, y, {u(rng) * a * k, u(rng) * a, u(rng) * a, a});
-        }
-    return img;
-}
-
-bool identical(const Image& x, const Image& y) {
-    if (!(x.data() == y.data()) || !(x.display() == y.display())) return false;
-    return std::memcmp(x.pixels(), y.pixels(), x.pixel_count() * 4 * sizeof(float)) == 0;
-}
+// The identities' images: alpha exactly 0 or 1 in about one pixel in ten each; emissive
+// ones have red up to 1.3 times alpha.
+const RandomPixels emissive{.alpha = Alpha::ZeroThenOne, .edge = 0.1f, .red_gain = 1.3f};
+const RandomPixels plain{.alpha = Alpha::ZeroThenOne, .edge = 0.1f};
 
 TEST(Identities, ClearIsTheIdentityOfOver) {
     std::mt19937 rng(1);
     const Box frame{0, 0, 40, 30};
-    const Image A = random_image(rng, frame, {3, 4, 37, 25});
+    const Image A = random_image(rng, frame, {3, 4, 37, 25}, emissive);
     const Image none(frame, Box{});
-    EXPECT_TRUE(identical(comp::over(A, none), A));
-    EXPECT_TRUE(identical(comp::over(none, A), A));
+    EXPECT_TRUE(same_bits(comp::over(A, none), A));
+    EXPECT_TRUE(same_bits(comp::over(none, A), A));
     // The same without the simplifier: the tile loop's handling of an absent operand.
     comp::Graph g(comp::GraphOptions{false, false});
-    EXPECT_TRUE(identical(g.evaluate(g.binary(BinaryOp::Over, g.input(A), g.input(none))), A));
+    EXPECT_TRUE(same_bits(g.evaluate(g.binary(BinaryOp::Over, g.input(A), g.input(none))), A));
 }
 
 TEST(Identities, SwappedOperatorsAgreeBitForBit) {
     std::mt19937 rng(2);
     const Box frame{0, 0, 64, 48};
-    const Image A = random_image(rng, frame, {0, 0, 50, 40}), B = random_image(rng, frame, {10, 5, 64, 48});
-    EXPECT_TRUE(identical(comp::over(A, B), comp::dst_over(B, A)));
-    EXPECT_TRUE(identical(comp::in(A, B), comp::dst_in(B, A)));
-    EXPECT_TRUE(identical(comp::out(A, B), comp::dst_out(B, A)));
-    EXPECT_TRUE(identical(comp::atop(A, B), comp::dst_atop(B, A)));
-    EXPECT_TRUE(identical(comp::xor_(A, B), comp::xor_(B, A)));
-    EXPECT_TRUE(identical(comp::plus(A, B), comp::plus(B, A)));
+    const Image A = random_image(rng, frame, {0, 0, 50, 40}, emissive),
+               B = random_image(rng, frame, {10, 5, 64, 48}, emissive);
+    EXPECT_TRUE(same_bits(comp::over(A, B), comp::dst_over(B, A)));
+    EXPECT_TRUE(same_bits(comp::in(A, B), comp::dst_in(B, A)));
+    EXPECT_TRUE(same_bits(comp::out(A, B), comp::dst_out(B, A)));
+    EXPECT_TRUE(same_bits(comp::atop(A, B), comp::dst_atop(B, A)));
+    EXPECT_TRUE(same_bits(comp::xor_(A, B), comp::xor_(B, A)));
+    EXPECT_TRUE(same_bits(comp::plus(A, B), comp::plus(B, A)));
 }
 
 TEST(Identities, OverIsAssociativeWithinAFewUlps) {
     std::mt19937 rng(3);
     const Box frame{0, 0, 128, 128};
-    const Image A = random_image(rng, frame, frame, false), B = random_image(rng, frame, frame, false),
-                C = random_image(rng, frame, frame, false);
+    const Image A = random_image(rng, frame, frame, plain), B = random_image(rng, frame, frame, plain),
+                C = random_image(rng, frame, frame, plain);
     const Image left = comp::over(comp::over(A, B), C), right = comp::over(A, comp::over(B, C));
     // Values lie in [0, 1]; measure the difference in units of float epsilon.
-    float worst = 0.f;
-    for (std::size_t i = 0; i < left.pixel_count() * 4; ++i)
-        worst = std::max(worst, std::fabs(left.pixels()[i] - right.pixels()[i]));
+    const float worst = max_abs_error(left, right);
     const float ulps = worst / std::numeric_limits<float>::epsilon();
     RecordProperty("over_associativity_max_eps", std::to_string(ulps));
     EXPECT_LE(ulps, 3.f) << "max |(A over B) over C - A over (B over C)| = " << worst;
@@ -197,16 +184,18 @@ TEST(Identities, OverIsAssociativeWithinAFewUlps) {
 TEST(Identities, DissolveTransitionIsExactAtTheEnds) {
     std::mt19937 rng(4);
     const Box frame{0, 0, 32, 32};
-    const Image A = random_image(rng, frame, {0, 0, 20, 32}), B = random_image(rng, frame, {8, 0, 32, 32});
+    const Image A = random_image(rng, frame, {0, 0, 20, 32}, emissive),
+               B = random_image(rng, frame, {8, 0, 32, 32}, emissive);
     auto transition = [&](float t) { return comp::plus(comp::dissolve(A, t), comp::dissolve(B, 1.f - t)); };
-    EXPECT_TRUE(identical(transition(0.f), B));
-    EXPECT_TRUE(identical(transition(1.f), A));
+    EXPECT_TRUE(same_bits(transition(0.f), B));
+    EXPECT_TRUE(same_bits(transition(1.f), A));
 }
 
 TEST(Identities, AtopNeverChangesTheBackgroundsAlpha) {
     std::mt19937 rng(5);
     const Box frame{0, 0, 64, 64};
-    const Image A = random_image(rng, frame, {0, 0, 40, 64}), B = random_image(rng, frame, {20, 0, 64, 50});
+    const Image A = random_image(rng, frame, {0, 0, 40, 64}, emissive),
+               B = random_image(rng, frame, {20, 0, 64, 50}, emissive);
     const Image O = comp::atop(A, B);
     EXPECT_EQ(O.data(), B.data()) << "A atop B lives inside B";
     for (int y = 0; y < 64; ++y)
@@ -246,7 +235,8 @@ Pixel brute_force(BinaryOp op, const Image& A, const Image& B, int x, int y) {
 TEST(Extents, OffsetWindowsMatchBruteForceFullFrame) {
     std::mt19937 rng(6);
     const Box frame{0, 0, 90, 70};
-    const Image A = random_image(rng, frame, {5, 10, 60, 50}), B = random_image(rng, frame, {30, 25, 88, 69});
+    const Image A = random_image(rng, frame, {5, 10, 60, 50}, emissive),
+               B = random_image(rng, frame, {30, 25, 88, 69}, emissive);
     for (const auto& row : comp::binary_ops()) {
         const Image O = comp::composite(row.op, A, B);
         EXPECT_EQ(O.display(), frame);
@@ -255,7 +245,7 @@ TEST(Extents, OffsetWindowsMatchBruteForceFullFrame) {
             for (int x = frame.x0; x < frame.x1; ++x) {
                 const Pixel got = O.at(x, y), want = brute_force(row.op, A, B, x, y);
                 for (int k = 0; k < 4; ++k)
-                    ASSERT_TRUE(same_bits(got[k], want[k])) << row.name << " at " << x << "," << y;
+                    ASSERT_TRUE(same_or_both_nan(got[k], want[k])) << row.name << " at " << x << "," << y;
             }
     }
 }

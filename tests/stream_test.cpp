@@ -5,27 +5,20 @@
 #include <filesystem>
 #include <random>
 
-#include <unistd.h>
-
 #include "comp/graph.h"
 #include "comp/io.h"
 #include "comp/stream.h"
+#include "support/compare.h"
+#include "support/files.h"
+#include "support/images.h"
 
 namespace {
 
 using comp::Box;
 using comp::Image;
-
-Image random_image(std::mt19937& rng, Box display, Box data) {
-    Image img(display, data);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
-        const float a = u(rng);
-        float* p = img.pixels() + 4 * i;
-        p[0] = u(rng) * a, p[1] = u(rng) * a, p[2] = u(rng) * a, p[3] = a;
-    }
-    return img;
-}
+using comp::test::random_image;
+using comp::test::same_bits;
+using comp::test::TempDir;
 
 // A sink that keeps what it is given, to compare.
 class MemorySink : public comp::BandSink {
@@ -65,15 +58,15 @@ TEST(Stream, BandsEqualWholeImageEvaluation) {
         EXPECT_TRUE(sink.committed);
         EXPECT_EQ(s.bands, (ref.data().height() + rows - 1) / rows);
         EXPECT_EQ(sink.writes, s.bands);
-        ASSERT_EQ(std::memcmp(out.pixels(), ref.pixels(), ref.pixel_count() * 16), 0) << "band rows " << rows;
+        ASSERT_TRUE(same_bits(out, ref)) << "band rows " << rows;
     }
 }
 
 TEST(Stream, FilesThroughSourcesAndSinks) {
     std::mt19937 rng(4);
     const Box frame{0, 0, 64, 48};
-    const auto dir = std::filesystem::temp_directory_path() / ("comp_stream_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
+    const TempDir tmp("comp_stream");
+    const std::filesystem::path& dir = tmp.path();
     const Image a = random_image(rng, frame, {0, 0, 64, 30}), b = random_image(rng, frame, {5, 10, 60, 48});
     comp::WriteOptions f32;
     f32.data_type = "float";
@@ -91,21 +84,18 @@ TEST(Stream, FilesThroughSourcesAndSinks) {
     const Image got = comp::read((dir / "out.exr").string());
     comp::Graph w;
     const Image want = w.evaluate(w.binary(comp::BinaryOp::Over, w.input(a), w.input(b)));
-    ASSERT_EQ(got.data(), want.data());
-    EXPECT_EQ(std::memcmp(got.pixels(), want.pixels(), want.pixel_count() * 16), 0);
-    std::filesystem::remove_all(dir);
+    EXPECT_TRUE(same_bits(got, want));
 }
 
 TEST(Stream, AnUncommittedSinkLeavesNoFile) {
-    const auto dir = std::filesystem::temp_directory_path() / ("comp_stream_nc_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
+    const TempDir tmp("comp_stream_nc");
+    const std::filesystem::path& dir = tmp.path();
     {
         auto sink = comp::open_band_sink((dir / "never.exr").string(), Box{0, 0, 4, 4}, Box{0, 0, 4, 4});
         Image band(Box{0, 0, 4, 4}, Box{0, 0, 4, 2});
         sink->write(band);
     }
     EXPECT_TRUE(std::filesystem::is_empty(dir));
-    std::filesystem::remove_all(dir);
 }
 
 }  // namespace

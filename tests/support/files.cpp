@@ -25,7 +25,8 @@ void write_text(const fs::path& path, const std::string& text) { std::ofstream(p
 TempDir::TempDir(const std::string& prefix) {
     std::string name = (fs::temp_directory_path() / (prefix + "-XXXXXX")).string();
     if (!::mkdtemp(name.data()))
-        throw fs::filesystem_error("cannot make a temporary folder", name, std::error_code(errno, std::generic_category()));
+        throw fs::filesystem_error("cannot make a temporary folder", name,
+                                   std::error_code(errno, std::generic_category()));
     path_ = name;
 }
 

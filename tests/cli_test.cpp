@@ -2,69 +2,42 @@
 // pixels against the eager API, exit codes, nothing written on failure, sequences, --save,
 // --check, help, and the bad-script corpus in tests/data/scripts/bad.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "comp/composite.h"
 #include "comp/io.h"
 #include "comp/ops.h"
+#include "support/compare.h"
+#include "support/files.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-    int status = -1;
-    std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-std::string quote(const std::string& s) {
-    std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
+using comp::test::same_bits;
+using comp::test::slurp;
+using Result = comp::test::CommandResult;
 
 class Cli : public ::testing::Test {
   protected:
     void SetUp() override {
         std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
         std::replace(name.begin(), name.end(), '/', '_');  // parameterized: "Test/param"
-        dir_ = fs::temp_directory_path() / ("comp_cli_" + std::to_string(::getpid()) + "_" + name);
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        folder_.emplace("comp_cli_" + name);
+        dir_ = folder_->path();
     }
     void TearDown() override {
-        if (!HasFailure()) fs::remove_all(dir_);
+        if (HasFailure()) folder_->keep();
     }
 
     // Runs comp with the arguments (each shell-quoted) in the test's folder.
-    Result comp(const std::vector<std::string>& args) {
-        std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(COMP_EXE);
-        for (const auto& a : args) cmd += " " + quote(a);
-        cmd += " >" + quote((dir_ / "stdout.txt").string()) + " 2>" + quote((dir_ / "stderr.txt").string());
-        int raw = std::system(cmd.c_str());
-        Result r;
-        r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-        r.out = slurp(dir_ / "stdout.txt");
-        r.err = slurp(dir_ / "stderr.txt");
-        return r;
-    }
+    Result comp(const std::vector<std::string>& args) { return comp::test::run_comp(args, dir_); }
 
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
@@ -88,11 +61,7 @@ class Cli : public ::testing::Test {
         return comp::read(path(name));
     }
 
-    static bool same_bits(const comp::Image& a, const comp::Image& b) {
-        if (!(a.display() == b.display()) || !(a.data() == b.data())) return false;
-        return a.pixel_count() == 0 || std::memcmp(a.pixels(), b.pixels(), a.pixel_count() * 4 * sizeof(float)) == 0;
-    }
-
+    std::optional<comp::test::TempDir> folder_;
     fs::path dir_;
 };
 

@@ -18,7 +18,6 @@
 // Regenerating the references after an intended change (then look at them, and commit):
 //     COMP_UPDATE_EXAMPLE_REFERENCES=1 ctest --test-dir build -R '^Examples\.'
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -26,12 +25,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "comp/composite.h"
 #include "comp/io.h"
+#include "support/compare.h"
+#include "support/files.h"
 
 namespace fs = std::filesystem;
 
@@ -43,24 +43,10 @@ const fs::path kSource = COMP_SOURCE_DIR;
 const fs::path kBinary = COMP_BINARY_DIR;
 const fs::path kReferences = kSource / "tests" / "data" / "examples";
 
-std::string quote(const std::string& s) {
-    std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-// Runs a shell command with its output in `log`; returns the exit status (-1 if it died).
-int run(const std::string& command, const fs::path& log) {
-    const int status = std::system((command + " >" + quote(log.string()) + " 2>&1").c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using comp::test::max_abs_error;
+using comp::test::quote;
+using comp::test::run;
+using comp::test::slurp;
 
 // Runs `comp ARGS`; fails the test (with comp's output) unless it exits 0.
 void run_comp(const std::string& args, const fs::path& work) {
@@ -87,28 +73,6 @@ fs::path stage(const std::string& name, int width) {
     return work;
 }
 
-// Reads pixel (x, y) of the frame: (0,0,0,0) outside the data window.
-comp::Pixel at(const comp::Image& image, int x, int y) {
-    if (!image.data().contains(x, y)) return {0, 0, 0, 0};
-    const float* p = image.pixel(x, y);
-    return {p[0], p[1], p[2], p[3]};
-}
-
-float max_abs_diff(const comp::Image& a, const comp::Image& b) {
-    EXPECT_EQ(a.display(), b.display());
-    float worst = 0;
-    const comp::Box d = a.display();
-    for (int y = d.y0; y < d.y1; ++y)
-        for (int x = d.x0; x < d.x1; ++x) {
-            const comp::Pixel p = at(a, x, y), q = at(b, x, y);
-            for (int c = 0; c < 4; ++c) {
-                const float e = std::fabs(p[c] - q[c]);
-                if (!(e <= worst)) worst = std::isnan(e) ? INFINITY : e;
-            }
-        }
-    return worst;
-}
-
 // Compares an output with tests/data/examples/<reference>, or replaces the reference when
 // COMP_UPDATE_EXAMPLE_REFERENCES is set.
 void expect_matches_reference(const fs::path& output, const std::string& reference) {
@@ -125,7 +89,7 @@ void expect_matches_reference(const fs::path& output, const std::string& referen
     }
     ASSERT_TRUE(fs::exists(ref)) << ref << " is missing; see the top of examples_test.cpp";
     const comp::Image expected = comp::read(ref.string());
-    EXPECT_LE(max_abs_diff(image, expected), kTolerance) << output << " differs from " << ref;
+    EXPECT_LE(max_abs_error(image, expected), kTolerance) << output << " differs from " << ref;
 }
 
 // Straight colour and alpha to a premultiplied pixel.
@@ -155,8 +119,8 @@ TEST(Examples, Operators) {
     const comp::Image sheet = comp::read((work / "sheet.exr").string());
     const comp::Pixel A = premultiplied(1.0f, 0.15f, 0.05f, 0.8f), B = premultiplied(0.1f, 0.3f, 1.0f, 0.7f);
     // World (x + 0.52, y + 0.48) of cell (x, y) is inside both; (x + 0.25, y + 0.7) in A only.
-    auto both = [&](int k) { return at(sheet, (k % 4) * 32 + 16, (k / 4) * 32 + 16); };
-    auto a_only = [&](int k) { return at(sheet, (k % 4) * 32 + 8, (k / 4) * 32 + 9); };
+    auto both = [&](int k) { return sheet.at((k % 4) * 32 + 16, (k / 4) * 32 + 16); };
+    auto a_only = [&](int k) { return sheet.at((k % 4) * 32 + 8, (k / 4) * 32 + 9); };
     const float aA = A[3], aB = B[3];
     comp::Pixel want;
     expect_pixel_near(both(0), {0, 0, 0, 0}, 1e-6f, "clear");
@@ -191,12 +155,12 @@ TEST(Examples, Blending) {
     expect_matches_reference(work / "blending.exr", "02-blending.exr");
 
     const comp::Image btf = comp::read((work / "btf.exr").string()), ftb = comp::read((work / "ftb.exr").string());
-    const float diff = max_abs_diff(btf, ftb);
+    const float diff = max_abs_error(btf, ftb);
     std::cout << "max |back to front - front to back| = " << diff << "\n";
     EXPECT_LE(diff, 4 * 1.1920929e-7f);
     // The split-screen result is each half of those.
     const comp::Image split = comp::read((work / "blending.exr").string());
-    EXPECT_LE(max_abs_diff(split, btf), 4 * 1.1920929e-7f);
+    EXPECT_LE(max_abs_error(split, btf), 4 * 1.1920929e-7f);
 
     // By hand, at world (1.5, 1.5) (pixel (83, 44) at 12.8 px per unit), where grey, blue,
     // red and yellow overlap, away from the cross: grey, then each layer over it.
@@ -204,7 +168,7 @@ TEST(Examples, Blending) {
     want = over(premultiplied(0.259f, 0.259f, 0.435f, 0.8f), want);
     want = over(premultiplied(1.0f, 0.2f, 0.0f, 0.55f), want);
     want = over(premultiplied(1.0f, 1.0f, 0.2f, 0.3f), want);
-    expect_pixel_near(at(btf, 83, 44), want, 1e-5f, "all four layers");
+    expect_pixel_near(btf.at(83, 44), want, 1e-5f, "all four layers");
 }
 
 // 03: the README's first command, exactly, from the repository root at full size; then the
@@ -224,7 +188,7 @@ TEST(Examples, PlanetReadmeCommand) {
     // The star field has an opaque backdrop: the picture is opaque everywhere.
     float min_alpha = 1;
     for (int y = 0; y < 512; ++y)
-        for (int x = 0; x < 512; ++x) min_alpha = std::min(min_alpha, at(image, x, y)[3]);
+        for (int x = 0; x < 512; ++x) min_alpha = std::min(min_alpha, image.at(x, y)[3]);
     EXPECT_EQ(min_alpha, 1.0f);
 }
 
@@ -241,7 +205,7 @@ TEST(Examples, Planet) {
     double hidden = 0, outside = 0;  // the back fire's light behind the planet, and past it
     for (int y = 0; y < 128; ++y)
         for (int x = 0; x < 128; ++x) {
-            const float light = at(bfire, x, y)[0], a = at(planet, x, y)[3];
+            const float light = bfire.at(x, y)[0], a = planet.at(x, y)[3];
             if (a == 1) hidden += light;
             if (a == 0) outside += light;
         }
@@ -263,10 +227,10 @@ TEST(Examples, Transparency) {
     }
     expect_matches_reference(work / "transparency.exr", "04-transparency.exr");
 
-    const float lecture = max_abs_diff(comp::read((work / "transparency.exr").string()),
-                                       comp::read((work / "transparency-oit.exr").string()));
-    const float crossing = max_abs_diff(comp::read((work / "crossing.exr").string()),
-                                        comp::read((work / "crossing-oit.exr").string()));
+    const float lecture = max_abs_error(comp::read((work / "transparency.exr").string()),
+                                        comp::read((work / "transparency-oit.exr").string()));
+    const float crossing = max_abs_error(comp::read((work / "crossing.exr").string()),
+                                         comp::read((work / "crossing-oit.exr").string()));
     std::cout << "max |sorted - order independent|: lecture " << lecture << ", crossing " << crossing << "\n";
     EXPECT_LE(lecture, 1e-5f);
     EXPECT_GT(crossing, 0.1f);
@@ -287,11 +251,11 @@ TEST(Examples, Shadow) {
     const comp::Image shadow = comp::read((work / "shadow-layer.exr").string());
     const comp::Image plate = comp::read((work / "plate.exr").string());
     const comp::Image result = comp::read((work / "shadow.exr").string());
-    EXPECT_EQ(max_abs_diff(result, comp::over(object, comp::over(shadow, plate))), 0.0f);
+    EXPECT_EQ(max_abs_error(result, comp::over(object, comp::over(shadow, plate))), 0.0f);
     float darkest = 0;  // the most light the shadow takes where the cube does not cover
     for (int y = 0; y < result.display().y1; ++y)
         for (int x = 0; x < result.display().x1; ++x)
-            if (at(object, x, y)[3] == 0) darkest = std::max(darkest, at(shadow, x, y)[3]);
+            if (object.at(x, y)[3] == 0) darkest = std::max(darkest, shadow.at(x, y)[3]);
     EXPECT_GT(darkest, 0.3f);
 }
 
@@ -310,11 +274,11 @@ TEST(Examples, Transition) {
     }
     expect_matches_reference(work / "transition.0024.exr", "06-transition-0024.exr");
     const comp::Image s = comp::read((work / "s.0001.exr").string()), d = comp::read((work / "d.0001.exr").string());
-    EXPECT_EQ(max_abs_diff(comp::read((work / "transition.0001.exr").string()), d), 0.0f);
-    EXPECT_EQ(max_abs_diff(comp::read((work / "transition.0048.exr").string()), s), 0.0f);
+    EXPECT_EQ(max_abs_error(comp::read((work / "transition.0001.exr").string()), d), 0.0f);
+    EXPECT_EQ(max_abs_error(comp::read((work / "transition.0048.exr").string()), s), 0.0f);
     const float t = float((24.0 - 1) / 47);
     const comp::Image want = comp::plus(comp::dissolve(s, t), comp::dissolve(d, float(1 - (24.0 - 1) / 47)));
-    EXPECT_LE(max_abs_diff(comp::read((work / "transition.0024.exr").string()), want), 1e-6f);
+    EXPECT_LE(max_abs_error(comp::read((work / "transition.0024.exr").string()), want), 1e-6f);
 }
 
 // 07: install comp, build examples/07-cpp-api against it with find_package(comp), and run
@@ -376,8 +340,8 @@ TEST(Examples, CppApiAgainstInstalledComp) {
         << slurp(work / "over.log");
     // EXR is half by default: 0.5 and 1 are exact in half.
     const comp::Image o = comp::read(out.string());
-    expect_pixel_near(at(o, 0, 0), {0.5f, 0, 0.5f, 1}, 0, "red over blue");
-    expect_pixel_near(at(o, 1, 0), {0, 0, 1, 1}, 0, "nothing over blue");
+    expect_pixel_near(o.at(0, 0), {0.5f, 0, 0.5f, 1}, 0, "red over blue");
+    expect_pixel_near(o.at(1, 0), {0, 0, 1, 1}, 0, "nothing over blue");
     // PNG (8-bit sRGB, straight alpha) goes through the OpenImageIO module that libcomp
     // loads from its own folder: this checks that it is installed beside it. Red at alpha
     // 0.5 is stored as 128/255; over opaque blue that is (128/255, 0, 127/255, 1), within
@@ -391,8 +355,8 @@ TEST(Examples, CppApiAgainstInstalledComp) {
               0)
         << slurp(work / "over-png.log");
     const comp::Image p = comp::read(pout.string());
-    expect_pixel_near(at(p, 0, 0), {128 / 255.f, 0, 127 / 255.f, 1}, 2 / 255.f, "red over blue, PNG");
-    expect_pixel_near(at(p, 1, 0), {0, 0, 1, 1}, 0, "nothing over blue, PNG");
+    expect_pixel_near(p.at(0, 0), {128 / 255.f, 0, 127 / 255.f, 1}, 2 / 255.f, "red over blue, PNG");
+    expect_pixel_near(p.at(1, 0), {0, 0, 1, 1}, 0, "nothing over blue, PNG");
     // A usage error is exit status 2, a missing file 1.
     EXPECT_EQ(run(quote((build / "over").string()), work / "usage.log"), 2);
     EXPECT_EQ(run(quote((build / "over").string()) + " nope.exr " + quote(b.string()) + " " + quote(out.string()),

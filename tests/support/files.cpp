@@ -35,7 +35,7 @@ TempDir::~TempDir() {
     if (!keep_) fs::remove_all(path_, ignored);
 }
 
-std::string shell_quote(const std::string& s) {
+std::string quote(const std::string& s) {
     std::string q = "'";
     for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return q + "'";
@@ -47,16 +47,14 @@ int exit_status(int raw) { return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1; }
 
 }  // namespace
 
-int run_logged(const std::string& command, const fs::path& log) {
-    return exit_status(std::system((command + " >" + shell_quote(log.string()) + " 2>&1").c_str()));
+int run(const std::string& command, const fs::path& log) {
+    return exit_status(std::system((command + " >" + quote(log.string()) + " 2>&1").c_str()));
 }
 
-std::string comp_exe() { return COMP_EXE; }
-
 CommandResult run_comp(const std::vector<std::string>& args, const fs::path& dir) {
-    std::string cmd = "cd " + shell_quote(dir.string()) + " && " + shell_quote(comp_exe());
-    for (const auto& a : args) cmd += " " + shell_quote(a);
-    cmd += " >" + shell_quote((dir / "stdout.txt").string()) + " 2>" + shell_quote((dir / "stderr.txt").string());
+    std::string cmd = "cd " + quote(dir.string()) + " && " + quote(COMP_EXE);
+    for (const auto& a : args) cmd += " " + quote(a);
+    cmd += " >" + quote((dir / "stdout.txt").string()) + " 2>" + quote((dir / "stderr.txt").string());
     CommandResult r;
     r.status = exit_status(std::system(cmd.c_str()));
     r.out = slurp(dir / "stdout.txt");

@@ -34,22 +34,19 @@ class TempDir {
 };
 
 // `s` in single quotes for /bin/sh: it's -> 'it'\''s'.
-std::string shell_quote(const std::string& s);
+std::string quote(const std::string& s);
 
 // Runs a /bin/sh command line with its stdout and stderr in `log`; its exit status, or -1
 // when it did not exit (it died of a signal).
-int run_logged(const std::string& command, const std::filesystem::path& log);
-
-// The `comp` program this build made (COMP_EXE); "" when comp_cli is not built.
-std::string comp_exe();
+int run(const std::string& command, const std::filesystem::path& log);
 
 struct CommandResult {
     int status = -1;  // the exit status; -1 when it did not exit
     std::string out, err;
 };
 
-// Runs `comp` with `args` (each quoted) in folder `dir`. Its stdout and stderr are kept in
-// dir/stdout.txt and dir/stderr.txt, and returned.
+// Runs the `comp` program this build made (COMP_EXE) with `args` (each quoted) in folder
+// `dir`. Its stdout and stderr are kept in dir/stdout.txt and dir/stderr.txt, and returned.
 CommandResult run_comp(const std::vector<std::string>& args, const std::filesystem::path& dir);
 
 }  // namespace comp::test

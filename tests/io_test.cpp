@@ -14,7 +14,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,28 +21,25 @@
 #include "comp/image.h"
 #include "comp/io.h"
 #include "comp/stream.h"
-#include "src/exr_io.h"
+#include "src/exr_io.h"  // private: the fast EXR decoder (comp::exr::read) is checked on its own against OpenImageIO
+#include "support/compare.h"
+#include "support/files.h"
+#include "support/images.h"
 
 namespace fs = std::filesystem;
 using comp::Box;
 using comp::Image;
+using comp::test::same_bits;
+using comp::test::slurp;
 
 namespace {
 
 // A fresh folder per test, removed afterwards.
 class IoTest : public ::testing::Test {
   protected:
-    void SetUp() override {
-        std::string tmpl = (fs::temp_directory_path() / "comp-io-test-XXXXXX").string();
-        ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
-        dir = tmpl;
-    }
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    std::string file(const std::string& name) const { return (dir / name).string(); }
-    fs::path dir;
+    std::string file(const std::string& name) const { return folder.file(name); }
+    const comp::test::TempDir folder{"comp-io-test"};
+    const fs::path& dir = folder.path();
 };
 
 // IEC 61966-2-1 decode, in double.
@@ -90,15 +86,6 @@ std::vector<T> read_raw(const std::string& path, OIIO::ImageSpec* spec_out = nul
     if (spec_out) *spec_out = spec;
     return v;
 }
-
-std::string slurp(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    std::ostringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
-bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 std::vector<std::string> leftovers(const fs::path& dir) {
     std::vector<std::string> out;
@@ -257,9 +244,7 @@ TEST_F(IoTest, RgbGreyAndGreyAlphaPng) {
 }
 
 TEST_F(IoTest, JpegHasNoAlphaAndStoresColourOverBlack) {
-    Image img(16, 16);
-    for (int y = 0; y < 16; ++y)
-        for (int x = 0; x < 16; ++x) img.set(x, y, {0.25f, 0.1f, 0.05f, 0.5f});  // premultiplied
+    const Image img = comp::test::solid_image(16, 16, {0.25f, 0.1f, 0.05f, 0.5f});  // premultiplied
     comp::write(img, file("a.jpg"));
     comp::ReadReport rep;
     Image back = comp::read(file("a.jpg"), {}, rep);
@@ -328,18 +313,6 @@ Image hdr_image(bool with_depth) {
     return img;
 }
 
-void expect_identical(const Image& a, const Image& b) {
-    ASSERT_EQ(a.display(), b.display());
-    ASSERT_EQ(a.data(), b.data());
-    ASSERT_EQ(a.has_depth(), b.has_depth());
-    for (std::size_t i = 0; i < a.pixel_count() * 4; ++i)
-        ASSERT_TRUE(same_bits(a.pixels()[i], b.pixels()[i])) << "float " << i << ": " << a.pixels()[i] << " vs "
-                                                             << b.pixels()[i];
-    if (!a.has_depth()) return;
-    for (int y = a.data().y0; y < a.data().y1; ++y)
-        for (int x = 0; x < a.data().width(); ++x) ASSERT_TRUE(same_bits(a.depth_row(y)[x], b.depth_row(y)[x]));
-}
-
 TEST_F(IoTest, ExrFloatRoundTripIsExactWithWindowsAndDepth) {
     Image img = hdr_image(true);
     img.set(0, 2, {1e-40f, -3e38f, 1e30f, 0.7f});  // denormal, huge
@@ -351,7 +324,7 @@ TEST_F(IoTest, ExrFloatRoundTripIsExactWithWindowsAndDepth) {
         comp::ReadReport rep;
         Image back = comp::read(file("f.exr"), {}, rep);
         SCOPED_TRACE(compression);
-        expect_identical(img, back);
+        EXPECT_TRUE(same_bits(img, back));
         EXPECT_EQ(rep.nonfinite, 0);
     }
 }
@@ -359,7 +332,7 @@ TEST_F(IoTest, ExrFloatRoundTripIsExactWithWindowsAndDepth) {
 TEST_F(IoTest, ExrHalfRoundTripIsExactForHalfValuesAndRoundsToNearestEven) {
     Image img = hdr_image(true);
     comp::write(img, file("h.exr"));  // half is EXR's default
-    expect_identical(img, comp::read(file("h.exr")));
+    EXPECT_TRUE(same_bits(img, comp::read(file("h.exr"))));
 
     // Values between halves: 1 + 2^-11 is a tie (-> 1, even), 1 + 3*2^-11 a tie (-> 1 + 2^-9),
     // 0.1 rounds to its nearest half. Depth stays float.
@@ -599,7 +572,7 @@ TEST_F(IoTest, ExrBandSinkWritesWhatWriteWritesAndOnlyOnCommit) {
         }
         sink->commit();
         SCOPED_TRACE(data_type);
-        expect_identical(comp::read(file("whole.exr")), comp::read(file("banded.exr")));
+        EXPECT_TRUE(same_bits(comp::read(file("whole.exr")), comp::read(file("banded.exr"))));
         EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
     }
 }

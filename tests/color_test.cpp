@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "comp/error.h"
-#include "src/color.h"
+#include "src/color.h"  // private: unit tests of libcomp's OpenColorIO wrapper, which io.cpp uses
 
 namespace {
 

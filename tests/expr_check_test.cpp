@@ -3,14 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "comp/expr/script.h"
+#include "support/files.h"
 
 namespace expr = comp::expr;
+using comp::test::slurp;
 
 namespace {
 
@@ -210,25 +210,14 @@ TEST(ExprCheck, EveryCodeIsInTheTableWithAUniqueId) {
     EXPECT_EQ(ids.size(), std::size_t(expr::Code::UnusedStatement) + 1);
 }
 
-namespace {
-
-std::string read_text(const std::filesystem::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-}  // namespace
-
 // Each code is documented, and each script-level error has a script in the bad corpus (the
 // command-line ones, E215 and E216, are tested in cli_test and above).
 TEST(ExprCheck, EveryCodeIsDocumentedAndEveryScriptErrorHasACorpusScript) {
     std::filesystem::path root(COMP_SOURCE_DIR);
-    std::string doc = read_text(root / "docs" / "language.md");
+    std::string doc = slurp(root / "docs" / "language.md");
     std::string expects;
     for (const auto& e : std::filesystem::directory_iterator(root / "tests" / "data" / "scripts" / "bad"))
-        expects += read_text(e.path()).substr(0, 15) + "\n";
+        expects += slurp(e.path()).substr(0, 15) + "\n";
     for (const auto& c : expr::codes()) {
         std::string id(c.id);
         EXPECT_NE(doc.find("| " + id + " |"), std::string::npos) << id << " is missing from docs/language.md";

@@ -8,16 +8,14 @@
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
-#include "raster/raster.h"
-#include "raster/scene.h"
+#include "raster/raster.h"  // private: unit tests of the rasterizer's setup and fill rule (emit_triangle, scan)
+#include "raster/scene.h"   // private: scenes built in code (Scene, Object) for those units
+#include "support/scenes.h"
 
 using namespace comp::raster;
+using comp::test::render_text;
 
 namespace {
-
-comp::Image render_text(const std::string& json, RenderRequest req = {}) {
-    return render(*parse_scene(json, "test.json"), req);
-}
 
 // A camera whose world units are pixels: x right, y up, (0,0) the bottom-left corner.
 std::string pixel_scene(int w, int h, const std::string& objects, int samples = 1) {

@@ -2,13 +2,12 @@
 // did-you-mean for unknown names and keys).
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
 #include <string>
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
-#include "raster/scene.h"
+#include "raster/scene.h"  // private: checks the parsed scene model itself (defaults, materials, meshes)
+#include "support/files.h"
 
 using namespace comp::raster;
 
@@ -101,19 +100,13 @@ TEST(RasterScene, DefaultsAndTheMaterialTable) {
 }
 
 TEST(RasterScene, TexturesAndMeshesResolveAgainstTheSceneFile) {
-    auto dir = std::filesystem::temp_directory_path() / "comp_raster_scene_test";
-    std::filesystem::create_directories(dir);
-    {
-        std::ofstream obj(dir / "tri.obj");
-        obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-        std::ofstream sc(dir / "s.json");
-        sc << R"({"objects": [{"name": "T", "type": "mesh", "file": "tri.obj"}]})";
-    }
-    auto scene = load_scene((dir / "s.json").string());
+    const comp::test::TempDir dir("comp_raster_scene_test");
+    comp::test::write_text(dir.path() / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    comp::test::write_text(dir.path() / "s.json", R"({"objects": [{"name": "T", "type": "mesh", "file": "tri.obj"}]})");
+    auto scene = load_scene(dir.file("s.json"));
     ASSERT_EQ(scene->objects.size(), 1u);
     EXPECT_EQ(scene->objects[0].mesh->triangles.size(), 1u);
     EXPECT_FLOAT_EQ(scene->objects[0].mesh->normals[0].z, 1.f);  // no normals in the file: the face's
     std::string missing = R"({"objects": [{"type": "mesh", "file": "nope.obj"}]})";
-    EXPECT_THROW(parse_scene(missing, (dir / "m.json").string()), comp::Error);
-    std::filesystem::remove_all(dir);
+    EXPECT_THROW(parse_scene(missing, dir.file("m.json")), comp::Error);
 }

@@ -3,27 +3,22 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <string>
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
-#include "raster/math.h"
+#include "raster/math.h"  // private: the renderer's perspective, look_at and inverse, to find where a point lands
+#include "support/files.h"
+#include "support/scenes.h"
 
 using namespace comp::raster;
+using comp::test::render_text;
 
 namespace {
 
-comp::Image render_text(const std::string& json, RenderRequest req = {}) {
-    return render(*parse_scene(json, "test.json"), req);
-}
-
 std::string read_example(const std::string& name) {
-    std::ifstream in(std::string(COMP_SOURCE_DIR) + "/examples/scenes/" + name);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
+    return comp::test::slurp(std::string(COMP_SOURCE_DIR) + "/examples/scenes/" + name);
 }
 
 struct D3 {

@@ -6,16 +6,14 @@
 #include <string>
 
 #include "comp/raster/render.h"
-#include "raster/shade.h"
-#include "raster/texture.h"
+#include "raster/shade.h"    // private: unit tests of the texture environment (apply_texture)
+#include "raster/texture.h"  // private: unit tests of texture sampling (wrap modes, filters, LOD)
+#include "support/scenes.h"
 
 using namespace comp::raster;
+using comp::test::render_text;
 
 namespace {
-
-comp::Image render_text(const std::string& json, RenderRequest req = {}) {
-    return render(*parse_scene(json, "test.json"), req);
-}
 
 // A 2 x 2 red/blue checker: texel (0,0) and (1,1) red, (1,0) and (0,1) blue.
 Texture small_checker(Wrap w) {

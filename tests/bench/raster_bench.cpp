@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "comp/raster/render.h"
-#include "raster/scene.h"
+#include "raster/scene.h"  // private: varies a parsed scene's shadow-map size, which only the scene model holds
 
 using namespace comp::raster;
 

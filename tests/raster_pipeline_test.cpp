@@ -40,6 +40,23 @@ ClipVertex vertex(double x_px, double y_px, int w, int h) {
     return v;
 }
 
+// The quad c[0..3] through a 90-degree perspective as two triangles (0 1 2 and 0 2 3), with
+// one attribute: attr[i] at corner i.
+TriangleList perspective_quad(const Vec3 (&c)[4], const float (&attr)[4], int w, int h) {
+    const Mat4 proj = perspective(90, 1, 0.1f, 100);
+    ClipVertex v[4];
+    TriangleList list;
+    list.n_attr = 1;
+    for (int i = 0; i < 4; ++i) {
+        v[i].clip = proj * Vec4(c[i], 1.f);
+        v[i].attr[0] = attr[i];
+    }
+    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
+    emit_triangle(list, a, {w, h}, Cull::None, 0);
+    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    return list;
+}
+
 }  // namespace
 
 TEST(RasterFillRule, PixelCentreEdgesFollowTopLeft) {
@@ -183,19 +200,8 @@ TEST(RasterInterpolation, PerspectiveCorrectOnARecedingQuad) {
     // The pixel row with centre ndc y sees the floor at z = -1 / (-y_ndc) (fovy 90), so
     // t = (-z - 1) / 10 analytically; an affine interpolation would be far off in between.
     const int w = 64, h = 64;
-    Mat4 proj = perspective(90, 1, 0.1f, 100);
-    ClipVertex v[4];
-    Vec3 corners[4] = {{-1, -1, -1}, {1, -1, -1}, {1, -1, -11}, {-1, -1, -11}};
-    float tcoord[4] = {0, 0, 1, 1};
-    TriangleList list;
-    list.n_attr = 1;
-    for (int i = 0; i < 4; ++i) {
-        v[i].clip = proj * Vec4(corners[i], 1.f);
-        v[i].attr[0] = tcoord[i];
-    }
-    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
-    emit_triangle(list, a, {w, h}, Cull::None, 0);
-    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    const TriangleList list =
+        perspective_quad({{-1, -1, -1}, {1, -1, -1}, {1, -1, -11}, {-1, -1, -11}}, {0, 0, 1, 1}, w, h);
     int checked = 0;
     double worst = 0;
     for (const auto& t : list.tris)
@@ -347,19 +353,8 @@ TEST(RasterClip, GuardBandClippingKeepsCoverageAndAttributes) {
     // side and is cut there. The whole frame must still be covered exactly once, and the
     // attributes of the cut polygon must still be the plane's: s = (x + 1000) / 2000.
     const int w = 32, h = 32;
-    Mat4 proj = perspective(90, 1, 0.1f, 100);
-    Vec3 c[4] = {{-1000, -1000, -5}, {1000, -1000, -5}, {1000, 1000, -5}, {-1000, 1000, -5}};
-    float s[4] = {0, 1, 1, 0};
-    ClipVertex v[4];
-    TriangleList list;
-    list.n_attr = 1;
-    for (int i = 0; i < 4; ++i) {
-        v[i].clip = proj * Vec4(c[i], 1.f);
-        v[i].attr[0] = s[i];
-    }
-    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
-    emit_triangle(list, a, {w, h}, Cull::None, 0);
-    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    const TriangleList list =
+        perspective_quad({{-1000, -1000, -5}, {1000, -1000, -5}, {1000, 1000, -5}, {-1000, 1000, -5}}, {0, 1, 1, 0}, w, h);
     std::vector<int> count(w * h);
     double worst = 0;
     for (const auto& t : list.tris)

@@ -57,6 +57,19 @@ TriangleList perspective_quad(const Vec3 (&c)[4], const float (&attr)[4], int w,
     return list;
 }
 
+// How many pixels of an additive render (0.25 red per layer) are drawn; fails the test
+// where one is drawn more than once.
+int pixels_drawn_once(const comp::Image& img) {
+    int count = 0;
+    for (int y = img.data().y0; y < img.data().y1; ++y)
+        for (int x = img.data().x0; x < img.data().x1; ++x) {
+            float r = img.at(x, y)[0];
+            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
+            count += r > 0;
+        }
+    return count;
+}
+
 }  // namespace
 
 TEST(RasterFillRule, PixelCentreEdgesFollowTopLeft) {
@@ -136,14 +149,7 @@ TEST(RasterWatertight, SphereDrawnAdditivelyShowsEachPixelOnce) {
         "objects": [{"type": "sphere", "slices": 32, "stacks": 16, "cull": "back", "lit": false,
                      "premultiplied": true, "color": [0.25, 0, 0, 0],
                      "transform": [{"rotate": [30, 1, 0.5, 0]}]}]})";
-    comp::Image img = render_text(json);
-    int count = 0;
-    for (int y = img.data().y0; y < img.data().y1; ++y)
-        for (int x = img.data().x0; x < img.data().x1; ++x) {
-            float r = img.at(x, y)[0];
-            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
-            count += r > 0;
-        }
+    const int count = pixels_drawn_once(render_text(json));
     // The sphere's silhouette: radius 1 at distance ~5.01 seen through fovy 50 on 96 pixels.
     double rpix = std::tan(std::asin(1.0 / std::sqrt(5.0 * 5 + 0.13))) / std::tan(25 * M_PI / 180) * 48;
     EXPECT_NEAR(count, M_PI * rpix * rpix, 0.03 * M_PI * rpix * rpix);
@@ -337,14 +343,7 @@ TEST(RasterWatertight, CappedCylinderDrawnAdditivelyShowsEachPixelOnce) {
         "lookat": {"eye": [2, 3, 5], "at": [0, 0, 0.5], "up": [0, 0, 1]}},
         "objects": [{"type": "cylinder", "base": 1, "top": 0.6, "height": 1.5, "slices": 24, "stacks": 3,
                      "cull": "back", "lit": false, "premultiplied": true, "color": [0.25, 0, 0, 0]}]})";
-    comp::Image img = render_text(json);
-    int count = 0;
-    for (int y = img.data().y0; y < img.data().y1; ++y)
-        for (int x = img.data().x0; x < img.data().x1; ++x) {
-            float r = img.at(x, y)[0];
-            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
-            count += r > 0;
-        }
+    const int count = pixels_drawn_once(render_text(json));
     EXPECT_GT(count, 500);
 }
 

@@ -8,16 +8,14 @@
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
-#include "raster/raster.h"
-#include "raster/scene.h"
+#include "raster/raster.h"  // private: unit tests of the rasterizer's setup and fill rule (emit_triangle, scan)
+#include "raster/scene.h"   // private: scenes built in code (Scene, Object) for those units
+#include "support/scenes.h"
 
 using namespace comp::raster;
+using comp::test::render_text;
 
 namespace {
-
-comp::Image render_text(const std::string& json, RenderRequest req = {}) {
-    return render(*parse_scene(json, "test.json"), req);
-}
 
 // A camera whose world units are pixels: x right, y up, (0,0) the bottom-left corner.
 std::string pixel_scene(int w, int h, const std::string& objects, int samples = 1) {
@@ -40,6 +38,36 @@ ClipVertex vertex(double x_px, double y_px, int w, int h) {
     ClipVertex v;
     v.clip = {float(x_px / w * 2 - 1), float(1 - y_px / h * 2), 0.f, 1.f};
     return v;
+}
+
+// The quad c[0..3] through a 90-degree perspective as two triangles (0 1 2 and 0 2 3), with
+// one attribute: attr[i] at corner i.
+TriangleList perspective_quad(const Vec3 (&c)[4], const float (&attr)[4], int w, int h) {
+    const Mat4 proj = perspective(90, 1, 0.1f, 100);
+    ClipVertex v[4];
+    TriangleList list;
+    list.n_attr = 1;
+    for (int i = 0; i < 4; ++i) {
+        v[i].clip = proj * Vec4(c[i], 1.f);
+        v[i].attr[0] = attr[i];
+    }
+    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
+    emit_triangle(list, a, {w, h}, Cull::None, 0);
+    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    return list;
+}
+
+// How many pixels of an additive render (0.25 red per layer) are drawn; fails the test
+// where one is drawn more than once.
+int pixels_drawn_once(const comp::Image& img) {
+    int count = 0;
+    for (int y = img.data().y0; y < img.data().y1; ++y)
+        for (int x = img.data().x0; x < img.data().x1; ++x) {
+            float r = img.at(x, y)[0];
+            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
+            count += r > 0;
+        }
+    return count;
 }
 
 }  // namespace
@@ -121,14 +149,7 @@ TEST(RasterWatertight, SphereDrawnAdditivelyShowsEachPixelOnce) {
         "objects": [{"type": "sphere", "slices": 32, "stacks": 16, "cull": "back", "lit": false,
                      "premultiplied": true, "color": [0.25, 0, 0, 0],
                      "transform": [{"rotate": [30, 1, 0.5, 0]}]}]})";
-    comp::Image img = render_text(json);
-    int count = 0;
-    for (int y = img.data().y0; y < img.data().y1; ++y)
-        for (int x = img.data().x0; x < img.data().x1; ++x) {
-            float r = img.at(x, y)[0];
-            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
-            count += r > 0;
-        }
+    const int count = pixels_drawn_once(render_text(json));
     // The sphere's silhouette: radius 1 at distance ~5.01 seen through fovy 50 on 96 pixels.
     double rpix = std::tan(std::asin(1.0 / std::sqrt(5.0 * 5 + 0.13))) / std::tan(25 * M_PI / 180) * 48;
     EXPECT_NEAR(count, M_PI * rpix * rpix, 0.03 * M_PI * rpix * rpix);
@@ -185,19 +206,8 @@ TEST(RasterInterpolation, PerspectiveCorrectOnARecedingQuad) {
     // The pixel row with centre ndc y sees the floor at z = -1 / (-y_ndc) (fovy 90), so
     // t = (-z - 1) / 10 analytically; an affine interpolation would be far off in between.
     const int w = 64, h = 64;
-    Mat4 proj = perspective(90, 1, 0.1f, 100);
-    ClipVertex v[4];
-    Vec3 corners[4] = {{-1, -1, -1}, {1, -1, -1}, {1, -1, -11}, {-1, -1, -11}};
-    float tcoord[4] = {0, 0, 1, 1};
-    TriangleList list;
-    list.n_attr = 1;
-    for (int i = 0; i < 4; ++i) {
-        v[i].clip = proj * Vec4(corners[i], 1.f);
-        v[i].attr[0] = tcoord[i];
-    }
-    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
-    emit_triangle(list, a, {w, h}, Cull::None, 0);
-    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    const TriangleList list =
+        perspective_quad({{-1, -1, -1}, {1, -1, -1}, {1, -1, -11}, {-1, -1, -11}}, {0, 0, 1, 1}, w, h);
     int checked = 0;
     double worst = 0;
     for (const auto& t : list.tris)
@@ -333,14 +343,7 @@ TEST(RasterWatertight, CappedCylinderDrawnAdditivelyShowsEachPixelOnce) {
         "lookat": {"eye": [2, 3, 5], "at": [0, 0, 0.5], "up": [0, 0, 1]}},
         "objects": [{"type": "cylinder", "base": 1, "top": 0.6, "height": 1.5, "slices": 24, "stacks": 3,
                      "cull": "back", "lit": false, "premultiplied": true, "color": [0.25, 0, 0, 0]}]})";
-    comp::Image img = render_text(json);
-    int count = 0;
-    for (int y = img.data().y0; y < img.data().y1; ++y)
-        for (int x = img.data().x0; x < img.data().x1; ++x) {
-            float r = img.at(x, y)[0];
-            EXPECT_TRUE(r == 0.f || r == 0.25f) << x << "," << y << " = " << r;
-            count += r > 0;
-        }
+    const int count = pixels_drawn_once(render_text(json));
     EXPECT_GT(count, 500);
 }
 
@@ -349,19 +352,8 @@ TEST(RasterClip, GuardBandClippingKeepsCoverageAndAttributes) {
     // side and is cut there. The whole frame must still be covered exactly once, and the
     // attributes of the cut polygon must still be the plane's: s = (x + 1000) / 2000.
     const int w = 32, h = 32;
-    Mat4 proj = perspective(90, 1, 0.1f, 100);
-    Vec3 c[4] = {{-1000, -1000, -5}, {1000, -1000, -5}, {1000, 1000, -5}, {-1000, 1000, -5}};
-    float s[4] = {0, 1, 1, 0};
-    ClipVertex v[4];
-    TriangleList list;
-    list.n_attr = 1;
-    for (int i = 0; i < 4; ++i) {
-        v[i].clip = proj * Vec4(c[i], 1.f);
-        v[i].attr[0] = s[i];
-    }
-    ClipVertex a[3] = {v[0], v[1], v[2]}, b[3] = {v[0], v[2], v[3]};
-    emit_triangle(list, a, {w, h}, Cull::None, 0);
-    emit_triangle(list, b, {w, h}, Cull::None, 0);
+    const TriangleList list =
+        perspective_quad({{-1000, -1000, -5}, {1000, -1000, -5}, {1000, 1000, -5}, {-1000, 1000, -5}}, {0, 1, 1, 0}, w, h);
     std::vector<int> count(w * h);
     double worst = 0;
     for (const auto& t : list.tris)

@@ -23,6 +23,7 @@
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
+#include "comp/suggest.h"
 #include "raster/raster.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
@@ -409,8 +410,7 @@ std::vector<int> resolve_names(const std::vector<std::string>& wanted, const std
     for (const auto& w : wanted) {
         auto it = std::find(names.begin(), names.end(), w);
         if (it == names.end()) {
-            std::string m = closest_match(w, names);
-            throw Error(s.source + ": no " + what + " named '" + w + "'" + (m.empty() ? "" : " (did you mean '" + m + "'?)"));
+            throw Error(s.source + ": no " + what + " named '" + w + "'" + parenthesized(did_you_mean(w, names)));
         }
         r.push_back(int(it - names.begin()));
     }

@@ -17,6 +17,7 @@
 
 #include "comp/error.h"
 #include "comp/io.h"
+#include "comp/suggest.h"
 #include "raster/scene.h"
 #include "raster/texture.h"
 
@@ -73,37 +74,7 @@ std::vector<std::string> material_names() {
     return r;
 }
 
-std::string closest_match(std::string_view word, const std::vector<std::string>& candidates) {
-    // Levenshtein distance; "close enough" is at most a third of the word (and at least 2),
-    // which catches typos and transpositions without suggesting unrelated words.
-    auto distance = [](std::string_view a, std::string_view b) {
-        std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-        for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-        for (std::size_t i = 1; i <= a.size(); ++i) {
-            cur[0] = i;
-            for (std::size_t j = 1; j <= b.size(); ++j) {
-                std::size_t sub = prev[j - 1] + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0 : 1);
-                cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-            }
-            std::swap(prev, cur);
-        }
-        return prev[b.size()];
-    };
-    std::string best;
-    std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
-    for (const auto& c : candidates) {
-        std::size_t d = distance(word, c);
-        if (d < best_d) best_d = d, best = c;
-    }
-    return best;
-}
-
 namespace {
-
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-    std::string m = closest_match(word, candidates);
-    return m.empty() ? std::string{} : " (did you mean '" + m + "'?)";
-}
 
 struct Context {
     std::string source;            // prefix of every message
@@ -201,7 +172,7 @@ class Fields {
         }
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-        fail(ctx_, p, "unknown value '" + s + "'" + did_you_mean(s, names) + "; expected one of " + list);
+        fail(ctx_, p, "unknown value '" + s + "'" + parenthesized(did_you_mean(s, names)) + "; expected one of " + list);
     }
     // n numbers (a JSON array), or `def` when absent.
     std::vector<double> numbers(std::string_view key, std::size_t min_n, std::size_t max_n) {
@@ -250,7 +221,8 @@ class Fields {
         get("comment");  // a free-text note allowed in every object (JSON has no comments)
         std::vector<std::string> known(known_.begin(), known_.end());
         for (auto it = j_.begin(); it != j_.end(); ++it)
-            if (!known_.count(it.key())) fail(ctx_, path(it.key()), "unknown key '" + it.key() + "'" + did_you_mean(it.key(), known));
+            if (!known_.count(it.key()))
+                fail(ctx_, path(it.key()), "unknown key '" + it.key() + "'" + parenthesized(did_you_mean(it.key(), known)));
     }
 
     static std::string describe(const json& v) {
@@ -301,7 +273,7 @@ Mat4 read_transform(Fields& f, std::string_view key, bool texture) {
                 m = m * scale({float(n[0]), float(n[1]), n.size() > 2 ? float(n[2]) : 1.f});
             }
         } else {
-            fail(f.ctx(), pi, "unknown transform '" + op + "'" + did_you_mean(op, {"translate", "rotate", "scale"}));
+            fail(f.ctx(), pi, "unknown transform '" + op + "'" + parenthesized(did_you_mean(op, {"translate", "rotate", "scale"})));
         }
     }
     return m;
@@ -373,7 +345,7 @@ Material read_material(Fields& obj) {
     std::string p = obj.path("material");
     auto named = [&](const std::string& name, const std::string& where) {
         const Material* t = find_material(name);
-        if (!t) fail(obj.ctx(), where, "unknown material '" + name + "'" + did_you_mean(name, material_names()));
+        if (!t) fail(obj.ctx(), where, "unknown material '" + name + "'" + parenthesized(did_you_mean(name, material_names())));
         return *t;
     };
     if (v->is_string()) return named(v->get<std::string>(), p);
@@ -579,7 +551,7 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         lit_default = false;
     } else {
         f.fail_at("type", "unknown object type '" + type + "'" +
-                              did_you_mean(type, {"quad", "cube", "sphere", "cylinder", "rect2d", "line2d", "mesh", "stars"}));
+                              parenthesized(did_you_mean(type, {"quad", "cube", "sphere", "cylinder", "rect2d", "line2d", "mesh", "stars"})));
     }
     o.mesh = std::make_shared<Mesh>(std::move(mesh));
     o.model = read_transform(f, "transform", false);

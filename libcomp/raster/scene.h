@@ -136,9 +136,9 @@ class Scene {
 const Material* find_material(std::string_view name);
 std::vector<std::string> material_names();
 
-// The candidate closest to `word` by edit distance, or "" if none is close enough to be
-// what was meant. Used for every "did you mean" in scene and request errors.
-std::string closest_match(std::string_view word, const std::vector<std::string>& candidates);
+// A note after a scene or request message, in parentheses: " (did you mean 'ruby'?)" for
+// comp::did_you_mean's "did you mean 'ruby'?", and "" for no note.
+inline std::string parenthesized(const std::string& note) { return note.empty() ? note : " (" + note + ")"; }
 
 // Built-in shapes (mesh.cpp), in object space.
 Mesh make_quad();

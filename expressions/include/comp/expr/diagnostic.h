@@ -104,9 +104,9 @@ std::string format(const Diagnostic& d, const Source& source);
 std::string format(const std::vector<Diagnostic>& ds, const Source& source);
 bool has_errors(const std::vector<Diagnostic>& ds);
 
-// "did you mean 'X'?" support: the closest candidate within a small edit distance, or empty.
+// "did you mean 'X'?" support: comp::closest_match and comp::edit_distance (comp/suggest.h),
+// the rule the scene files and renders use too.
 std::string closest(std::string_view word, const std::vector<std::string>& candidates);
-// Levenshtein distance (insert, delete, substitute, swap of neighbours all cost 1).
 std::size_t edit_distance(std::string_view a, std::string_view b);
 
 }  // namespace comp::expr

@@ -46,7 +46,7 @@ if(COMP_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# --- install: `find_package(comp)` then link comp::comp ---
+# --- install: `find_package(comp)` then link comp::comp (comp::raster to render scenes) ---
 include(CMakePackageConfigHelpers)
 install(EXPORT compTargets NAMESPACE comp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comp)
 configure_package_config_file(cmake/compConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/compConfig.cmake

@@ -1,6 +1,7 @@
-# libcomp: the image type, the operator table, evaluation, I/O and colour, and the
-# rasterizer (raster/). Sources are globbed so each area can grow without editing here.
-file(GLOB COMP_SOURCES CONFIGURE_DEPENDS src/*.cpp raster/*.cpp)
+# libcomp: the image type, the operator table, evaluation, I/O and colour (comp), and the
+# rasterizer (raster/, comp_raster). Sources are globbed so each area can grow without
+# editing here.
+file(GLOB COMP_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 
 # The OpenColorIO config comp falls back to when $OCIO is unset, compiled in so the
 # library needs no data files at run time.
@@ -17,12 +18,24 @@ add_library(comp::comp ALIAS comp)
 target_include_directories(comp
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb
-  nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader ${CMAKE_DL_LIBS})
+target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb ${CMAKE_DL_LIBS})
 target_compile_options(comp PRIVATE -O3)
 set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 install(TARGETS comp EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+# The rasterizer, a library of its own (comp::raster, header comp/raster/render.h): scene
+# files are JSON and meshes OBJ, and only a program that renders should load those parsers.
+file(GLOB COMP_RASTER_SOURCES CONFIGURE_DEPENDS raster/*.cpp)
+add_library(comp_raster SHARED ${COMP_RASTER_SOURCES})
+add_library(comp::raster ALIAS comp_raster)
+target_include_directories(comp_raster PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(comp_raster PUBLIC comp
+  PRIVATE TBB::tbb nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader)
+target_compile_options(comp_raster PRIVATE -O3)
+set_target_properties(comp_raster PROPERTIES EXPORT_NAME raster
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+install(TARGETS comp_raster EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # Everything OpenImageIO does for comp lives in a module that libcomp loads on first use
 # (io.cpp), from the folder libcomp.so is in: Debian's OpenImageIO costs about a second and

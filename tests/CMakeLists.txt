@@ -5,7 +5,7 @@ file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 foreach(src ${COMP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE comp GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_link_libraries(${name} PRIVATE comp comp_raster GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   add_dependencies(${name} comp_oiio)  # loaded at run time by libcomp
   # Only tests that use OpenImageIO or OpenEXR themselves link them: loading Debian's
   # OpenImageIO and its ~250 libraries costs about a second per process, and CTest runs

@@ -283,7 +283,7 @@ TEST(ExprEval, RendersTheGraphSimplifiesAwayAreNeverDrawn) {
     // The rasterizer's planned extent is the data window it then renders.
     comp::raster::RenderRequest matte;
     matte.pass = comp::raster::Pass::Matte;
-    EXPECT_EQ(comp::raster::render_extent(*scene, matte), comp::raster::render(*scene, matte).data());
+    EXPECT_EQ(comp::raster::plan(*scene, matte).extent(), comp::raster::render(*scene, matte).data());
     std::filesystem::remove_all(dir);
 }
 

@@ -75,16 +75,25 @@ struct Item {
     Cull cull;
 };
 
+// The vertex stage's product, which a RenderPlan keeps: the chosen objects and lights and
+// their clipped triangles.
 struct Frame {
     const Scene* scene = nullptr;
     Pass pass = Pass::Color;
+    int threads = 0;                  // 0 = all
     Viewport vp;
     std::vector<DrawObject> objects;  // the chosen objects, scene order
     TriangleList list;
-    std::vector<LightShadow> maps;
-    std::vector<int> map_of_light;    // index into maps per scene light, -1 without a map
     std::vector<bool> measured;       // shadow pass: lights whose loss is measured
     std::vector<std::array<int, 2>> pattern;
+};
+
+// What one draw adds to a frame: the shadow maps its pass reads, and the drawing order.
+struct Drawing {
+    explicit Drawing(const Frame& f) : frame(f) {}
+    const Frame& frame;
+    std::vector<LightShadow> maps;
+    std::vector<int> map_of_light;    // index into maps per scene light, -1 without a map
     std::vector<int> opaque;          // visibility-buffer objects, in scene order
     std::vector<Item> transparent;    // blended objects in drawing order
     bool oit = false;
@@ -188,9 +197,9 @@ float opacity(const Object& o, const float* a) {
     return o.lit ? o.alpha : o.color.w * o.alpha * va;
 }
 
-Pixel shade(const Frame& f, const Triangle& t, std::int64_t sx, std::int64_t sy) {
-    const DrawObject& d = f.objects[std::size_t(t.object)];
-    const Object& o = *d.obj;
+Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy) {
+    const Frame& f = d.frame;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
     const Scene& s = *f.scene;
     // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
     // and flat objects in the colour pass.
@@ -214,8 +223,8 @@ Pixel shade(const Frame& f, const Triangle& t, std::int64_t sx, std::int64_t sy)
         Vec3 unshadowed = l.ambient, lost{0.f};
         for (std::size_t i = 0; i < s.lights.size(); ++i) {
             unshadowed += l.direct[i];
-            if (f.measured[i] && f.map_of_light[i] >= 0)
-                lost += (1.f - f.maps[std::size_t(f.map_of_light[i])].visibility(p)) * l.direct[i];
+            if (f.measured[i] && d.map_of_light[i] >= 0)
+                lost += (1.f - d.maps[std::size_t(d.map_of_light[i])].visibility(p)) * l.direct[i];
         }
         float total = luminance(unshadowed);
         return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
@@ -237,7 +246,7 @@ Pixel shade(const Frame& f, const Triangle& t, std::int64_t sx, std::int64_t sy)
         c = l.ambient;
         for (std::size_t i = 0; i < s.lights.size(); ++i) {
             float vis = 1.f;
-            if (o.receive_shadows && f.map_of_light[i] >= 0) vis = f.maps[std::size_t(f.map_of_light[i])].visibility(p);
+            if (o.receive_shadows && d.map_of_light[i] >= 0) vis = d.maps[std::size_t(d.map_of_light[i])].visibility(p);
             c += vis * l.direct[i];
         }
         al = o.alpha;
@@ -295,7 +304,8 @@ struct TileResult {
     std::vector<float> zmin;  // depth pass
 };
 
-void render_tile(const Frame& f, const Box& tile, float* out_rgba, int out_stride, float* out_z) {
+void render_tile(const Drawing& d, const Box& tile, float* out_rgba, int out_stride, float* out_z) {
+    const Frame& f = d.frame;
     const int tw = tile.width(), th = tile.height(), np = tw * th;
     // Bin the triangles once: only those whose bounds meet the tile, per object.
     std::vector<std::vector<std::uint32_t>> bins(f.objects.size());
@@ -320,7 +330,7 @@ void render_tile(const Frame& f, const Box& tile, float* out_rgba, int out_strid
         auto sample_y = [&](int py) { return std::int64_t(py) * subpixel + oy; };
 
         // 1. The visibility buffer: the nearest opaque triangle at each sample.
-        for (int oi : f.opaque) {
+        for (int oi : d.opaque) {
             const Object& o = *f.objects[std::size_t(oi)].obj;
             for (std::uint32_t ti : bins[std::size_t(oi)]) {
                 const Triangle& t = f.list.tris[ti];
@@ -346,14 +356,14 @@ void render_tile(const Frame& f, const Box& tile, float* out_rgba, int out_strid
                     zmin[k] = std::min(zmin[k], -z);  // eye distance along the view axis
                     color[k] = {1, 1, 1, 1};
                 } else {
-                    color[k] = shade(f, t, sample_x(px), sample_y(py));
+                    color[k] = shade(d, t, sample_x(px), sample_y(py));
                 }
             }
 
         // 2. Transparent objects.
         std::uint32_t order = 0;
         frags.clear();
-        for (const Item& item : f.transparent) {
+        for (const Item& item : d.transparent) {
             const Object& o = *f.objects[std::size_t(item.object)].obj;
             for (std::uint32_t ti : bins[std::size_t(item.object)]) {
                 const Triangle& t = f.list.tris[ti];
@@ -362,8 +372,8 @@ void render_tile(const Frame& f, const Box& tile, float* out_rgba, int out_strid
                     int k = index(px, py);
                     float z = depth_at(t, e0, e1, e2);
                     if (o.depth_test && !(z < depth[k])) return;
-                    Pixel c = shade(f, t, sample_x(px), sample_y(py));
-                    if (f.oit) {
+                    Pixel c = shade(d, t, sample_x(px), sample_y(py));
+                    if (d.oit) {
                         frags.push_back({k, z, order++, c});
                         return;
                     }
@@ -375,7 +385,7 @@ void render_tile(const Frame& f, const Box& tile, float* out_rgba, int out_strid
                 });
             }
         }
-        if (f.oit && !frags.empty()) {
+        if (d.oit && !frags.empty()) {
             // Per sample: farthest first; equal depths in drawing order, as sorted drawing has them.
             std::sort(frags.begin(), frags.end(), [](const Fragment& x, const Fragment& y) {
                 if (x.pixel != y.pixel) return x.pixel < y.pixel;
@@ -418,11 +428,11 @@ std::vector<int> resolve_names(const std::vector<std::string>& wanted, const std
 }
 
 // The vertex stage of a request: the chosen objects and lights, and their clipped
-// triangles, whose bounds are the render's data window. Shared by render() and
-// render_extent(), so the two always agree.
+// triangles, whose bounds are the render's data window.
 void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     f.scene = &scene;
     f.pass = request.pass;
+    f.threads = request.threads;
     f.vp = {scene.width, scene.height};
     int samples = request.samples > 0 ? request.samples : scene.samples;
     if (samples > 256) throw Error(scene.source + ": " + std::to_string(samples) + " samples; at most 256");
@@ -446,62 +456,53 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     }
 }
 
-}  // namespace
-
-comp::Box render_extent(const Scene& scene, const RenderRequest& request) {
-    Frame f;
-    start_frame(f, scene, request);
-    return intersect(f.list.bounds, scene_display(scene));
-}
-
-comp::Image render(const Scene& scene, const RenderRequest& request) {
-    Frame f;
-    start_frame(f, scene, request);
+// Shadow maps, only where a pass will read them: the colour pass on shadow-receiving lit
+// objects, and the shadow pass for the measured lights.
+void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
+    const Frame& f = d.frame;
+    const Scene& scene = *f.scene;
     const bool lit_pass = f.pass == Pass::Color || f.pass == Pass::Shadow;
-
-    comp::Box display = scene_display(scene);
-    comp::Box data = intersect(f.list.bounds, display);
-    comp::Image out(display, data, Init::Uninitialized, f.pass == Pass::Depth);
-    if (data.empty()) return out;
-
-    tbb::task_arena arena(request.threads > 0 ? request.threads : tbb::task_arena::automatic);
-
-    // Shadow maps, only where a pass will read them: the colour pass on shadow-receiving lit
-    // objects, and the shadow pass for the measured lights.
-    f.map_of_light.assign(scene.lights.size(), -1);
+    d.map_of_light.assign(scene.lights.size(), -1);
     bool receivers = false;
-    for (const DrawObject& d : f.objects) receivers |= d.obj->lit && d.obj->receive_shadows;
+    for (const DrawObject& o : f.objects) receivers |= o.obj->lit && o.obj->receive_shadows;
     if (lit_pass && receivers)
         for (std::size_t i = 0; i < scene.lights.size(); ++i) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;
-            f.map_of_light[i] = int(f.maps.size());
-            f.maps.push_back(build_light_shadow(scene, l, arena));
+            d.map_of_light[i] = int(d.maps.size());
+            d.maps.push_back(build_light_shadow(scene, l, arena));
         }
+}
 
-    // Drawing order.
+// Drawing order: opaque objects in scene order; blended ones sorted back to front, or in
+// scene order for order-independent transparency.
+void order_objects(Drawing& d) {
+    const Frame& f = d.frame;
     std::vector<int> blended;
     for (std::size_t i = 0; i < f.objects.size(); ++i) {
         const Object& o = *f.objects[i].obj;
         bool blend = o.transparent && (f.pass == Pass::Color || f.pass == Pass::Matte);
-        (blend ? blended : f.opaque).push_back(int(i));
+        (blend ? blended : d.opaque).push_back(int(i));
     }
-    f.oit = scene.transparency == Transparency::OrderIndependent;
-    if (!f.oit)
+    d.oit = f.scene->transparency == Transparency::OrderIndependent;
+    if (!d.oit)
         // Back to front by the eye depth of each object's centre; ties keep scene order.
         std::stable_sort(blended.begin(), blended.end(),
                          [&](int a, int b) { return f.objects[std::size_t(a)].sort_z < f.objects[std::size_t(b)].sort_z; });
     for (int i : blended) {
         const Object& o = *f.objects[std::size_t(i)].obj;
-        if (!f.oit && o.closed && o.cull == Cull::None) {
-            f.transparent.push_back({i, Cull::Front});  // its far faces first...
-            f.transparent.push_back({i, Cull::Back});   // ...then its near faces over them
+        if (!d.oit && o.closed && o.cull == Cull::None) {
+            d.transparent.push_back({i, Cull::Front});  // its far faces first...
+            d.transparent.push_back({i, Cull::Back});   // ...then its near faces over them
         } else {
-            f.transparent.push_back({i, o.cull});
+            d.transparent.push_back({i, o.cull});
         }
     }
+}
 
-    // The fragment stage, tile by tile.
+// The fragment stage, tile by tile, in parallel on `arena`.
+void draw_tiles(const Drawing& d, Image& out, tbb::task_arena& arena) {
+    const Box data = out.data();
     int tiles_x = (data.width() + tile_size - 1) / tile_size, tiles_y = (data.height() + tile_size - 1) / tile_size;
     arena.execute([&] {
         tbb::parallel_for(0, tiles_x * tiles_y, [&](int ti) {
@@ -509,10 +510,48 @@ comp::Image render(const Scene& scene, const RenderRequest& request) {
             Box tile{data.x0 + tx * tile_size, data.y0 + ty * tile_size, std::min(data.x1, data.x0 + (tx + 1) * tile_size),
                      std::min(data.y1, data.y0 + (ty + 1) * tile_size)};
             float* z = out.has_depth() ? out.depth_row(tile.y0) + (tile.x0 - data.x0) : nullptr;
-            render_tile(f, tile, out.pixel(tile.x0, tile.y0), data.width() * 4, z);
+            render_tile(d, tile, out.pixel(tile.x0, tile.y0), data.width() * 4, z);
         });
     });
+}
+
+}  // namespace
+
+struct RenderPlan::Impl {
+    Frame frame;
+    comp::Box extent;
+};
+
+RenderPlan::RenderPlan(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RenderPlan::RenderPlan(RenderPlan&&) noexcept = default;
+RenderPlan& RenderPlan::operator=(RenderPlan&&) noexcept = default;
+RenderPlan::~RenderPlan() = default;
+
+const comp::Box& RenderPlan::extent() const { return impl_->extent; }
+
+comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene); }
+
+comp::Image RenderPlan::draw() const {
+    const Frame& f = impl_->frame;
+    comp::Image out(display(), impl_->extent, Init::Uninitialized, f.pass == Pass::Depth);
+    if (impl_->extent.empty()) return out;
+    tbb::task_arena arena(f.threads > 0 ? f.threads : tbb::task_arena::automatic);
+    Drawing d(f);
+    build_shadow_maps(d, arena);
+    order_objects(d);
+    draw_tiles(d, out, arena);
     return out;
 }
+
+RenderPlan plan(const Scene& scene, const RenderRequest& request) {
+    auto impl = std::make_unique<RenderPlan::Impl>();
+    start_frame(impl->frame, scene, request);
+    impl->extent = intersect(impl->frame.list.bounds, scene_display(scene));
+    return RenderPlan(std::move(impl));
+}
+
+comp::Image render(const Scene& scene, const RenderRequest& request) { return plan(scene, request).draw(); }
+
+comp::Box render_extent(const Scene& scene, const RenderRequest& request) { return plan(scene, request).extent(); }
 
 }  // namespace comp::raster

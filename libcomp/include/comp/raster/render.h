@@ -4,6 +4,9 @@
 //     comp::Image planet = comp::raster::render(*scene, {.pass = comp::raster::Pass::Color,
 //                                                        .objects = {"Planet"}});
 //
+// Linked as comp::raster (libcomp_raster), apart from the core comp library, so that only a
+// program that renders loads the JSON and OBJ parsers.
+//
 // The pipeline follows OpenGL's fixed function (docs/scene-format.md has the details):
 // MVP transform, homogeneous clipping, top-left fill rule, perspective-correct attributes,
 // depth test LESS, the fixed-function lighting formula, shadow maps, supersampled coverage.
@@ -51,13 +54,39 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
 // The frame: [0,width)x[0,height).
 comp::Box scene_display(const Scene& scene);
 
-// Premultiplied linear RGBA over transparent (plus Z for Depth). The data window is the
-// bounding box of the pixels the chosen objects can cover (not the whole frame): only those
-// are shaded. Throws comp::Error for unknown object or light names.
+// The vertex stage of one request, done once: the chosen objects and lights, their clipped
+// triangles, and so the data window. draw() runs the fragment stage. The scene must outlive
+// the plan. Lets a script find out what a render covers before deciding to render, without
+// transforming and clipping the scene a second time when it does.
+class RenderPlan {
+  public:
+    RenderPlan(RenderPlan&&) noexcept;
+    RenderPlan& operator=(RenderPlan&&) noexcept;
+    ~RenderPlan();
+
+    // The data window draw() covers: the bounding box of the pixels the chosen objects can
+    // cover (not the whole frame); only those are shaded.
+    const comp::Box& extent() const;
+    // The frame, [0,width)x[0,height).
+    comp::Box display() const;
+    // Premultiplied linear RGBA over transparent (plus Z for Depth), on extent(). Each call
+    // draws anew: the plan keeps only the vertex stage.
+    comp::Image draw() const;
+
+  private:
+    struct Impl;
+    explicit RenderPlan(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;  // null only after a move
+    friend RenderPlan plan(const Scene& scene, const RenderRequest& request);
+};
+
+// Throws comp::Error for unknown object or light names, or too many samples.
+RenderPlan plan(const Scene& scene, const RenderRequest& request);
+
+// plan(scene, request).draw().
 comp::Image render(const Scene& scene, const RenderRequest& request);
 
-// The data window render() will give for this request, from the vertex stage alone (no
-// pixel is shaded): lets a script find out what a render covers before deciding to render.
+// plan(scene, request).extent(). Transitional: goes once the evaluator keeps its plans.
 comp::Box render_extent(const Scene& scene, const RenderRequest& request);
 
 // Object names in scene order.

@@ -203,7 +203,7 @@ TEST(RasterInterpolation, PerspectiveCorrectOnARecedingQuad) {
     for (const auto& t : list.tris)
         scan(t, {0, 0, w, h}, 128, 128, [&](int x, int y, auto, auto, auto) {
             float got;
-            interpolate(list, t, double(x * subpixel + 128), double(y * subpixel + 128), 0, 1, &got);
+            interpolate(list, t, {double(x * subpixel + 128), double(y * subpixel + 128)}, {0, 1}, &got);
             double yn = 1 - (y + 0.5) / h * 2;
             double z = -1.0 / -yn;
             double expect = (-z - 1) / 10;
@@ -368,7 +368,7 @@ TEST(RasterClip, GuardBandClippingKeepsCoverageAndAttributes) {
         scan(t, {0, 0, w, h}, 128, 128, [&](int x, int y, auto, auto, auto) {
             ++count[y * w + x];
             float got;
-            interpolate(list, t, double(x * subpixel + 128), double(y * subpixel + 128), 0, 1, &got);
+            interpolate(list, t, {double(x * subpixel + 128), double(y * subpixel + 128)}, {0, 1}, &got);
             double xe = ((x + 0.5) / w * 2 - 1) * 5;  // the plane point seen through this pixel
             worst = std::max(worst, std::abs(got - (xe + 1000) / 2000));
         });

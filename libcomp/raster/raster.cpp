@@ -57,27 +57,26 @@ struct WindowVertex {
     const float* attr;
 };
 
-void setup(TriangleList& out, WindowVertex v0, WindowVertex v1, WindowVertex v2, Viewport vp, Cull cull, int object) {
+void setup(TriangleList& out, std::array<WindowVertex, 3> v, Viewport vp, Cull cull, int object) {
     // Twice the signed area with raster y pointing down: positive means clockwise on
     // screen, which is clockwise in GL window space too, i.e. a back face (GL_CCW is front).
-    std::int64_t area2 = (v2.x - v1.x) * (v0.y - v1.y) - (v2.y - v1.y) * (v0.x - v1.x);
+    std::int64_t area2 = (v[2].x - v[1].x) * (v[0].y - v[1].y) - (v[2].y - v[1].y) * (v[0].x - v[1].x);
     if (area2 == 0) return;  // degenerate after snapping: covers no sample
     bool front = area2 < 0;
     if ((cull == Cull::Back && !front) || (cull == Cull::Front && front)) return;
     if (area2 < 0) {
-        std::swap(v1, v2);  // orient so the edge functions are positive inside
+        std::swap(v[1], v[2]);  // orient so the edge functions are positive inside
         area2 = -area2;
     }
     Triangle t;
-    const WindowVertex* v[3] = {&v0, &v1, &v2};
-    std::int64_t xmin = v0.x, xmax = v0.x, ymin = v0.y, ymax = v0.y;
+    std::int64_t xmin = v[0].x, xmax = v[0].x, ymin = v[0].y, ymax = v[0].y;
     for (int i = 0; i < 3; ++i) {
-        t.x[i] = v[i]->x;
-        t.y[i] = v[i]->y;
-        t.z[i] = v[i]->z;
-        t.inv_w[i] = v[i]->inv_w;
-        xmin = std::min(xmin, v[i]->x), xmax = std::max(xmax, v[i]->x);
-        ymin = std::min(ymin, v[i]->y), ymax = std::max(ymax, v[i]->y);
+        t.x[i] = v[i].x;
+        t.y[i] = v[i].y;
+        t.z[i] = v[i].z;
+        t.inv_w[i] = v[i].inv_w;
+        xmin = std::min(xmin, v[i].x), xmax = std::max(xmax, v[i].x);
+        ymin = std::min(ymin, v[i].y), ymax = std::max(ymax, v[i].y);
     }
     t.area2 = area2;
     t.edge = edges(t);
@@ -90,7 +89,7 @@ void setup(TriangleList& out, WindowVertex v0, WindowVertex v1, WindowVertex v2,
     if (t.bounds.empty()) return;
     t.attr = std::uint32_t(out.attrs.size());
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < out.n_attr; ++k) out.attrs.push_back(v[i]->attr[k] * v[i]->inv_w);
+        for (int k = 0; k < out.n_attr; ++k) out.attrs.push_back(v[i].attr[k] * v[i].inv_w);
     out.tris.push_back(t);
     out.bounds = hull(out.bounds, t.bounds);
 }
@@ -120,7 +119,7 @@ void emit_triangle(TriangleList& out, const ClipVertex v[3], Viewport vp, Cull c
                 float(std::clamp((zn + 1.0) * 0.5, 0.0, 1.0)), float(iw), a[i].attr.data()};
     }
     // The clipped polygon is convex: a fan from its first corner.
-    for (int i = 1; i + 1 < n; ++i) setup(out, w[0], w[i], w[i + 1], vp, cull, object);
+    for (int i = 1; i + 1 < n; ++i) setup(out, {w[0], w[i], w[i + 1]}, vp, cull, object);
 }
 
 std::array<Edge, 3> edges(const Triangle& t) {
@@ -139,19 +138,19 @@ std::array<Edge, 3> edges(const Triangle& t) {
     return e;
 }
 
-void interpolate(const TriangleList& list, const Triangle& t, double sx, double sy, int first, int n, float* out) {
+void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, AttrRange range, float* out) {
     const auto& e = t.edge;
     double inv_area = 1.0 / double(t.area2);
     double l[3], q = 0;
     for (int i = 0; i < 3; ++i) {
-        l[i] = (double(e[i].a) * sx + double(e[i].b) * sy + double(e[i].c)) * inv_area;
+        l[i] = (double(e[i].a) * at.x + double(e[i].b) * at.y + double(e[i].c)) * inv_area;
         q += l[i] * t.inv_w[i];
     }
     double iq = 1.0 / q;
     const float* a = list.attrs.data() + t.attr;
     const int stride = list.n_attr;
-    for (int k = first; k < first + n; ++k)
-        out[k - first] = float((l[0] * a[k] + l[1] * a[stride + k] + l[2] * a[2 * stride + k]) * iq);
+    for (int k = range.first; k < range.first + range.count; ++k)
+        out[k - range.first] = float((l[0] * a[k] + l[1] * a[stride + k] + l[2] * a[2 * stride + k]) * iq);
 }
 
 float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {

@@ -88,10 +88,20 @@ void scan(const Triangle& t, const Box& box, int ox, int oy, F&& f) {
     }
 }
 
-// Perspective-correct attributes at grid point (sx, sy): out[k] for k < n.
+// A point on the 1/256 grid (a sample position, or one a fraction of a pixel beside it).
+struct GridPoint {
+    double x, y;
+};
+
+// Attributes first .. first + count - 1 of the list's n_attr.
+struct AttrRange {
+    int first, count;
+};
+
+// Perspective-correct attributes at grid point `at`: out[k] for the k-th attribute of range.
 // The weights l_i = E_i / area2 are linear in the window; attributes over w are too, so
 // a = sum(l_i a_i / w_i) / sum(l_i / w_i).
-void interpolate(const TriangleList& list, const Triangle& t, double sx, double sy, int first, int n, float* out);
+void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, AttrRange range, float* out);
 // Window depth at (sx, sy): linear in window space, as OpenGL interpolates it.
 float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2);
 // max(|dz/dx|, |dz/dy|) per pixel: the slope glPolygonOffset's factor multiplies.

@@ -103,55 +103,49 @@ bool passes_cull(Cull c, bool front) { return c == Cull::None || (c == Cull::Bac
 
 Mat4 normal_matrix(const Mat4& mv) { return transpose(inverse(mv)); }
 
-// Vertex stage for the camera: eye-space attributes (and Gouraud/flat lighting) per vertex,
-// then clip coordinates, assembled into triangles and clipped.
-void build_object(const Frame& f, const Object& o, int index, DrawObject& d, TriangleList& list) {
-    const Scene& s = *f.scene;
-    const Mat4& view = s.camera.view;
-    const Mat4& proj = s.camera.projection;
-    Mat4 mv = view * o.model;
-    Mat4 nm = normal_matrix(mv);
-    d.obj = &o;
-    d.begin = std::uint32_t(list.tris.size());
-    Vec3 lo, hi;
-    object_bounds(o, lo, hi);
-    d.sort_z = mv.point((lo + hi) * 0.5f).z;
-    const int nl = int(s.lights.size());
-    const bool vertex_light = f.pass == Pass::Color && o.lit && o.shading != Shading::Phong;
+// Gouraud and flat objects are lit per vertex in the colour pass; the lighting then travels
+// as attributes (a_amb, a_direct) and only Phong objects are lit per fragment.
+bool lit_per_vertex(const Frame& f, const Object& o) {
+    return f.pass == Pass::Color && o.lit && o.shading != Shading::Phong;
+}
 
-    if (o.is_line2d) {
-        // A wide line: a rectangle `width` pixels across, built in clip space (ortho: w = 1).
-        Vec4 c0 = proj * (mv * Vec4(o.line_from, 1.f)), c1 = proj * (mv * Vec4(o.line_to, 1.f));
-        float dx = (c1.x - c0.x) * 0.5f * float(f.vp.width), dy = (c1.y - c0.y) * 0.5f * float(f.vp.height);
-        float len = std::hypot(dx, dy);
-        if (len == 0) {
-            d.end = d.begin;
-            return;
-        }
-        float h = 0.5f * o.line_width;
-        // The left normal in pixels, back to clip units per axis.
-        Vec4 off{-dy / len * h * 2.f / float(f.vp.width), dx / len * h * 2.f / float(f.vp.height), 0, 0};
-        Mat4 inv_proj = inverse(proj);
-        Vec4 corner[4] = {
-            {c0.x - off.x, c0.y - off.y, c0.z, c0.w}, {c1.x - off.x, c1.y - off.y, c1.z, c1.w},
-            {c1.x + off.x, c1.y + off.y, c1.z, c1.w}, {c0.x + off.x, c0.y + off.y, c0.z, c0.w}};
-        ClipVertex cv[4];
-        const float uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-        for (int i = 0; i < 4; ++i) {
-            cv[i].clip = corner[i];
-            Vec4 e = inv_proj * corner[i];
-            cv[i].attr[a_pos] = e.x / e.w, cv[i].attr[a_pos + 1] = e.y / e.w, cv[i].attr[a_pos + 2] = e.z / e.w;
-            cv[i].attr[a_nrm + 2] = 1.f;
-            cv[i].attr[a_uv] = uv[i][0], cv[i].attr[a_uv + 1] = uv[i][1];
-            for (int k = 0; k < 4; ++k) cv[i].attr[a_col + k] = 1.f;
-        }
-        ClipVertex t0[3] = {cv[0], cv[1], cv[2]}, t1[3] = {cv[0], cv[2], cv[3]};
-        emit_triangle(list, t0, f.vp, Cull::None, index);
-        emit_triangle(list, t1, f.vp, Cull::None, index);
-        d.end = std::uint32_t(list.tris.size());
-        return;
+// A wide line: a rectangle `width` pixels across, built in clip space (ortho: w = 1).
+void build_line2d(const Frame& f, const Object& o, const Mat4& mv, int index, TriangleList& list) {
+    const Mat4& proj = f.scene->camera.projection;
+    Vec4 c0 = proj * (mv * Vec4(o.line_from, 1.f)), c1 = proj * (mv * Vec4(o.line_to, 1.f));
+    float dx = (c1.x - c0.x) * 0.5f * float(f.vp.width), dy = (c1.y - c0.y) * 0.5f * float(f.vp.height);
+    float len = std::hypot(dx, dy);
+    if (len == 0) return;
+    float h = 0.5f * o.line_width;
+    // The left normal in pixels, back to clip units per axis.
+    Vec4 off{-dy / len * h * 2.f / float(f.vp.width), dx / len * h * 2.f / float(f.vp.height), 0, 0};
+    Mat4 inv_proj = inverse(proj);
+    Vec4 corner[4] = {
+        {c0.x - off.x, c0.y - off.y, c0.z, c0.w}, {c1.x - off.x, c1.y - off.y, c1.z, c1.w},
+        {c1.x + off.x, c1.y + off.y, c1.z, c1.w}, {c0.x + off.x, c0.y + off.y, c0.z, c0.w}};
+    ClipVertex cv[4];
+    const float uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int i = 0; i < 4; ++i) {
+        cv[i].clip = corner[i];
+        Vec4 e = inv_proj * corner[i];
+        cv[i].attr[a_pos] = e.x / e.w, cv[i].attr[a_pos + 1] = e.y / e.w, cv[i].attr[a_pos + 2] = e.z / e.w;
+        cv[i].attr[a_nrm + 2] = 1.f;
+        cv[i].attr[a_uv] = uv[i][0], cv[i].attr[a_uv + 1] = uv[i][1];
+        for (int k = 0; k < 4; ++k) cv[i].attr[a_col + k] = 1.f;
     }
+    ClipVertex t0[3] = {cv[0], cv[1], cv[2]}, t1[3] = {cv[0], cv[2], cv[3]};
+    emit_triangle(list, t0, f.vp, Cull::None, index);
+    emit_triangle(list, t1, f.vp, Cull::None, index);
+}
 
+// A mesh: eye-space attributes (and Gouraud/flat lighting) per vertex, then clip
+// coordinates, assembled into triangles and clipped.
+void build_mesh(const Frame& f, const Object& o, const Mat4& mv, int index, TriangleList& list) {
+    const Scene& s = *f.scene;
+    const Mat4& proj = s.camera.projection;
+    Mat4 nm = normal_matrix(mv);
+    const int nl = int(s.lights.size());
+    const bool vertex_light = lit_per_vertex(f, o);
     const Mesh& m = *o.mesh;
     std::vector<ClipVertex> verts(m.positions.size());
     for (std::size_t i = 0; i < verts.size(); ++i) {
@@ -187,6 +181,18 @@ void build_object(const Frame& f, const Object& o, int index, DrawObject& d, Tri
         }
         emit_triangle(list, t, f.vp, Cull::None, index);
     }
+}
+
+// Vertex stage for the camera: one object's triangles, appended to the frame's list.
+void build_object(const Frame& f, const Object& o, int index, DrawObject& d, TriangleList& list) {
+    Mat4 mv = f.scene->camera.view * o.model;
+    d.obj = &o;
+    d.begin = std::uint32_t(list.tris.size());
+    Vec3 lo, hi;
+    object_bounds(o, lo, hi);
+    d.sort_z = mv.point((lo + hi) * 0.5f).z;
+    if (o.is_line2d) build_line2d(f, o, mv, index, list);
+    else build_mesh(f, o, mv, index, list);
     d.end = std::uint32_t(list.tris.size());
 }
 
@@ -197,58 +203,69 @@ float opacity(const Object& o, const float* a) {
     return o.lit ? o.alpha : o.color.w * o.alpha * va;
 }
 
-Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy) {
+// The shadow pass: alpha = 1 - lit / unshadowed luminance of the lighting, where "lit" loses
+// only the measured lights' shadowed direct light: then plate * (1 - alpha), i.e. `shadow
+// over plate`, has the luminance of the shadowed picture wherever the plate is the
+// unshadowed one.
+Pixel shade_shadow(const Drawing& d, const Object& o, const float* a, Vec3 p) {
+    const Frame& f = d.frame;
+    const Scene& s = *f.scene;
+    if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
+    Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
+    Lighting l = light_fragment(s, o.material, p, n);
+    Vec3 unshadowed = l.ambient, lost{0.f};
+    for (std::size_t i = 0; i < s.lights.size(); ++i) {
+        unshadowed += l.direct[i];
+        if (f.measured[i] && d.map_of_light[i] >= 0)
+            lost += (1.f - d.maps[std::size_t(d.map_of_light[i])].visibility(p)) * l.direct[i];
+    }
+    float total = luminance(unshadowed);
+    return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
+}
+
+// A lit object's colour at a fragment: lit here (Phong) or interpolated from the vertices
+// (Gouraud, flat), each light's direct part dimmed by its shadow.
+Vec3 lit_color(const Drawing& d, const Object& o, const float* a, Vec3 p) {
+    const Scene& s = *d.frame.scene;
+    Lighting l;
+    if (o.shading == Shading::Phong) {
+        Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
+        l = light_fragment(s, o.material, p, n);
+    } else {
+        l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
+        for (std::size_t i = 0; i < s.lights.size(); ++i)
+            l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
+    }
+    Vec3 c = l.ambient;
+    for (std::size_t i = 0; i < s.lights.size(); ++i) {
+        float vis = 1.f;
+        if (o.receive_shadows && d.map_of_light[i] >= 0) vis = d.maps[std::size_t(d.map_of_light[i])].visibility(p);
+        c += vis * l.direct[i];
+    }
+    return c;
+}
+
+// The filtered texel at grid point (sx, sy).
+Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, std::int64_t sx, std::int64_t sy) {
+    // Screen-space derivatives of s,t: the same rational interpolant one pixel over.
+    float uv[2], ux[2], uy[2];
+    interpolate(f.list, t, {double(sx), double(sy)}, {a_uv, 2}, uv);
+    interpolate(f.list, t, {double(sx + subpixel), double(sy)}, {a_uv, 2}, ux);
+    interpolate(f.list, t, {double(sx), double(sy + subpixel)}, {a_uv, 2}, uy);
+    TexDerivs dv{ux[0] - uv[0], ux[1] - uv[1], uy[0] - uv[0], uy[1] - uv[1]};
+    return sample_texture(texture, uv[0], uv[1], dv);
+}
+
+// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied.
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     const Scene& s = *f.scene;
-    // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
-    // and flat objects in the colour pass.
-    float a[max_attrs];
-    bool vertex_lit = f.pass == Pass::Color && o.lit && o.shading != Shading::Phong;
-    interpolate(f.list, t, double(sx), double(sy), 0, vertex_lit ? f.list.n_attr : std::min(f.list.n_attr, int(a_amb)), a);
     Vec3 p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
-
-    if (f.pass == Pass::Matte) {
-        float al = opacity(o, a);
-        return {al, al, al, al};
-    }
-    if (f.pass == Pass::Shadow) {
-        // alpha = 1 - lit / unshadowed luminance of the lighting, where "lit" loses only the
-        // measured lights' shadowed direct light: then plate * (1 - alpha), i.e. `shadow over
-        // plate`, has the luminance of the shadowed picture wherever the plate is the
-        // unshadowed one.
-        if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
-        Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-        Lighting l = light_fragment(s, o.material, p, n);
-        Vec3 unshadowed = l.ambient, lost{0.f};
-        for (std::size_t i = 0; i < s.lights.size(); ++i) {
-            unshadowed += l.direct[i];
-            if (f.measured[i] && d.map_of_light[i] >= 0)
-                lost += (1.f - d.maps[std::size_t(d.map_of_light[i])].visibility(p)) * l.direct[i];
-        }
-        float total = luminance(unshadowed);
-        return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
-    }
-
-    // Pass::Color.
     Vec3 c;
     float al;
     if (o.lit) {
-        Lighting l;
-        if (o.shading == Shading::Phong) {
-            Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-            l = light_fragment(s, o.material, p, n);
-        } else {
-            l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
-            for (std::size_t i = 0; i < s.lights.size(); ++i)
-                l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
-        }
-        c = l.ambient;
-        for (std::size_t i = 0; i < s.lights.size(); ++i) {
-            float vis = 1.f;
-            if (o.receive_shadows && d.map_of_light[i] >= 0) vis = d.maps[std::size_t(d.map_of_light[i])].visibility(p);
-            c += vis * l.direct[i];
-        }
+        c = lit_color(d, o, a, p);
         al = o.alpha;
     } else {
         c = Vec3{o.color.x, o.color.y, o.color.z} * Vec3{a[a_col], a[a_col + 1], a[a_col + 2]};
@@ -256,15 +273,7 @@ Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t s
     }
     Pixel out;
     Vec4 tex{1, 1, 1, 1};
-    if (o.texture) {
-        // Screen-space derivatives of s,t: the same rational interpolant one pixel over.
-        float uv[2], ux[2], uy[2];
-        interpolate(f.list, t, double(sx), double(sy), a_uv, 2, uv);
-        interpolate(f.list, t, double(sx + subpixel), double(sy), a_uv, 2, ux);
-        interpolate(f.list, t, double(sx), double(sy + subpixel), a_uv, 2, uy);
-        TexDerivs dv{ux[0] - uv[0], ux[1] - uv[1], uy[0] - uv[0], uy[1] - uv[1]};
-        tex = sample_texture(*o.texture, uv[0], uv[1], dv);
-    }
+    if (o.texture) tex = texel(f, t, *o.texture, sx, sy);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];
@@ -290,6 +299,23 @@ Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t s
     return out;
 }
 
+// The fragment of triangle t at grid point (sx, sy), in the frame's pass.
+Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy) {
+    const Frame& f = d.frame;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
+    // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
+    // and flat objects in the colour pass.
+    float a[max_attrs];
+    int n = lit_per_vertex(f, o) ? f.list.n_attr : std::min(f.list.n_attr, int(a_amb));
+    interpolate(f.list, t, {double(sx), double(sy)}, {0, n}, a);
+    if (f.pass == Pass::Matte) {
+        float al = opacity(o, a);
+        return {al, al, al, al};
+    }
+    if (f.pass == Pass::Shadow) return shade_shadow(d, o, a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
+    return shade_color(d, t, a, sx, sy);
+}
+
 // ---- The tile loop ------------------------------------------------------------------------
 
 struct Fragment {
@@ -299,118 +325,142 @@ struct Fragment {
     Pixel c;
 };
 
-struct TileResult {
-    std::vector<float> acc;   // 4 floats per pixel: the sum over samples
-    std::vector<float> zmin;  // depth pass
+// One tile's buffers, reused by each of its sample passes; index() numbers its pixels.
+struct Tile {
+    Tile(const Frame& f, const Box& b);
+    int index(int px, int py) const { return (py - box.y0) * width + (px - box.x0); }
+
+    Box box;
+    int width, pixels;
+    std::vector<std::vector<std::uint32_t>> bins;  // per object: its triangles whose bounds meet the tile
+    std::vector<int> vis;         // the visibility buffer: the nearest opaque triangle, -1 for none
+    std::vector<float> depth;     // window depth of this sample pass
+    std::vector<float> zmin;      // depth pass: the nearest eye distance over all samples
+    std::vector<Pixel> color;     // this sample pass's colour
+    std::vector<float> acc;       // 4 floats per pixel: the sum over samples
+    std::vector<Fragment> frags;  // order-independent transparency: this pass's fragments
 };
 
-void render_tile(const Drawing& d, const Box& tile, float* out_rgba, int out_stride, float* out_z) {
-    const Frame& f = d.frame;
-    const int tw = tile.width(), th = tile.height(), np = tw * th;
+Tile::Tile(const Frame& f, const Box& b)
+    : box(b), width(b.width()), pixels(b.width() * b.height()), bins(f.objects.size()), vis(pixels), depth(pixels),
+      zmin(pixels, std::numeric_limits<float>::infinity()), color(pixels), acc(std::size_t(pixels) * 4, 0.f) {
     // Bin the triangles once: only those whose bounds meet the tile, per object.
-    std::vector<std::vector<std::uint32_t>> bins(f.objects.size());
     for (std::size_t oi = 0; oi < f.objects.size(); ++oi)
         for (std::uint32_t i = f.objects[oi].begin; i < f.objects[oi].end; ++i)
-            if (!intersect(f.list.tris[i].bounds, tile).empty()) bins[oi].push_back(i);
+            if (!intersect(f.list.tris[i].bounds, box).empty()) bins[oi].push_back(i);
+}
 
-    std::vector<int> vis(np);
-    std::vector<float> depth(np), zmin(np, std::numeric_limits<float>::infinity());
-    std::vector<Pixel> color(np);
-    std::vector<float> acc(std::size_t(np) * 4, 0.f);
-    std::vector<Fragment> frags;
+std::int64_t grid(int pixel, int offset) { return std::int64_t(pixel) * subpixel + offset; }
+
+// 1. The visibility buffer: the nearest opaque triangle at each sample.
+void draw_opaque(const Drawing& d, Tile& tile, int ox, int oy) {
+    const Frame& f = d.frame;
     const bool visibility_only = f.pass == Pass::Shadow || f.pass == Pass::Depth;
+    for (int oi : d.opaque) {
+        const Object& o = *f.objects[std::size_t(oi)].obj;
+        for (std::uint32_t ti : tile.bins[std::size_t(oi)]) {
+            const Triangle& t = f.list.tris[ti];
+            if (!passes_cull(o.cull, t.front)) continue;
+            scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+                int k = tile.index(px, py);
+                float z = depth_at(t, e0, e1, e2);
+                if (o.depth_test && !(z < tile.depth[k])) return;  // GL_LESS
+                if (o.depth_write || visibility_only) tile.depth[k] = z;
+                tile.vis[k] = int(ti);
+            });
+        }
+    }
+}
 
+// Each visible sample is shaded once, whatever the overdraw was.
+void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
+    const Frame& f = d.frame;
+    for (int py = tile.box.y0; py < tile.box.y1; ++py)
+        for (int px = tile.box.x0; px < tile.box.x1; ++px) {
+            int k = tile.index(px, py);
+            if (tile.vis[k] < 0) continue;
+            const Triangle& t = f.list.tris[std::size_t(tile.vis[k])];
+            if (f.pass == Pass::Depth) {
+                float z;
+                interpolate(f.list, t, {double(grid(px, ox)), double(grid(py, oy))}, {a_pos + 2, 1}, &z);
+                tile.zmin[k] = std::min(tile.zmin[k], -z);  // eye distance along the view axis
+                tile.color[k] = {1, 1, 1, 1};
+            } else {
+                tile.color[k] = shade(d, t, grid(px, ox), grid(py, oy));
+            }
+        }
+}
+
+// Premultiplied over, glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA).
+void blend_over(Pixel& dst, const Pixel& c) {
+    float keep = 1.f - c[3];
+    for (int ch = 0; ch < 4; ++ch) dst[ch] = c[ch] + keep * dst[ch];
+}
+
+// 2. Transparent objects, blended as they come or, order-independent, kept as fragments.
+void draw_transparent(const Drawing& d, Tile& tile, int ox, int oy) {
+    const Frame& f = d.frame;
+    std::uint32_t order = 0;
+    tile.frags.clear();
+    for (const Item& item : d.transparent) {
+        const Object& o = *f.objects[std::size_t(item.object)].obj;
+        for (std::uint32_t ti : tile.bins[std::size_t(item.object)]) {
+            const Triangle& t = f.list.tris[ti];
+            if (!passes_cull(item.cull, t.front)) continue;
+            scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+                int k = tile.index(px, py);
+                float z = depth_at(t, e0, e1, e2);
+                if (o.depth_test && !(z < tile.depth[k])) return;
+                Pixel c = shade(d, t, grid(px, ox), grid(py, oy));
+                if (d.oit) {
+                    tile.frags.push_back({k, z, order++, c});
+                    return;
+                }
+                blend_over(tile.color[k], c);
+                if (o.depth_write) tile.depth[k] = z;
+            });
+        }
+    }
+}
+
+// Order-independent transparency: per sample, farthest first; equal depths in drawing
+// order, as sorted drawing has them.
+void composite_fragments(Tile& tile) {
+    std::sort(tile.frags.begin(), tile.frags.end(), [](const Fragment& x, const Fragment& y) {
+        if (x.pixel != y.pixel) return x.pixel < y.pixel;
+        if (x.z != y.z) return x.z > y.z;
+        return x.order < y.order;
+    });
+    for (const Fragment& fr : tile.frags) blend_over(tile.color[fr.pixel], fr.c);
+}
+
+void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
+    const Frame& f = d.frame;
+    Tile tile(f, box);
     for (const auto& off : f.pattern) {
         const int ox = off[0], oy = off[1];
-        std::fill(vis.begin(), vis.end(), -1);
-        std::fill(depth.begin(), depth.end(), 1.f);
-        std::fill(color.begin(), color.end(), Pixel{0, 0, 0, 0});
-        auto index = [&](int px, int py) { return (py - tile.y0) * tw + (px - tile.x0); };
-        auto sample_x = [&](int px) { return std::int64_t(px) * subpixel + ox; };
-        auto sample_y = [&](int py) { return std::int64_t(py) * subpixel + oy; };
-
-        // 1. The visibility buffer: the nearest opaque triangle at each sample.
-        for (int oi : d.opaque) {
-            const Object& o = *f.objects[std::size_t(oi)].obj;
-            for (std::uint32_t ti : bins[std::size_t(oi)]) {
-                const Triangle& t = f.list.tris[ti];
-                if (!passes_cull(o.cull, t.front)) continue;
-                scan(t, tile, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
-                    int k = index(px, py);
-                    float z = depth_at(t, e0, e1, e2);
-                    if (o.depth_test && !(z < depth[k])) return;  // GL_LESS
-                    if (o.depth_write || visibility_only) depth[k] = z;
-                    vis[k] = int(ti);
-                });
-            }
-        }
-        // Each visible sample is shaded once, whatever the overdraw was.
-        for (int py = tile.y0; py < tile.y1; ++py)
-            for (int px = tile.x0; px < tile.x1; ++px) {
-                int k = index(px, py);
-                if (vis[k] < 0) continue;
-                const Triangle& t = f.list.tris[std::size_t(vis[k])];
-                if (f.pass == Pass::Depth) {
-                    float z;
-                    interpolate(f.list, t, double(sample_x(px)), double(sample_y(py)), a_pos + 2, 1, &z);
-                    zmin[k] = std::min(zmin[k], -z);  // eye distance along the view axis
-                    color[k] = {1, 1, 1, 1};
-                } else {
-                    color[k] = shade(d, t, sample_x(px), sample_y(py));
-                }
-            }
-
-        // 2. Transparent objects.
-        std::uint32_t order = 0;
-        frags.clear();
-        for (const Item& item : d.transparent) {
-            const Object& o = *f.objects[std::size_t(item.object)].obj;
-            for (std::uint32_t ti : bins[std::size_t(item.object)]) {
-                const Triangle& t = f.list.tris[ti];
-                if (!passes_cull(item.cull, t.front)) continue;
-                scan(t, tile, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
-                    int k = index(px, py);
-                    float z = depth_at(t, e0, e1, e2);
-                    if (o.depth_test && !(z < depth[k])) return;
-                    Pixel c = shade(d, t, sample_x(px), sample_y(py));
-                    if (d.oit) {
-                        frags.push_back({k, z, order++, c});
-                        return;
-                    }
-                    // Premultiplied over, glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA).
-                    Pixel& dst = color[k];
-                    float keep = 1.f - c[3];
-                    for (int ch = 0; ch < 4; ++ch) dst[ch] = c[ch] + keep * dst[ch];
-                    if (o.depth_write) depth[k] = z;
-                });
-            }
-        }
-        if (d.oit && !frags.empty()) {
-            // Per sample: farthest first; equal depths in drawing order, as sorted drawing has them.
-            std::sort(frags.begin(), frags.end(), [](const Fragment& x, const Fragment& y) {
-                if (x.pixel != y.pixel) return x.pixel < y.pixel;
-                if (x.z != y.z) return x.z > y.z;
-                return x.order < y.order;
-            });
-            for (const Fragment& fr : frags) {
-                Pixel& dst = color[fr.pixel];
-                float keep = 1.f - fr.c[3];
-                for (int ch = 0; ch < 4; ++ch) dst[ch] = fr.c[ch] + keep * dst[ch];
-            }
-        }
+        std::fill(tile.vis.begin(), tile.vis.end(), -1);
+        std::fill(tile.depth.begin(), tile.depth.end(), 1.f);
+        std::fill(tile.color.begin(), tile.color.end(), Pixel{0, 0, 0, 0});
+        draw_opaque(d, tile, ox, oy);
+        shade_visible(d, tile, ox, oy);
+        draw_transparent(d, tile, ox, oy);
+        if (d.oit && !tile.frags.empty()) composite_fragments(tile);
         // 3. Accumulate.
-        for (int k = 0; k < np; ++k)
-            for (int ch = 0; ch < 4; ++ch) acc[std::size_t(k) * 4 + ch] += color[k][ch];
+        for (int k = 0; k < tile.pixels; ++k)
+            for (int ch = 0; ch < 4; ++ch) tile.acc[std::size_t(k) * 4 + ch] += tile.color[k][ch];
     }
 
     // Resolve: the average of the sample passes, in premultiplied space.
+    const int tw = box.width(), th = box.height();
     const float inv = 1.f / float(f.pattern.size());
     for (int py = 0; py < th; ++py) {
         float* dst = out_rgba + std::size_t(py) * out_stride;
         for (int px = 0; px < tw; ++px)
-            for (int ch = 0; ch < 4; ++ch) dst[px * 4 + ch] = acc[(std::size_t(py) * tw + px) * 4 + ch] * inv;
+            for (int ch = 0; ch < 4; ++ch) dst[px * 4 + ch] = tile.acc[(std::size_t(py) * tw + px) * 4 + ch] * inv;
         if (out_z)
-            for (int px = 0; px < tw; ++px) out_z[std::size_t(py) * (out_stride / 4) + px] = zmin[std::size_t(py) * tw + px];
+            for (int px = 0; px < tw; ++px)
+                out_z[std::size_t(py) * (out_stride / 4) + px] = tile.zmin[std::size_t(py) * tw + px];
     }
 }
 

@@ -499,13 +499,11 @@ Light read_light(const Fields& parent, const json& j, const std::string& path, s
     return l;
 }
 
-Object read_object(const Fields& parent, const json& j, const std::string& path, std::size_t index,
-                   bool default_depth_test) {
-    Fields f(parent.ctx(), j, path);
-    Object o;
-    o.name = f.string("name", "object" + std::to_string(index));
-    if (!f.has("type")) fail(f.ctx(), path, "missing required key 'type'");
-    std::string type = f.string("type", "");
+// The shape `type` names: its mesh (or a line2d's segment), and whether it is closed.
+// Returns whether the shape is lit unless the object says otherwise (2D shapes and stars
+// are not).
+bool read_shape(Fields& f, const std::string& type, Object& o) {
+    const std::string& path = f.path();
     bool lit_default = true;
     Mesh mesh;
     if (type == "quad") {
@@ -550,11 +548,15 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         mesh = make_stars(count, seed, r, s, f.vec3("center", {0, 0, 0}));
         lit_default = false;
     } else {
-        f.fail_at("type", "unknown object type '" + type + "'" +
-                              parenthesized(did_you_mean(type, {"quad", "cube", "sphere", "cylinder", "rect2d", "line2d", "mesh", "stars"})));
+        const std::vector<std::string> types{"quad", "cube", "sphere", "cylinder", "rect2d", "line2d", "mesh", "stars"};
+        f.fail_at("type", "unknown object type '" + type + "'" + parenthesized(did_you_mean(type, types)));
     }
     o.mesh = std::make_shared<Mesh>(std::move(mesh));
-    o.model = read_transform(f, "transform", false);
+    return lit_default;
+}
+
+// How an object looks: its material when lit, its colour when not, its opacity and texture.
+void read_appearance(Fields& f, Object& o, bool lit_default) {
     o.material = read_material(f);
     o.lit = f.boolean("lit", lit_default);
     o.premultiplied = f.boolean("premultiplied", false);
@@ -569,6 +571,17 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
     o.texture = read_texture(f);
     if (o.premultiplied && o.texture && (o.texture->env == TexEnv::Decal || o.texture->env == TexEnv::Blend))
         f.fail_at("texture", "a premultiplied colour takes texture mode replace or modulate only");
+}
+
+Object read_object(const Fields& parent, const json& j, const std::string& path, std::size_t index,
+                   bool default_depth_test) {
+    Fields f(parent.ctx(), j, path);
+    Object o;
+    o.name = f.string("name", "object" + std::to_string(index));
+    if (!f.has("type")) fail(f.ctx(), path, "missing required key 'type'");
+    bool lit_default = read_shape(f, f.string("type", ""), o);
+    o.model = read_transform(f, "transform", false);
+    read_appearance(f, o, lit_default);
     o.shading = f.choice("shading", Shading::Phong, std::vector<std::pair<std::string, Shading>>{
         {"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}, {"phong", Shading::Phong}});
     o.cull = f.choice("cull", Cull::None, std::vector<std::pair<std::string, Cull>>{

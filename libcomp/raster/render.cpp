@@ -1,6 +1,10 @@
 // comp::raster — rendering a scene: the vertex stage, then the tiled fragment stage with its
 // passes, transparency and supersampling (shadow maps come from shadow.cpp when needed).
 //
+// plan() runs the vertex stage once and keeps its product (a Frame: the chosen objects and
+// their clipped triangles, whose bounds are the data window); RenderPlan::draw() adds what
+// only drawing needs (a Drawing: shadow maps and drawing order) and runs the fragment stage.
+//
 // Anti-aliasing is supersampling done as OpenGL's accumulation-buffer technique: the scene
 // is drawn once per sample offset (each drawing the plain aliased GL result at that offset)
 // and the premultiplied results are averaged, so coverage becomes alpha exactly and edges
@@ -98,6 +102,9 @@ struct Drawing {
     std::vector<Item> transparent;    // blended objects in drawing order
     bool oit = false;
 };
+
+// The colour and shadow passes light their fragments; matte and depth do not.
+bool lit_pass(Pass p) { return p == Pass::Color || p == Pass::Shadow; }
 
 bool passes_cull(Cull c, bool front) { return c == Cull::None || (c == Cull::Back ? front : !front); }
 
@@ -434,6 +441,8 @@ void composite_fragments(Tile& tile) {
     for (const Fragment& fr : tile.frags) blend_over(tile.color[fr.pixel], fr.c);
 }
 
+// One tile of the result: all its sample passes, then their average into out_rgba (and the
+// nearest depth into out_z for the depth pass).
 void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
     const Frame& f = d.frame;
     Tile tile(f, box);
@@ -469,9 +478,8 @@ std::vector<int> resolve_names(const std::vector<std::string>& wanted, const std
     std::vector<int> r;
     for (const auto& w : wanted) {
         auto it = std::find(names.begin(), names.end(), w);
-        if (it == names.end()) {
+        if (it == names.end())
             throw Error(s.source + ": no " + what + " named '" + w + "'" + parenthesized(did_you_mean(w, names)));
-        }
         r.push_back(int(it - names.begin()));
     }
     return r;
@@ -495,8 +503,7 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     for (int i : resolve_names(request.lights, light_names(scene), scene, "light")) f.measured[std::size_t(i)] = true;
 
     // The vertex stage for the chosen objects.
-    const bool lit_pass = f.pass == Pass::Color || f.pass == Pass::Shadow;
-    f.list.n_attr = lit_pass ? a_direct + 3 * int(scene.lights.size()) : a_col + 4;
+    f.list.n_attr = lit_pass(f.pass) ? a_direct + 3 * int(scene.lights.size()) : a_col + 4;
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
         if (!chosen[i]) continue;
         DrawObject d;
@@ -511,11 +518,10 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
 void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
     const Frame& f = d.frame;
     const Scene& scene = *f.scene;
-    const bool lit_pass = f.pass == Pass::Color || f.pass == Pass::Shadow;
     d.map_of_light.assign(scene.lights.size(), -1);
     bool receivers = false;
     for (const DrawObject& o : f.objects) receivers |= o.obj->lit && o.obj->receive_shadows;
-    if (lit_pass && receivers)
+    if (lit_pass(f.pass) && receivers)
         for (std::size_t i = 0; i < scene.lights.size(); ++i) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;

@@ -11,6 +11,7 @@
 
 #include "comp/expr/script.h"
 #include "comp/raster/render.h"
+#include "comp/suggest.h"
 #include "functions.h"
 #include "numbers.h"
 
@@ -98,9 +99,6 @@ class Checker {
     void command_line(Code code, std::string message, std::string note = {}) {
         if (info(code).severity == Severity::Error && errors_++ >= max_errors) return;
         s_.diagnostics.push_back(make_command_line_diagnostic(code, std::move(message), std::move(note)));
-    }
-    static std::string did_you_mean(const std::string& guess) {
-        return guess.empty() ? std::string() : "did you mean '" + guess + "'?";
     }
 
     void check_inputs() {
@@ -235,7 +233,7 @@ class Checker {
             return {};
         }
         error(Code::UndefinedName, e.range, "undefined name '" + e.text + "'",
-              capped() ? std::string() : did_you_mean(closest(e.text, visible(current_))));
+              capped() ? std::string() : did_you_mean(e.text, visible(current_)));
         return {};
     }
 
@@ -279,7 +277,7 @@ class Checker {
         checked(id).function = fn;
         if (!fn) {
             for (ExprId c : e.children) expr(c);
-            std::string note = capped() ? std::string() : did_you_mean(closest(e.text, detail::function_names()));
+            std::string note = capped() ? std::string() : did_you_mean(e.text, detail::function_names());
             if (defined_.count(e.text) || inputs_.count(e.text))
                 error(Code::UnknownFunction, e.op_range, "'" + e.text + "' is a value, not a function", note);
             else
@@ -308,7 +306,7 @@ class Checker {
                 for (const auto& sp : specs) names.emplace_back(sp.name);
                 std::string takes = names.empty() ? e.text + "() takes no keyword arguments"
                                                   : "unknown keyword argument '" + k + "' for " + e.text + "()";
-                std::string note = did_you_mean(closest(k, names));
+                std::string note = did_you_mean(k, names);
                 if (note.empty() && !names.empty()) {
                     note = e.text + "() takes";
                     for (const auto& n : names) note += " " + n + "=";
@@ -409,7 +407,7 @@ class Checker {
                     std::vector<std::string> passes;
                     for (auto p : {raster::Pass::Color, raster::Pass::Shadow, raster::Pass::Matte, raster::Pass::Depth})
                         passes.emplace_back(raster::pass_name(p));
-                    std::string note = did_you_mean(closest(v.text, passes));
+                    std::string note = did_you_mean(v.text, passes);
                     if (note.empty()) {
                         note = "passes:";
                         for (const auto& p : passes) note += " " + p;
@@ -471,7 +469,7 @@ class Checker {
             }
             std::vector<std::string> names = visible(int(s_.ast.statements.size()));
             command_line(Code::UnknownCommandLineName, "--save " + name + ": the script defines no '" + name + "'",
-                         did_you_mean(closest(name, names)));
+                         did_you_mean(name, names));
         }
     }
 

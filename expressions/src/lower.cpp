@@ -92,7 +92,7 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         }
         case FunctionKind::Render: {
             PlannedRender& r = bindings_.resources.plan_render(id);
-            return graph_.input_band(r.image, r.extent,
+            return graph_.input_band(r.image, r.plan.extent(),
                                      label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label);
         }
     }

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "comp/io.h"
+#include "comp/suggest.h"
 
 namespace comp::expr {
 
@@ -111,10 +112,8 @@ void Resources::check_names(ExprId call) {
         for (ExprId item : script_.ast.at(list).children) {
             const std::string& n = text(item);
             if (std::find(names.begin(), names.end(), n) != names.end()) continue;
-            std::string guess = closest(n, names), note;
-            if (!guess.empty()) {
-                note = "did you mean '" + guess + "'?";
-            } else {
+            std::string note = did_you_mean(n, names);
+            if (note.empty()) {
                 note = std::string("the scene's ") + key + ":";
                 for (const auto& m : names) note += " " + m;
             }
@@ -144,22 +143,19 @@ PlannedRender& Resources::plan_render(ExprId call) {
     RenderKey key{path, int(request.pass), request.objects, request.lights, request.samples};
     if (auto it = renders_.find(key); it != renders_.end()) return it->second;
     check_names(call);
-    const raster::Scene& sc = scene(path);
-    PlannedRender r{path, request, raster::render_extent(sc, request), Image(raster::scene_display(sc), Box{}), false};
-    return renders_.emplace(key, std::move(r)).first->second;
+    raster::RenderPlan plan = raster::plan(scene(path), request);
+    Image pending(plan.display(), Box{});
+    return renders_.emplace(key, PlannedRender{std::move(plan), std::move(pending), false}).first->second;
 }
 
-void Resources::draw_needed(const Graph& g, const std::vector<NodeId>& roots) {
+void Resources::draw_needed(const Graph& graph, const std::vector<NodeId>& roots) {
     std::set<const Image*> needed;
     for (NodeId root : roots)
-        for (NodeId n : g.schedule(root))
-            if (g.node(n).kind == Graph::Kind::Input) needed.insert(g.node(n).image);
+        for (NodeId n : graph.schedule(root))
+            if (graph.node(n).kind == Graph::Kind::Input) needed.insert(graph.node(n).image);
     for (auto& [key, r] : renders_) {
         if (r.drawn || !needed.count(&r.image)) continue;
-        Image image = raster::render(scene(r.path), r.request);
-        if (!(image.data() == r.extent))
-            throw Error(r.path + ": render covered " + to_string(image.data()) + ", planned " + to_string(r.extent));
-        r.image = std::move(image);  // the Graph keeps pointing at r.image
+        r.image = r.plan.draw();  // the Graph keeps pointing at r.image
         r.drawn = true;
         ++stats_.renders;
     }

@@ -1,7 +1,7 @@
 // comp::expr (internal) — what a script reads and draws, kept across frames: the scene
-// files, the load() images and the render() plans. A render is planned while lowering (its
-// data window comes from the rasterizer's vertex stage alone) and drawn only once the Graph
-// is built and still needs it, so a render that simplification removes is never shaded.
+// files, the load() images and the render() plans. A render is planned while lowering (the
+// rasterizer's vertex stage gives its data window) and drawn only once the Graph is built
+// and still reads it, so a render that simplification removes is never shaded.
 #pragma once
 
 #include <map>
@@ -16,12 +16,10 @@
 
 namespace comp::expr::detail {
 
-// A render() call as the Graph sees it: `image` is the input node's image, empty until
-// drawn (the same object afterwards); `extent` is the data window it will have.
+// A render() call as the Graph sees it: a pending input (Graph::input_pending) whose
+// `image` is empty until drawn, the same object afterwards, covering plan.extent().
 struct PlannedRender {
-    std::string path;
-    raster::RenderRequest request;
-    Box extent;
+    raster::RenderPlan plan;  // the vertex stage, done once; draw() shades
     Image image;
     bool drawn = false;
 };
@@ -39,7 +37,7 @@ class Resources {
     // The plan of render() call `call`: one per distinct request, across statements and frames.
     // Checks objects= and lights= against the scene the first time.
     PlannedRender& plan_render(ExprId call);
-    // Draws the planned renders that the values at `roots` still read.
+    // Draws the planned renders that the values at `roots` of `graph` still read.
     void draw_needed(const Graph& graph, const std::vector<NodeId>& roots);
 
     // Loads the scene of every live render() call and checks its objects= and lights=.

@@ -1,11 +1,12 @@
-// comp — image files. This is the edge where alpha and colour policy lives (io.cpp):
-// inside comp everything is linear, premultiplied float; files are converted on the way
-// in and on the way out, and nowhere else. docs/numerical-policy.md is the user-facing
-// statement of that policy.
+// comp — image files, read and written whole. This is the edge where the alpha and colour
+// policy applies (libcomp/src/io_policy.h): inside comp everything is linear, premultiplied
+// float; files are converted on the way in and on the way out, and nowhere else.
+// docs/numerical-policy.md is the user-facing statement of that policy. Reading and writing
+// band by band, under the same policy, is comp/stream.h.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -47,21 +48,6 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 // Writes to a temporary file beside `path` and renames it over `path` on success, so a
 // failure never leaves a half-written file or clobbers an existing one.
 void write(const Image& image, const std::string& path, const WriteOptions& options = {});
-
-class BandSource;  // comp/stream.h
-class BandSink;
-
-// Band-by-band EXR for comp/stream.h, under the same policy as read() and write(). The
-// source decodes only the chunks a band needs (OpenEXRCore, threads across chunks); it is
-// nullptr when the file is not one the fast EXR path decodes, or when options ask for a
-// colour conversion (read the file whole with read() then). Depth is not served.
-std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options = {});
-// The sink writes each band as it comes to a temporary beside `path`, renamed over `path`
-// on commit(); destroyed without commit() it removes the temporary. nullptr when `path` is
-// not .exr, the data window is empty, or options ask for a colour conversion (collect the
-// image and use write() then). Throws IoError for a bad data type or compression.
-std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,
-                                             const WriteOptions& options = {});
 
 // The colour spaces the active OpenColorIO config ($OCIO, or comp's built-in) offers.
 std::vector<std::string> colorspaces();

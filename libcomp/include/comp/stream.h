@@ -1,6 +1,8 @@
 // comp — streaming evaluation: inputs read band by band, the fused DAG run on each band,
 // the output written band by band, so peak memory is a few bands per input rather than
-// whole images (and no whole-image buffer is ever first-touched).
+// whole images (and no whole-image buffer is ever first-touched). Sources and sinks apply
+// the alpha and colour policy of comp::read and comp::write (comp/io.h, which this header
+// builds on; io.h knows nothing of bands).
 //
 //     std::vector<std::unique_ptr<comp::BandSource>> sources = ...;   // open_band_source()
 //     std::vector<comp::Image> bands(n);                              // one band image each
@@ -56,9 +58,22 @@ class ImageSource : public BandSource {
     Image image_;
 };
 
+// Band-by-band EXR, under the same policy as read() and write() (comp/io.h). The source
+// decodes only the chunks a band needs (OpenEXRCore, threads across chunks); it is nullptr
+// when the file is not one the fast EXR path decodes, or when options ask for a colour
+// conversion (read the file whole with read() then). Depth is not served.
+std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options = {});
+// The sink writes each band as it comes to a temporary beside `path`, renamed over `path`
+// on commit(); destroyed without commit() it removes the temporary. nullptr when `path` is
+// not .exr, the data window is empty, or options ask for a colour conversion (collect the
+// image and use write() then). Throws IoError, as write() would, for an output write()
+// refuses (a bad data type or compression, a missing folder).
+std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,
+                                             const WriteOptions& options = {});
+
 // Opens `path` for band reading: EXR files in comp's working space are decoded band by band
-// (open_exr_band_source in io.h); every other file is read whole through comp::read (so the
-// same alpha and colour policy applies) and served from memory.
+// (open_exr_band_source); every other file is read whole through comp::read (so the same
+// alpha and colour policy applies) and served from memory.
 std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options = {});
 
 // Opens `path` for band writing, to a temporary beside it renamed on commit: EXR output is

@@ -1,9 +1,10 @@
 // comp — reading and writing through OpenImageIO: everything but the fast EXR path.
 //
-// Built as its own module (libcomp_oiio.so) and loaded by io.cpp the first time a file
-// needs it, because Debian's OpenImageIO brings some 250 libraries that cost about a
-// second and 120 MB to load; EXR-only work never loads them. The alpha and colour policy
-// it applies is io.cpp's (io_detail.h), so both paths treat a file the same way.
+// Built as its own module (libcomp_oiio.so) and loaded by libcomp the first time a file
+// needs it (oiio_module.h), because Debian's OpenImageIO brings some 250 libraries that
+// cost about a second and 120 MB to load; EXR-only work never loads them. The alpha and
+// colour policy it applies is libcomp's (io_policy.h), and it writes what an output plan
+// (output_plan.h) decided, so both paths treat a file the same way.
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
@@ -16,7 +17,9 @@
 #include "comp/error.h"
 #include "comp/io.h"
 #include "exr_io.h"
-#include "io_detail.h"
+#include "io_policy.h"
+#include "oiio_module.h"
+#include "output_plan.h"
 
 namespace comp::detail {
 namespace {
@@ -162,14 +165,16 @@ std::unique_ptr<OIIO::ImageOutput> create_output(const std::string& path, const 
     return out;
 }
 
-void check_writer(const std::string& path, const std::string& ext) { create_output(path, ext); }
+int writer_channels(const std::string& path, const std::string& ext) {
+    return create_output(path, ext)->supports("alpha") ? 4 : 3;
+}
 
-void write_oiio(const Image& image, const std::string& path, const std::string& tmp, DataType type,
-                const std::string& colorspace, const WriteOptions& options) {
-    const std::string ext = extension_of(path);
+void write_oiio(const Image& image, const OutputPlan& plan, const std::string& tmp) {
+    const std::string& path = plan.path;
+    const std::string& ext = plan.ext;
+    const DataType type = plan.type;
+    const int channels = plan.channels;
     std::unique_ptr<OIIO::ImageOutput> out = create_output(path, ext);
-    const int channels = out->supports("alpha") ? 4 : 3;
-    const bool associated = is_float(type);  // float files hold associated alpha, integer files not
     // Formats that can place a data window in a frame get both; the others store the frame.
     const bool windows = out->supports("displaywindow") && out->supports("origin") && !image.empty();
     Box box = windows ? image.data() : image.display();
@@ -187,12 +192,12 @@ void write_oiio(const Image& image, const std::string& path, const std::string& 
     spec.full_y = frame.y0;
     spec.full_width = frame.width();
     spec.full_height = frame.height();
-    if (channels == 4 && !associated) spec.attribute("oiio:UnassociatedAlpha", 1);
-    spec.attribute("oiio:ColorSpace", colorspace);
-    if (!options.compression.empty()) spec.attribute("compression", options.compression);
-    if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", options.quality);
+    if (channels == 4 && !plan.associated) spec.attribute("oiio:UnassociatedAlpha", 1);
+    spec.attribute("oiio:ColorSpace", plan.colorspace);
+    if (!plan.compression.empty()) spec.attribute("compression", plan.compression);
+    if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", plan.quality);
 
-    std::unique_ptr<float[]> values = prepare(image, box, channels, associated, colorspace);
+    std::unique_ptr<float[]> values = prepare(image, box, channels, plan.associated, plan.colorspace);
     const std::size_t n = std::size_t(box.area()) * channels;
     if (!out->open(tmp, spec)) throw IoError(path, "cannot write: " + out->geterror());
     bool ok;
@@ -209,7 +214,7 @@ void write_oiio(const Image& image, const std::string& path, const std::string& 
     if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());
 }
 
-const OiioPlugin plugin{&read_oiio, &check_writer, &write_oiio};
+const OiioPlugin plugin{&read_oiio, &writer_channels, &write_oiio};
 
 }  // namespace
 }  // namespace comp::detail

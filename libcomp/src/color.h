@@ -2,7 +2,7 @@
 //
 // The one place that knows about OCIO: which config is active, which colour spaces it
 // offers, and how to convert the RGB of interleaved RGBA float pixels between them.
-// Alpha is never touched here; the alpha policy lives in io.cpp.
+// Alpha is never touched here; the alpha policy lives in io_policy.h.
 #pragma once
 
 #include <cstddef>

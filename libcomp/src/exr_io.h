@@ -3,7 +3,7 @@
 // Reading decodes chunks with OpenEXRCore straight into the Image's interleaved RGBA
 // buffer, chunks split across threads; writing hands OpenEXR interleaved slices that point
 // into the Image. No colour or alpha policy here: an EXR holds associated, linear values,
-// which is what an Image is. io.cpp decides when this path is used.
+// which is what an Image is. io.cpp and exr_band.cpp decide when this path is used.
 #pragma once
 
 #include <cstdint>
@@ -18,7 +18,7 @@
 namespace comp::exr {
 
 // How comp reads a channel name, case-insensitively: R/red, G/green, B/blue, A/alpha,
-// Y/grey/gray/luminance, Z/depth. Shared by the fast path and the general path in io.cpp,
+// Y/grey/gray/luminance, Z/depth. Shared by the fast path and the general path (libcomp/oiio/),
 // so both pick the same channels from the same file.
 enum class Role { R, G, B, A, Y, Z, None };
 Role channel_role(const std::string& name);

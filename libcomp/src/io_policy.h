@@ -1,7 +1,19 @@
-// comp — the I/O policy's building blocks, shared by io.cpp and the OpenImageIO plugin
-// (libcomp/oiio/), which is loaded only when a file needs OpenImageIO: Debian's
-// OpenImageIO pulls in some 250 libraries, about a second and 120 MB per process, which
-// EXR-only work never pays. Internal to libcomp.
+// comp — the alpha and colour policy at the I/O edge (internal to libcomp).
+//
+// Inside comp a pixel is linear, premultiplied float. These are the one set of rules that
+// convert to and from what files hold, shared by comp's EXR path (io.cpp, exr_band.cpp)
+// and the OpenImageIO module (libcomp/oiio/), so both treat a file the same way.
+// docs/numerical-policy.md states the policy for users; the functions here implement it,
+// one rule each where the rules differ:
+//
+// Reading:  values -> float -> (unassociated file: linearize, then premultiply)
+//                             (associated file: as stored; only a non-linear colour space
+//                              override costs an unpremultiply/convert/premultiply)
+// Writing:  the reverse: (unassociated format: unpremultiply, encode, quantize)
+//                        (associated float format: as held)
+//                        (no alpha in the format: the colour over black, encoded)
+//
+// premultiply() and unpremultiply() are public (comp/io.h) and defined in io_policy.cpp.
 #pragma once
 
 #include <tbb/blocked_range.h>
@@ -14,7 +26,6 @@
 #include <string>
 
 #include "comp/image.h"
-#include "comp/io.h"
 
 namespace comp::detail {
 
@@ -30,6 +41,7 @@ void for_pixels(std::size_t count, Body body) {
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
 }
 
+// The type a file stores its values in.
 enum class DataType { UInt8, UInt16, Half, Float };
 
 inline bool is_float(DataType t) { return t == DataType::Half || t == DataType::Float; }
@@ -53,34 +65,24 @@ std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
     return q;
 }
 
-std::string extension_of(const std::string& path);
+// NaN/Inf values among the R,G,B,A floats of img (ReadReport::nonfinite).
 std::int64_t count_nonfinite(const Image& img);
-// The file's colour space: the caller's choice, else by the kind of values it stores.
+
+// The file's colour space: the caller's choice, else by the kind of values it stores
+// (float: the working space; integer: sRGB). Throws IoError naming `path` for an unknown one.
 std::string colorspace_for(const std::string& path, const std::string& requested, bool float_values);
+
 // comp's working space: the config's scene_linear role.
 const std::string& working_space();
+
 // Converts premultiplied pixels whose colour is in `from` to `to` (unpremultiplying around
 // a non-identity conversion).
 void convert_associated(float* rgba, std::size_t count, const std::string& from, const std::string& to);
-// The pixels to store, as float, in the format's channel layout, with the alpha and colour
-// policy applied; `box` is the region written.
+
+// The pixels to store, as float, in the format's channel layout (3: RGB, 4: RGBA), with
+// the alpha and colour policy applied; `box` is the region written, zero outside the image's
+// data window. `associated`: the format holds premultiplied colour (float files do).
 std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channels, bool associated,
                                  const std::string& colorspace);
 
-// What libcomp_oiio.so provides: reading and writing through OpenImageIO, under the policy.
-struct OiioPlugin {
-    Image (*read)(const std::string& path, const ReadOptions& options, ReadReport& report);
-    // Throws IoError when OpenImageIO has no writer for the file's extension.
-    void (*check_writer)(const std::string& path, const std::string& ext);
-    // Writes `image` to `tmp` (a temporary beside `path`) in `type` and `colorspace`.
-    void (*write)(const Image& image, const std::string& path, const std::string& tmp, DataType type,
-                  const std::string& colorspace, const WriteOptions& options);
-};
-
-// Loads the plugin on first use (from the folder libcomp itself was loaded from); throws
-// comp::Error saying what is missing when it cannot.
-const OiioPlugin& oiio();
-
 }  // namespace comp::detail
-
-extern "C" const comp::detail::OiioPlugin* comp_oiio_plugin();

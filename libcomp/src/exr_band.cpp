@@ -1,0 +1,74 @@
+// comp — band-by-band EXR for streaming (comp/stream.h): the source and sink that put the
+// fast EXR path (exr_io.h) behind BandSource and BandSink. They serve only files in the
+// working space, where the policy is the identity, so no pixel is converted here; anything
+// else declines (nullptr) and the caller reads or writes the image whole.
+#include <memory>
+#include <string>
+
+#include "atomic_file.h"
+#include "color.h"
+#include "comp/error.h"
+#include "comp/stream.h"
+#include "exr_io.h"
+#include "io_policy.h"
+#include "output_plan.h"
+
+namespace comp {
+namespace {
+
+using detail::AtomicFile;
+
+class ExrBandSource : public BandSource {
+  public:
+    explicit ExrBandSource(std::unique_ptr<exr::Reader> reader) : reader_(std::move(reader)) {}
+    Box display() const override { return reader_->display(); }
+    Box data() const override { return reader_->data(); }
+    void read(Image& band) override { reader_->read_rows(band); }
+
+  private:
+    std::unique_ptr<exr::Reader> reader_;
+};
+
+// Writes each band into an AtomicFile, published on commit().
+class ExrBandSink : public BandSink {
+  public:
+    ExrBandSink(const detail::OutputPlan& plan, const Box& display, const Box& data) : file_(plan.path) {
+        try {
+            writer_ = std::make_unique<exr::Writer>(file_.temporary(), display, data, plan.exr_pixel_type(),
+                                                    plan.compression, false);
+        } catch (const std::exception& e) {
+            throw IoError(file_.target(), e.what());
+        }
+    }
+    void write(const Image& band) override { writer_->write_rows(band); }
+    void commit() override {
+        writer_->finish();
+        file_.commit();
+    }
+
+  private:
+    AtomicFile file_;  // declared first: the writer closes the file before it is removed
+    std::unique_ptr<exr::Writer> writer_;
+};
+
+}  // namespace
+
+std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options) {
+    if (!exr::is_exr(path)) return nullptr;
+    // An EXR holds associated values in the working space unless told otherwise.
+    const std::string colorspace = detail::colorspace_for(path, options.colorspace, true);
+    if (!color::is_identity(colorspace, detail::working_space())) return nullptr;
+    std::unique_ptr<exr::Reader> reader = exr::Reader::open(path);
+    if (!reader) return nullptr;
+    return std::make_unique<ExrBandSource>(std::move(reader));
+}
+
+std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,
+                                             const WriteOptions& options) {
+    if (!detail::is_exr_output(path) || data.empty()) return nullptr;
+    const detail::OutputPlan plan = detail::plan_output(path, options);
+    if (plan.converts_colour()) return nullptr;
+    return std::make_unique<ExrBandSink>(plan, display, data);
+}
+
+}  // namespace comp

@@ -141,7 +141,114 @@ struct Reader::State {
     // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
     // in parallel, each thread with its own decoder.
     void decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets);
+
+    // The steps of decoding one chunk, in order (decode() runs them); the two that call
+    // OpenEXRCore return its result code.
+    exr_result_t start_chunk(Decoder& d, const ChunkBox& cb) const;
+    exr_result_t bind_channels(Decoder& d, const ChunkBox& cb, Image& img) const;
+    static void widen_halves(const Decoder& d, const ChunkBox& cb, Image& img);
+    std::int64_t complete_pixels(const ChunkBox& cb, Image& img) const;
 };
+
+// Reads the chunk's header and points the thread's pipeline at it (created on first use).
+exr_result_t Reader::State::start_chunk(Decoder& d, const ChunkBox& cb) const {
+    exr_chunk_info_t cinfo;
+    exr_result_t rv = storage == EXR_STORAGE_SCANLINE
+                          ? exr_read_scanline_chunk_info(c.ctx, 0, cb.y, &cinfo)
+                          : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h,
+                                                     0, 0, &cinfo);
+    if (rv != EXR_ERR_SUCCESS) return rv;
+    if (!d.initialized) {
+        rv = exr_decoding_initialize(c.ctx, 0, &cinfo, &d.pipe);
+        d.initialized = rv == EXR_ERR_SUCCESS;
+        return rv;
+    }
+    return exr_decoding_update(c.ctx, 0, &cinfo, &d.pipe);
+}
+
+// Says where each channel of the chunk decodes to, then lets OpenEXRCore pick its routines.
+exr_result_t Reader::State::bind_channels(Decoder& d, const ChunkBox& cb, Image& img) const {
+    const Box& box = img.data();
+    const bool want_depth = layout.has_depth && img.has_depth();
+    const std::size_t row_bytes = std::size_t(box.width()) * 4 * sizeof(float);
+    const std::size_t depth_row_bytes = std::size_t(box.width()) * sizeof(float);
+    // Float channels decode straight into the image. Half channels decode, as half, to a
+    // planar per-thread buffer and are widened after (widen_halves): OpenEXRCore 3.1's
+    // specialised half->float interleaving routines store the channels in reversed order,
+    // so comp does not let it pick them.
+    const std::size_t plane = std::size_t(cb.w) * cb.h;
+    d.planes.clear();
+    for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
+        exr_coding_channel_info_t& info = d.pipe.channels[ch];
+        Slot s = layout.slot_of(info.channel_name);
+        if (s == Skip || (s == Z && !want_depth)) {
+            info.decode_to_ptr = nullptr;
+            continue;
+        }
+        if (info.data_type == EXR_PIXEL_HALF) {
+            std::size_t offset = d.planes.size() * plane;
+            d.planes.push_back({s, offset});
+            if (d.halves.size() < offset + plane) d.halves.resize(offset + plane);
+            info.user_bytes_per_element = 2;
+            info.user_data_type = EXR_PIXEL_HALF;
+            info.user_pixel_stride = 2;
+            info.user_line_stride = int32_t(2 * cb.w);
+            info.decode_to_ptr = nullptr;  // set below, once halves stops growing
+            continue;
+        }
+        info.user_bytes_per_element = 4;
+        info.user_data_type = EXR_PIXEL_FLOAT;
+        if (s == Z) {
+            info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.depth_row(cb.y) + (cb.x - box.x0));
+            info.user_pixel_stride = sizeof(float);
+            info.user_line_stride = int32_t(depth_row_bytes);
+        } else {
+            info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.pixel(cb.x, cb.y) + s);
+            info.user_pixel_stride = 4 * sizeof(float);
+            info.user_line_stride = int32_t(row_bytes);
+        }
+    }
+    for (int ch = 0, p = 0; ch < d.pipe.channel_count; ++ch) {
+        exr_coding_channel_info_t& info = d.pipe.channels[ch];
+        Slot s = layout.slot_of(info.channel_name);
+        if (info.data_type == EXR_PIXEL_HALF && s != Skip && !(s == Z && !want_depth))
+            info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[p++].offset);
+    }
+    // The unpack routine is chosen from the pointer pattern, so choose per chunk.
+    return exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
+}
+
+// Widens the chunk's half planes into the image (exactly: every half is a float).
+void Reader::State::widen_halves(const Decoder& d, const ChunkBox& cb, Image& img) {
+    const Box& box = img.data();
+    for (const Decoder::HalfPlane& hp : d.planes) {
+        const uint16_t* src = d.halves.data() + hp.offset;
+        for (int y = cb.y; y < cb.y + cb.h; ++y, src += cb.w) {
+            if (hp.slot == Z) {
+                float* out = img.depth_row(y) + (cb.x - box.x0);
+                for (int x = 0; x < cb.w; ++x) out[x] = half_to_float(src[x]);
+            } else {
+                float* out = img.pixel(cb.x, y) + hp.slot;
+                for (int x = 0; x < cb.w; ++x) out[std::size_t(x) * 4] = half_to_float(src[x]);
+            }
+        }
+    }
+}
+
+// Finishes the chunk while it is in cache: fills what the file lacks (G, B from grey; alpha
+// 1), and returns how many of its R,G,B,A values are not finite.
+std::int64_t Reader::State::complete_pixels(const ChunkBox& cb, Image& img) const {
+    std::int64_t bad = 0;
+    for (int y = cb.y; y < cb.y + cb.h; ++y) {
+        float* p = img.pixel(cb.x, y);
+        for (int x = 0; x < cb.w; ++x, p += 4) {
+            if (layout.grey) p[1] = p[2] = p[0];
+            if (!layout.has_alpha) p[3] = 1.f;
+            bad += !std::isfinite(p[0]) + !std::isfinite(p[1]) + !std::isfinite(p[2]) + !std::isfinite(p[3]);
+        }
+    }
+    return bad;
+}
 
 void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets) {
     std::mutex error_mutex;
@@ -156,70 +263,8 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
             const ChunkBox& cb = chunks[ids[k]];
             Image& img = *targets[k];
-            const Box& box = img.data();
-            const bool want_depth = layout.has_depth && img.has_depth();
-            const std::size_t row_bytes = std::size_t(box.width()) * 4 * sizeof(float);
-            const std::size_t depth_row_bytes = std::size_t(box.width()) * sizeof(float);
-            exr_chunk_info_t cinfo;
-            exr_result_t rv =
-                storage == EXR_STORAGE_SCANLINE
-                    ? exr_read_scanline_chunk_info(c.ctx, 0, cb.y, &cinfo)
-                    : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h, 0, 0,
-                                               &cinfo);
-            if (rv == EXR_ERR_SUCCESS) {
-                if (!d.initialized) {
-                    rv = exr_decoding_initialize(c.ctx, 0, &cinfo, &d.pipe);
-                    d.initialized = rv == EXR_ERR_SUCCESS;
-                } else {
-                    rv = exr_decoding_update(c.ctx, 0, &cinfo, &d.pipe);
-                }
-            }
-            if (rv == EXR_ERR_SUCCESS) {
-                // Float channels decode straight into the image. Half channels decode, as
-                // half, to a planar per-thread buffer and are widened below: OpenEXRCore
-                // 3.1's specialised half->float interleaving routines store the channels
-                // in reversed order, so comp does not let it pick them.
-                const std::size_t plane = std::size_t(cb.w) * cb.h;
-                d.planes.clear();
-                for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
-                    exr_coding_channel_info_t& info = d.pipe.channels[ch];
-                    Slot s = layout.slot_of(info.channel_name);
-                    if (s == Skip || (s == Z && !want_depth)) {
-                        info.decode_to_ptr = nullptr;
-                        continue;
-                    }
-                    if (info.data_type == EXR_PIXEL_HALF) {
-                        std::size_t offset = d.planes.size() * plane;
-                        d.planes.push_back({s, offset});
-                        if (d.halves.size() < offset + plane) d.halves.resize(offset + plane);
-                        info.user_bytes_per_element = 2;
-                        info.user_data_type = EXR_PIXEL_HALF;
-                        info.user_pixel_stride = 2;
-                        info.user_line_stride = int32_t(2 * cb.w);
-                        info.decode_to_ptr = nullptr;  // set below, once halves stops growing
-                        continue;
-                    }
-                    info.user_bytes_per_element = 4;
-                    info.user_data_type = EXR_PIXEL_FLOAT;
-                    if (s == Z) {
-                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.depth_row(cb.y) + (cb.x - box.x0));
-                        info.user_pixel_stride = sizeof(float);
-                        info.user_line_stride = int32_t(depth_row_bytes);
-                    } else {
-                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(img.pixel(cb.x, cb.y) + s);
-                        info.user_pixel_stride = 4 * sizeof(float);
-                        info.user_line_stride = int32_t(row_bytes);
-                    }
-                }
-                for (int ch = 0, p = 0; ch < d.pipe.channel_count; ++ch) {
-                    exr_coding_channel_info_t& info = d.pipe.channels[ch];
-                    Slot s = layout.slot_of(info.channel_name);
-                    if (info.data_type == EXR_PIXEL_HALF && s != Skip && !(s == Z && !want_depth))
-                        info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[p++].offset);
-                }
-                // The unpack routine is chosen from the pointer pattern, so choose per chunk.
-                rv = exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
-            }
+            exr_result_t rv = start_chunk(d, cb);
+            if (rv == EXR_ERR_SUCCESS) rv = bind_channels(d, cb, img);
             if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(c.ctx, 0, &d.pipe);
             if (rv != EXR_ERR_SUCCESS) {
                 std::lock_guard lock(error_mutex);
@@ -227,29 +272,8 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
                     error = "chunk at y=" + std::to_string(cb.y) + " x=" + std::to_string(cb.x) + ": " + core_error(rv);
                 return;
             }
-            // Widen half planes (exactly: every half is a float).
-            for (const Decoder::HalfPlane& hp : d.planes) {
-                const uint16_t* src = d.halves.data() + hp.offset;
-                for (int y = cb.y; y < cb.y + cb.h; ++y, src += cb.w) {
-                    if (hp.slot == Z) {
-                        float* out = img.depth_row(y) + (cb.x - box.x0);
-                        for (int x = 0; x < cb.w; ++x) out[x] = half_to_float(src[x]);
-                    } else {
-                        float* out = img.pixel(cb.x, y) + hp.slot;
-                        for (int x = 0; x < cb.w; ++x) out[std::size_t(x) * 4] = half_to_float(src[x]);
-                    }
-                }
-            }
-            // Finish the chunk while it is in cache: fill what the file lacks, count non-finite.
-            for (int y = cb.y; y < cb.y + cb.h; ++y) {
-                float* p = img.pixel(cb.x, y);
-                for (int x = 0; x < cb.w; ++x, p += 4) {
-                    if (layout.grey) p[1] = p[2] = p[0];
-                    if (!layout.has_alpha) p[3] = 1.f;
-                    local_bad += !std::isfinite(p[0]) + !std::isfinite(p[1]) + !std::isfinite(p[2]) +
-                                 !std::isfinite(p[3]);
-                }
-            }
+            widen_halves(d, cb, img);
+            local_bad += complete_pixels(cb, img);
         }
         nonfinite += local_bad;
     };

@@ -5,10 +5,13 @@
 #include <ImfRgbaFile.h>
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cfloat>
+#include <csignal>
+#include <cstring>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -795,6 +798,109 @@ TEST_F(IoTest, FailedWritesLeaveTheTargetAndNoTemporary) {
         EXPECT_THROW(comp::write(img, file("ro/out.png")), comp::IoError);
         fs::permissions(file("ro"), fs::perms::owner_all);
     }
+}
+
+// Writes past `bytes` fail while this lives, as they do on a full disk (EFBIG instead of
+// ENOSPC; SIGXFSZ, which would end the process, is ignored meanwhile).
+class FileSizeLimit {
+  public:
+    explicit FileSizeLimit(rlim_t bytes) : old_signal_(std::signal(SIGXFSZ, SIG_IGN)) {
+        getrlimit(RLIMIT_FSIZE, &old_);
+        rlimit r = old_;
+        r.rlim_cur = bytes;
+        setrlimit(RLIMIT_FSIZE, &r);
+    }
+    ~FileSizeLimit() {
+        setrlimit(RLIMIT_FSIZE, &old_);
+        std::signal(SIGXFSZ, old_signal_);
+    }
+
+  private:
+    rlimit old_{};
+    void (*old_signal_)(int);
+};
+
+// Pixels that do not compress away, so every format's file is several kilobytes.
+Image noise_image(int w, int h) {
+    Image img(w, h);
+    std::uint32_t s = 1;
+    for (std::size_t i = 0; i < img.pixel_count() * 4; ++i) {
+        s = s * 1664525u + 1013904223u;
+        img.pixels()[i] = float(s >> 8) / 16777216.f;
+    }
+    comp::premultiply(img.pixels(), img.pixel_count());
+    return img;
+}
+
+// Expects `write` to fail as a full disk makes it fail wherever the space runs out, even
+// in the last bytes a writer flushes as it closes: an IoError naming the target (not the
+// temporary), the old file kept, no temporary left.
+template <class Write>
+void expect_full_disk_fails(const fs::path& dir, const std::string& target, Write write) {
+    write();
+    const std::uintmax_t whole = fs::file_size(target);
+    ASSERT_GT(whole, 4096u) << target;
+    for (std::uintmax_t limit : {whole / 2, whole - 1000, whole - 100, whole - 1}) {
+        SCOPED_TRACE(target + " with room for " + std::to_string(limit) + " of " + std::to_string(whole) + " bytes");
+        std::ofstream(target) << "old";
+        try {
+            FileSizeLimit full(limit);
+            write();
+            ADD_FAILURE() << "the write succeeded";
+        } catch (const comp::IoError& e) {
+            EXPECT_EQ(e.path(), target);
+            EXPECT_EQ(std::string(e.what()).find(".tmp-"), std::string::npos) << e.what();
+        }
+        EXPECT_TRUE(slurp(target) == "old") << "the old file was replaced";
+        EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
+    }
+}
+
+TEST_F(IoTest, AWriteThatRunsOutOfSpaceFailsAndKeepsTheOldFile) {
+    const Image img = noise_image(64, 64);
+    // (Not TIFF: OpenImageIO 2.4's TIFF writer cannot write through comp's checked file;
+    // see oiio_io.cpp.)
+    for (const char* name : {"full.png", "full.jpg", "full.bmp", "full.exr"})
+        expect_full_disk_fails(dir, file(name), [&] { comp::write(img, file(name)); });
+    comp::WriteOptions f32;
+    f32.data_type = "float";
+    f32.compression = "none";
+    expect_full_disk_fails(dir, file("full32.exr"), [&] { comp::write(img, file("full32.exr"), f32); });
+    expect_full_disk_fails(dir, file("banded.exr"), [&] {
+        auto sink = comp::open_exr_band_sink(file("banded.exr"), img.display(), img.data(), f32);
+        for (int y0 = 0; y0 < 64; y0 += 16) {
+            Image band(img.display(), Box{0, y0, 64, y0 + 16});
+            for (int y = y0; y < y0 + 16; ++y) std::memcpy(band.row(y), img.row(y), 64 * 16);
+            sink->write(band);
+        }
+        sink->commit();
+    });
+}
+
+// The band sink checks an output with write()'s checks: the same refusals, word for word.
+TEST_F(IoTest, TheExrBandSinkRefusesWhatWriteRefusesInTheSameWords) {
+    auto message = [](auto&& call) {
+        try {
+            call();
+        } catch (const comp::IoError& e) {
+            return std::string(e.what());
+        }
+        return std::string("(no error)");
+    };
+    comp::WriteOptions compression, integer, unknown_type, colorspace;
+    compression.compression = "lzw";
+    integer.data_type = "uint8";
+    unknown_type.data_type = "int7";
+    colorspace.colorspace = "no such space";
+    const Box box{0, 0, 2, 2};
+    for (const auto& [path, o] : {std::pair{file("x.exr"), compression}, {file("x.exr"), integer},
+                                  {file("x.exr"), unknown_type}, {file("x.exr"), colorspace},
+                                  {file("missing/x.exr"), comp::WriteOptions{}}}) {
+        const std::string by_write = message([&] { comp::write(Image(box, box), path, o); });
+        EXPECT_NE(by_write, "(no error)");
+        EXPECT_EQ(message([&] { comp::open_exr_band_sink(path, box, box, o); }), by_write);
+    }
+    EXPECT_EQ(leftovers(dir), std::vector<std::string>{});
 }
 
 TEST_F(IoTest, SuccessfulWriteReplacesTheTargetWithReadableFile) {

@@ -5,6 +5,7 @@
 // cost about a second and 120 MB to load; EXR-only work never loads them. The alpha and
 // colour policy it applies is libcomp's (io_policy.h), and it writes what an output plan
 // (output_plan.h) decided, so both paths treat a file the same way.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "atomic_file.h"
 #include "color.h"
 #include "comp/error.h"
 #include "comp/io.h"
@@ -169,37 +171,102 @@ int writer_channels(const std::string& path, const std::string& ext) {
     return create_output(path, ext)->supports("alpha") ? 4 : 3;
 }
 
-void write_oiio(const Image& image, const OutputPlan& plan, const std::string& tmp) {
-    const std::string& path = plan.path;
-    const std::string& ext = plan.ext;
-    const DataType type = plan.type;
-    const int channels = plan.channels;
-    std::unique_ptr<OIIO::ImageOutput> out = create_output(path, ext);
-    // Formats that can place a data window in a frame get both; the others store the frame.
-    const bool windows = out->supports("displaywindow") && out->supports("origin") && !image.empty();
-    Box box = windows ? image.data() : image.display();
-    if (box.empty()) box = image.data().empty() ? Box{0, 0, 1, 1} : image.data();
+// OpenImageIO's output goes through this proxy into the AtomicFile, which checks every write
+// (atomic_file.h). A failed write is reported to the format as done: libjpeg ends the
+// process on a failed write, and the others carry on or ignore it; the AtomicFile remembers
+// the failure, and commit() refuses the file. Reads are for libraries that reread what they
+// wrote.
+class AtomicProxy : public OIIO::Filesystem::IOProxy {
+  public:
+    explicit AtomicProxy(AtomicFile& file) : IOProxy(file.target(), Write), file_(file) {}
+    const char* proxytype() const override { return "comp-atomic-file"; }
+    int64_t tell() override { return int64_t(file_.tell()); }
+    bool seek(int64_t offset) override {
+        file_.seek(std::uint64_t(offset));
+        m_pos = offset;
+        return true;
+    }
+    size_t write(const void* buf, size_t size) override {
+        file_.write(buf, size);
+        m_pos = int64_t(file_.tell());
+        return size;
+    }
+    size_t pwrite(const void* buf, size_t size, int64_t offset) override {
+        const std::uint64_t here = file_.tell();
+        file_.seek(std::uint64_t(offset));
+        file_.write(buf, size);
+        file_.seek(here);
+        return size;
+    }
+    size_t read(void* buf, size_t size) override {
+        const size_t got = file_.read(buf, size);
+        m_pos = int64_t(file_.tell());
+        return got;
+    }
+    size_t pread(void* buf, size_t size, int64_t offset) override {
+        const std::uint64_t here = file_.tell();
+        file_.seek(std::uint64_t(offset));
+        const size_t got = file_.read(buf, size);
+        file_.seek(here);
+        return got;
+    }
+    size_t size() const override { return size_t(file_.size()); }
 
-    OIIO::TypeDesc format = type == DataType::UInt8    ? OIIO::TypeDesc::UINT8
-                            : type == DataType::UInt16 ? OIIO::TypeDesc::UINT16
-                            : type == DataType::Half   ? OIIO::TypeDesc::HALF
-                                                       : OIIO::TypeDesc::FLOAT;
-    OIIO::ImageSpec spec(box.width(), box.height(), channels, format);
+  private:
+    AtomicFile& file_;
+};
+
+// Only formats whose writer produces through a proxy exactly the bytes it writes to a named
+// file use it (checked byte for byte with OpenImageIO 2.4). TIFF is not one: its writer
+// cannot read back through a proxy the directories libtiff rereads, and the file comes out
+// broken. The other formats write the temporary by name, and their last writes go unchecked.
+bool writes_through_proxy(OIIO::ImageOutput& out) {
+    static const char* const verified[] = {"png", "jpeg",     "bmp", "targa", "hdr",
+                                           "pnm", "webp",     "gif", "iff",   "jpeg2000"};
+    if (!out.supports("ioproxy")) return false;
+    for (const char* name : verified)
+        if (std::strcmp(out.format_name(), name) == 0) return true;
+    return false;
+}
+
+// What the file says about itself: its size, data and display windows, type, alpha, colour
+// space, compression. `box` is the region stored, `frame` the display window stored.
+OIIO::ImageSpec output_spec(const OutputPlan& plan, const Box& box, const Box& frame) {
+    OIIO::TypeDesc format = plan.type == DataType::UInt8    ? OIIO::TypeDesc::UINT8
+                            : plan.type == DataType::UInt16 ? OIIO::TypeDesc::UINT16
+                            : plan.type == DataType::Half   ? OIIO::TypeDesc::HALF
+                                                            : OIIO::TypeDesc::FLOAT;
+    OIIO::ImageSpec spec(box.width(), box.height(), plan.channels, format);
     spec.x = box.x0;
     spec.y = box.y0;
-    const Box& frame = windows ? image.display() : box;
     spec.full_x = frame.x0;
     spec.full_y = frame.y0;
     spec.full_width = frame.width();
     spec.full_height = frame.height();
-    if (channels == 4 && !plan.associated) spec.attribute("oiio:UnassociatedAlpha", 1);
+    if (plan.channels == 4 && !plan.associated) spec.attribute("oiio:UnassociatedAlpha", 1);
     spec.attribute("oiio:ColorSpace", plan.colorspace);
     if (!plan.compression.empty()) spec.attribute("compression", plan.compression);
-    if (ext == "jpg" || ext == "jpeg") spec.attribute("CompressionQuality", plan.quality);
+    if (plan.ext == "jpg" || plan.ext == "jpeg") spec.attribute("CompressionQuality", plan.quality);
+    return spec;
+}
 
-    std::unique_ptr<float[]> values = prepare(image, box, channels, plan.associated, plan.colorspace);
-    const std::size_t n = std::size_t(box.area()) * channels;
-    if (!out->open(tmp, spec)) throw IoError(path, "cannot write: " + out->geterror());
+void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
+    const std::string& path = plan.path;
+    const DataType type = plan.type;
+    AtomicProxy proxy(file);  // declared before out, which may still write as it is destroyed
+    std::unique_ptr<OIIO::ImageOutput> out = create_output(path, plan.ext);
+    // Formats that can place a data window in a frame get both; the others store the frame.
+    const bool windows = out->supports("displaywindow") && out->supports("origin") && !image.empty();
+    Box box = windows ? image.data() : image.display();
+    if (box.empty()) box = image.data().empty() ? Box{0, 0, 1, 1} : image.data();
+    const OIIO::ImageSpec spec = output_spec(plan, box, windows ? image.display() : box);
+
+    std::unique_ptr<float[]> values = prepare(image, box, plan.channels, plan.associated, plan.colorspace);
+    const std::size_t n = std::size_t(box.area()) * plan.channels;
+    // With or without the proxy the name given is the temporary's, so nothing ever writes
+    // the target directly.
+    if (writes_through_proxy(*out)) out->set_ioproxy(&proxy);
+    if (!out->open(file.temporary(), spec)) throw IoError(path, "cannot write: " + out->geterror());
     bool ok;
     if (type == DataType::UInt8) {
         auto q = quantize_all<std::uint8_t>(values.get(), n, 255.0);

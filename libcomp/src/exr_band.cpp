@@ -7,7 +7,6 @@
 
 #include "atomic_file.h"
 #include "color.h"
-#include "comp/error.h"
 #include "comp/stream.h"
 #include "exr_io.h"
 #include "io_policy.h"
@@ -32,23 +31,17 @@ class ExrBandSource : public BandSource {
 // Writes each band into an AtomicFile, published on commit().
 class ExrBandSink : public BandSink {
   public:
-    ExrBandSink(const detail::OutputPlan& plan, const Box& display, const Box& data) : file_(plan.path) {
-        try {
-            writer_ = std::make_unique<exr::Writer>(file_.temporary(), display, data, plan.exr_pixel_type(),
-                                                    plan.compression, false);
-        } catch (const std::exception& e) {
-            throw IoError(file_.target(), e.what());
-        }
-    }
-    void write(const Image& band) override { writer_->write_rows(band); }
+    ExrBandSink(const detail::OutputPlan& plan, const Box& display, const Box& data)
+        : file_(plan.path), writer_(file_, display, data, plan.exr_pixel_type(), plan.compression, false) {}
+    void write(const Image& band) override { writer_.write_rows(band); }
     void commit() override {
-        writer_->finish();
+        writer_.finish();
         file_.commit();
     }
 
   private:
-    AtomicFile file_;  // declared first: the writer closes the file before it is removed
-    std::unique_ptr<exr::Writer> writer_;
+    AtomicFile file_;  // declared first: the writer is destroyed (and stops writing) first
+    exr::Writer writer_;
 };
 
 }  // namespace

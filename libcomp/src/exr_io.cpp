@@ -5,7 +5,9 @@
 #include <ImfChannelList.h>
 #include <ImfCompression.h>
 #include <ImfFrameBuffer.h>
+#include <IexThrowErrnoExc.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfOutputFile.h>
 #include <ImfThreading.h>
 #include <Imath/half.h>
@@ -499,26 +501,46 @@ int exr_threads() {
     return n;
 }
 
+// OpenEXR's output stream, writing into the AtomicFile so that every byte is checked there
+// (OpenEXR drops the errors of the last bytes it flushes while closing) and messages name
+// the target, not the temporary. A failed write throws as OpenEXR's own file stream does.
+class AtomicStream : public Imf::OStream {
+  public:
+    explicit AtomicStream(detail::AtomicFile& file) : Imf::OStream(file.target().c_str()), file_(file) {}
+    void write(const char c[], int n) override {
+        if (!file_.write(c, std::size_t(n))) Iex::throwErrnoExc("%T.", file_.error());
+    }
+    uint64_t tellp() override { return file_.tell(); }
+    void seekp(uint64_t pos) override {
+        if (!file_.seek(pos)) Iex::throwErrnoExc("%T.", file_.error());
+    }
+
+  private:
+    detail::AtomicFile& file_;
+};
+
 }  // namespace
 
 void check_compression(const std::string& compression) { parse_compression(compression); }
 
 struct Writer::State {
-    std::string path;
+    std::string path;  // the target, for messages
     Box data;
     PixelType type;
     bool depth;
     int next_y;
     Imf::Compression compression;
+    std::unique_ptr<AtomicStream> stream;  // declared before out, which writes into it as it closes
     std::unique_ptr<Imf::OutputFile> out;
     std::unique_ptr<uint16_t[]> halves;  // one strip of half RGBA, reused
     int strip_rows = 0;
 };
 
-Writer::Writer(const std::string& path, const Box& display_in, const Box& data, PixelType type,
+Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data, PixelType type,
                const std::string& compression, bool depth)
     : s_(std::make_unique<State>()) {
     State& s = *s_;
+    const std::string& path = file.target();
     s.path = path;
     s.data = data;
     s.type = type;
@@ -547,7 +569,8 @@ Writer::Writer(const std::string& path, const Box& display_in, const Box& data, 
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
     if (depth) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     try {
-        s.out = std::make_unique<Imf::OutputFile>(path.c_str(), header, exr_threads());
+        s.stream = std::make_unique<AtomicStream>(file);
+        s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, exr_threads());
     } catch (const std::exception& e) {
         throw IoError(path, std::string("cannot write EXR: ") + e.what());
     }
@@ -638,7 +661,7 @@ void Writer::finish() {
     }
 }
 
-void write(const Image& image, const std::string& path, PixelType type, const std::string& compression) {
+void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression) {
     // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
     // origin is the same picture, since everything outside a data window is (0,0,0,0).
     const Image* src = &image;
@@ -649,7 +672,7 @@ void write(const Image& image, const std::string& path, PixelType type, const st
                       image.has_depth());
         src = &blank;
     }
-    Writer writer(path, src->display(), src->data(), type, compression, src->has_depth());
+    Writer writer(file, src->display(), src->data(), type, compression, src->has_depth());
     writer.write_rows(*src);
     writer.finish();
 }

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "atomic_file.h"
 #include "comp/image.h"
 #include "comp/io.h"
 
@@ -59,12 +60,13 @@ std::optional<Image> read(const std::string& path, ReadReport& report);
 
 enum class PixelType { Half, Float };
 
-// An EXR file being written band by band: R,G,B,A in `type`, Z as float when `depth`.
-// `compression` as for write(). The file is complete only after finish(); a Writer
-// destroyed before that leaves a truncated file, which the caller removes.
+// An EXR file being written band by band into `file` (every write checked there; errors
+// name its target): R,G,B,A in `type`, Z as float when `depth`. `compression` as for
+// write(). The file is complete only after finish(); a Writer destroyed before that leaves
+// a truncated temporary, which `file` removes unless committed.
 class Writer {
   public:
-    Writer(const std::string& path, const Box& display, const Box& data, PixelType type,
+    Writer(detail::AtomicFile& file, const Box& display, const Box& data, PixelType type,
            const std::string& compression, bool depth);
     ~Writer();
     // Writes band.data(), which must be whole rows of data() continuing where the last
@@ -79,10 +81,11 @@ class Writer {
 };
 
 // Writes `image` (R,G,B,A in `type`, Z as float when it has depth) with its data and
-// display windows. `compression` is an OpenImageIO/OpenEXR name: none, rle, zips, zip, piz,
-// pxr24, b44, b44a, dwaa, dwab, optionally with a level ("zip:6", "dwaa:45"); empty means
-// zip. Throws IoError naming `path`.
-void write(const Image& image, const std::string& path, PixelType type, const std::string& compression);
+// display windows into `file`, which the caller commits. `compression` is an
+// OpenImageIO/OpenEXR name: none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab,
+// optionally with a level ("zip:6", "dwaa:45"); empty means zip. Throws IoError naming the
+// file's target.
+void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression);
 
 // Throws comp::Error listing the known names when `compression` is not one of them.
 void check_compression(const std::string& compression);

@@ -43,14 +43,14 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
 
 // An EXR holds associated values, so only a colour space other than the working space
 // costs a converted copy.
-void write_exr(const Image& image, const OutputPlan& plan, const std::string& tmp) {
+void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     if (!plan.converts_colour()) {
-        exr::write(image, tmp, plan.exr_pixel_type(), plan.compression);
+        exr::write(image, file, plan.exr_pixel_type(), plan.compression);
         return;
     }
     Image converted = image;
     convert_associated(converted.pixels(), converted.pixel_count(), working_space(), plan.colorspace);
-    exr::write(converted, tmp, plan.exr_pixel_type(), plan.compression);
+    exr::write(converted, file, plan.exr_pixel_type(), plan.compression);
 }
 
 }  // namespace
@@ -73,8 +73,8 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     // Nothing lost: everything goes to a temporary that replaces the target only on success.
     AtomicFile file(path);
     try {
-        if (plan.exr) write_exr(image, plan, file.temporary());
-        else oiio().write(image, plan, file.temporary());
+        if (plan.exr) write_exr(image, plan, file);
+        else oiio().write(image, plan, file);
         file.commit();
     } catch (const IoError&) {
         throw;

@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "atomic_file.h"
 #include "comp/image.h"
 #include "comp/io.h"
 #include "output_plan.h"
@@ -22,8 +23,9 @@ struct OiioPlugin {
     // The channels OpenImageIO's writer for `ext` stores: 4 when the format has alpha, else
     // 3. Throws IoError naming `path` when no writer takes the extension.
     int (*writer_channels)(const std::string& path, const std::string& ext);
-    // Writes `image` to `tmp` (a temporary beside plan.path) as the plan says.
-    void (*write)(const Image& image, const OutputPlan& plan, const std::string& tmp);
+    // Writes `image` into `file` (whose target is plan.path) as the plan says; the caller
+    // commits the file.
+    void (*write)(const Image& image, const OutputPlan& plan, AtomicFile& file);
 };
 
 // Loads the module on first use (from the folder libcomp itself was loaded from); throws

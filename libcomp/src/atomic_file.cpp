@@ -71,14 +71,21 @@ AtomicFile::~AtomicFile() {
     if (!committed_) std::remove(temporary_.c_str());
 }
 
-// C streams need a seek between a read and a write that follows it, and the other way round.
-bool AtomicFile::switch_direction(bool reading) {
-    if (reading == reading_) return true;
+// Moves the stream to `offset`, remembering a failure.
+bool AtomicFile::reposition(std::uint64_t offset) {
     errno = 0;
-    if (fseeko(stream_, off_t(position_), SEEK_SET) != 0) {
+    if (fseeko(stream_, off_t(offset), SEEK_SET) != 0) {
         error_ = failure();
         return false;
     }
+    position_ = offset;
+    return true;
+}
+
+// C streams need a seek between a read and a write that follows it, and the other way round.
+bool AtomicFile::switch_direction(bool reading) {
+    if (reading == reading_) return true;
+    if (!reposition(position_)) return false;
     reading_ = reading;
     return true;
 }
@@ -104,14 +111,7 @@ std::size_t AtomicFile::read(void* bytes, std::size_t size) {
 
 bool AtomicFile::seek(std::uint64_t offset) {
     if (error_ || !stream_) return false;
-    if (offset == position_) return true;
-    errno = 0;
-    if (fseeko(stream_, off_t(offset), SEEK_SET) != 0) {
-        error_ = failure();
-        return false;
-    }
-    position_ = offset;
-    return true;
+    return offset == position_ || reposition(offset);
 }
 
 // fclose flushes what stdio still buffers: the last failure a write can have.

@@ -56,6 +56,7 @@ class AtomicFile {
 
   private:
     void close_stream();
+    bool reposition(std::uint64_t offset);
     bool switch_direction(bool reading);
 
     std::string target_, temporary_;

@@ -67,6 +67,10 @@ class Graph {
     // between evaluate_into calls); `data` is the input's whole data window, which fixes
     // the node's extent. band.display() is the input's display window.
     NodeId input_band(const Image& band, const Box& data, std::string name = {});
+    // An input whose pixels are filled in before evaluation, covering `extent`: e.g. a render
+    // planned now (its extent known from the vertex stage) and drawn only if the simplified
+    // Graph still reads it. `image` must be the object that will hold the pixels.
+    NodeId input_pending(const Image& image, const Box& extent, std::string name = {});
     NodeId clear();
     NodeId binary(BinaryOp op, NodeId a, NodeId b);
     // darken / dissolve / opaque. The parameter must be finite; values outside [0, 1] are
@@ -79,11 +83,25 @@ class Graph {
     // The common display window of the inputs (empty while there are none).
     const Box& display() const { return display_; }
     bool is_clear(NodeId id) const { return node(id).kind == Kind::Clear; }
+    bool is_input(NodeId id) const { return node(id).kind == Kind::Input; }
+    // The images of the input nodes the values at `roots` read (after simplification), each
+    // once, in the order the schedules first reach them.
+    std::vector<const Image*> inputs_read(const std::vector<NodeId>& roots) const;
+    // Copies the DAG under `root` into `into`, with every non-input node found in `values`
+    // replaced by an input reading that image (named "saved %<id>"); returns root's id in
+    // `into`. The copy goes through into's builder calls, so it is shared and simplified by
+    // into's options; inputs keep their extents.
+    NodeId substitute(NodeId root, const std::map<NodeId, const Image*>& values, Graph& into) const;
 
     // The nodes `root` depends on, operands before users (root last).
     std::vector<NodeId> schedule(NodeId root) const;
     // A readable listing of the DAG under root: one node a line, with extents.
     std::string describe(NodeId root) const;
+    // The compiled program that evaluate_into(root, out) runs for an output whose data window
+    // is `region`: one line a step with its slot or "in place in the output", the slot count,
+    // the span length, the store mode (in place / non-temporal / slot copy), the precision —
+    // for -v, the way Skia's raster pipeline prints its stages.
+    std::string describe_program(NodeId root, const Box& region, const EvalOptions& options = {}) const;
 
     // The value of root over its whole extent.
     Image evaluate(NodeId root, const EvalOptions& options = {}) const;
@@ -93,6 +111,8 @@ class Graph {
 
   private:
     NodeId add(Node n);
+    NodeId add_input(const Image& image, const Box& extent, std::string name);
+    std::string node_text(NodeId id) const;
     NodeId find_shared(const Node& n) const;
     void check_id(NodeId id) const;
     void check_display(const Box& display, const std::string& label);

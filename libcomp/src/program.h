@@ -1,0 +1,56 @@
+// comp — the executor: a Graph compiled into a program of steps and slots, and the tile
+// loop that runs it.
+//
+// The Graph (graph.cpp) says what is computed; a Program says how one evaluate_into call
+// computes it: the nodes under the root in order, which per-thread slot buffer holds each
+// value on a span, which nodes work in place in the output row, how the root reaches the
+// output, and how long the spans are. program.cpp compiles and prints it; executor.cpp runs it.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "comp/graph.h"
+
+namespace comp::detail {
+
+using NodeKind = Graph::Kind;
+
+// One node of the compiled program.
+struct Step {
+    NodeKind kind;
+    BinaryOp binary;
+    UnaryOp unary;
+    float parameter;
+    int a = -1, b = -1;          // operand step indices
+    const Image* image = nullptr;
+    Box extent;
+    int slot = -1;               // scratch slot, -1: none (float input read in place, or root)
+    bool in_output = false;      // writes straight into the output row (see compile)
+};
+
+// How the root's value reaches the output row at the end of each span.
+enum class Store {
+    InPlace,      // the root and its in-place chain wrote the output row themselves
+    NonTemporal,  // streamed from the root's slot (or input) with non-temporal stores
+    Copy,         // copied from the root's slot or input; in float64, rounded to float
+};
+
+struct Program {
+    std::vector<Step> steps;     // operands before users; the root is last
+    int slots = 0;
+    int span = 0;                // pixels per row span
+    Precision precision = Precision::Float32;
+    Store store = Store::Copy;
+};
+
+// The program evaluate_into(root, out) runs for an output of `output_pixels` pixels.
+Program compile(const Graph& g, NodeId root, std::size_t output_pixels, const EvalOptions& options);
+// The program as text: a line of its totals (steps, slots, span, store mode, precision), then
+// one line a step, labels[i] naming step i.
+std::string describe(const Program& p, const std::vector<std::string>& labels);
+// Runs p over out.data(); every pixel of out is written.
+void execute(const Program& p, const EvalOptions& options, Image& out);
+
+}  // namespace comp::detail

@@ -10,15 +10,19 @@
 #include <tuple>
 
 #include "comp/error.h"
+#include "graph_node.h"
 #include "program.h"
 
 namespace comp {
+
+using detail::NodeKind;
+
 namespace {
 
 // The key under which identical nodes are shared.
 using ShareKey = std::tuple<int, int, int, std::uint32_t, int, int, const Image*>;
 
-ShareKey key_of(const Graph::Node& n) {
+ShareKey key_of(const detail::GraphNode& n) {
     std::uint32_t bits;
     std::memcpy(&bits, &n.parameter, sizeof bits);
     return {int(n.kind), int(n.binary), int(n.unary), bits, n.a, n.b, n.image};
@@ -27,6 +31,18 @@ ShareKey key_of(const Graph::Node& n) {
 }  // namespace
 
 Graph::Graph(GraphOptions options) : options_(options) {}
+Graph::Graph(const Graph&) = default;
+Graph::Graph(Graph&&) noexcept = default;
+Graph& Graph::operator=(const Graph&) = default;
+Graph& Graph::operator=(Graph&&) noexcept = default;
+Graph::~Graph() = default;
+
+const detail::GraphNode& detail::node(const Graph& g, NodeId id) { return g.nodes_.at(std::size_t(id)); }
+
+std::size_t Graph::size() const { return nodes_.size(); }
+const Box& Graph::extent(NodeId id) const { return nodes_.at(std::size_t(id)).extent; }
+bool Graph::is_clear(NodeId id) const { return nodes_.at(std::size_t(id)).kind == NodeKind::Clear; }
+bool Graph::is_input(NodeId id) const { return nodes_.at(std::size_t(id)).kind == NodeKind::Input; }
 
 NodeId Graph::find_shared(const Node& n) const {
     auto it = shared_.find(key_of(n));
@@ -45,7 +61,7 @@ NodeId Graph::add(Node n) {
 
 NodeId Graph::clear() {
     Node n;
-    n.kind = Kind::Clear;
+    n.kind = NodeKind::Clear;
     return add(std::move(n));
 }
 
@@ -66,7 +82,7 @@ NodeId Graph::add_input(const Image& image, const Box& extent, std::string name)
     check_display(image.display(), label);
     if (options_.simplify && extent.empty()) return clear();
     Node n;
-    n.kind = Kind::Input;
+    n.kind = NodeKind::Input;
     n.image = &image;
     n.name = std::move(name);
     n.extent = extent;
@@ -103,7 +119,7 @@ NodeId Graph::binary(BinaryOp op, NodeId a, NodeId b) {
         if (row.fa == Factor::Zero && row.fb == Factor::One) return b;
     }
     Node n;
-    n.kind = Kind::Binary;
+    n.kind = NodeKind::Binary;
     n.binary = op;
     n.a = a;
     n.b = b;
@@ -121,7 +137,7 @@ NodeId Graph::unary(UnaryOp op, NodeId a, float parameter) {
         if (op == UnaryOp::Dissolve && parameter == 0.f) return clear();
     }
     Node n;
-    n.kind = Kind::Unary;
+    n.kind = NodeKind::Unary;
     n.unary = op;
     n.parameter = parameter;
     n.a = a;
@@ -157,7 +173,7 @@ std::vector<const Image*> Graph::inputs_read(const std::vector<NodeId>& roots) c
     for (NodeId root : roots)
         for (NodeId id : schedule(root)) {
             const Node& n = nodes_[std::size_t(id)];
-            if (n.kind == Kind::Input && std::find(images.begin(), images.end(), n.image) == images.end())
+            if (n.kind == NodeKind::Input && std::find(images.begin(), images.end(), n.image) == images.end())
                 images.push_back(n.image);
         }
     return images;
@@ -168,14 +184,14 @@ NodeId Graph::substitute(NodeId root, const std::map<NodeId, const Image*>& valu
     for (NodeId id : schedule(root)) {
         const Node& n = nodes_[std::size_t(id)];
         NodeId m;
-        if (auto v = values.find(id); v != values.end() && n.kind != Kind::Input) {
+        if (auto v = values.find(id); v != values.end() && n.kind != NodeKind::Input) {
             m = into.input(*v->second, "saved %" + std::to_string(id));
         } else {
             switch (n.kind) {
-                case Kind::Clear: m = into.clear(); break;
-                case Kind::Input: m = into.add_input(*n.image, n.extent, n.name); break;
-                case Kind::Binary: m = into.binary(n.binary, copied.at(n.a), copied.at(n.b)); break;
-                case Kind::Unary: m = into.unary(n.unary, copied.at(n.a), n.parameter); break;
+                case NodeKind::Clear: m = into.clear(); break;
+                case NodeKind::Input: m = into.add_input(*n.image, n.extent, n.name); break;
+                case NodeKind::Binary: m = into.binary(n.binary, copied.at(n.a), copied.at(n.b)); break;
+                case NodeKind::Unary: m = into.unary(n.unary, copied.at(n.a), n.parameter); break;
                 default: m = into.clear(); break;
             }
         }
@@ -190,10 +206,10 @@ std::string Graph::node_text(NodeId id) const {
     std::ostringstream s;
     s << "%" << id << " = ";
     switch (n.kind) {
-        case Kind::Clear: s << "clear"; break;
-        case Kind::Input: s << "input " << (n.name.empty() ? "(unnamed)" : n.name); break;
-        case Kind::Binary: s << info(n.binary).name << "(%" << n.a << ", %" << n.b << ")"; break;
-        case Kind::Unary: s << info(n.unary).name << "(%" << n.a << ", " << n.parameter << ")"; break;
+        case NodeKind::Clear: s << "clear"; break;
+        case NodeKind::Input: s << "input " << (n.name.empty() ? "(unnamed)" : n.name); break;
+        case NodeKind::Binary: s << info(n.binary).name << "(%" << n.a << ", %" << n.b << ")"; break;
+        case NodeKind::Unary: s << info(n.unary).name << "(%" << n.a << ", " << n.parameter << ")"; break;
     }
     return s.str();
 }

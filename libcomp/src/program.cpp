@@ -18,7 +18,7 @@ std::vector<Step> steps_of(const Graph& g, const std::vector<NodeId>& order) {
     std::vector<Step> steps;
     std::map<NodeId, int> index;
     for (NodeId id : order) {
-        const Graph::Node& n = g.node(id);
+        const GraphNode& n = node(g, id);
         Step s{n.kind, n.binary, n.unary, n.parameter, -1, -1, n.image, n.extent, -1};
         if (n.a >= 0) s.a = index.at(n.a);
         if (n.b >= 0) s.b = index.at(n.b);

@@ -12,10 +12,9 @@
 #include <vector>
 
 #include "comp/graph.h"
+#include "graph_node.h"
 
 namespace comp::detail {
-
-using NodeKind = Graph::Kind;
 
 // One node of the compiled program.
 struct Step {

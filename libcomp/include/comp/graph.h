@@ -44,21 +44,21 @@ struct GraphOptions {
     bool share = true;         // one node per distinct (operator, operands)
 };
 
+class Graph;
+namespace detail {
+struct GraphNode;  // what a node holds: libcomp's own (src/graph_node.h)
+const GraphNode& node(const Graph& g, NodeId id);
+}  // namespace detail
+
 class Graph {
   public:
-    enum class Kind { Clear, Input, Binary, Unary };
-    struct Node {
-        Kind kind = Kind::Clear;
-        BinaryOp binary = BinaryOp::Clear;
-        UnaryOp unary = UnaryOp::Darken;
-        float parameter = 0.f;
-        NodeId a = -1, b = -1;        // operands
-        const Image* image = nullptr; // Kind::Input
-        std::string name;             // Kind::Input: for messages and -v
-        Box extent;                   // where the value can be non-zero
-    };
-
     explicit Graph(GraphOptions options = {});
+    // Out of line: a node is an incomplete type here.
+    Graph(const Graph&);
+    Graph(Graph&&) noexcept;
+    Graph& operator=(const Graph&);
+    Graph& operator=(Graph&&) noexcept;
+    ~Graph();
 
     // An input image. The Graph keeps a pointer: the image must outlive the Graph.
     // Throws comp::Error if its display window differs from earlier inputs'.
@@ -77,13 +77,12 @@ class Graph {
     // taken as given (the expression language checks ranges and says so).
     NodeId unary(UnaryOp op, NodeId a, float parameter);
 
-    const Node& node(NodeId id) const { return nodes_.at(std::size_t(id)); }
-    std::size_t size() const { return nodes_.size(); }
-    const Box& extent(NodeId id) const { return node(id).extent; }
+    std::size_t size() const;
+    const Box& extent(NodeId id) const;
     // The common display window of the inputs (empty while there are none).
     const Box& display() const { return display_; }
-    bool is_clear(NodeId id) const { return node(id).kind == Kind::Clear; }
-    bool is_input(NodeId id) const { return node(id).kind == Kind::Input; }
+    bool is_clear(NodeId id) const;
+    bool is_input(NodeId id) const;
     // The images of the input nodes the values at `roots` read (after simplification), each
     // once, in the order the schedules first reach them.
     std::vector<const Image*> inputs_read(const std::vector<NodeId>& roots) const;
@@ -110,6 +109,9 @@ class Graph {
     void evaluate_into(NodeId root, Image& out, const EvalOptions& options = {}) const;
 
   private:
+    using Node = detail::GraphNode;
+    friend const Node& detail::node(const Graph& g, NodeId id);
+
     NodeId add(Node n);
     NodeId add_input(const Image& image, const Box& extent, std::string name);
     std::string node_text(NodeId id) const;

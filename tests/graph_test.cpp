@@ -1,12 +1,16 @@
 // The fused, tiled evaluator against one-operator-at-a-time evaluation, on random DAGs
-// with hostile values, for every span width and thread count.
+// with hostile values, for every span width and thread count; and the builder's queries
+// (pending inputs, the inputs a root reads, substitution of saved values, the printed program).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "comp/composite.h"
@@ -255,6 +259,145 @@ TEST(FusedEvaluation, LargeOutputsStreamedToMemoryEqualBandedEvaluation) {
             std::memcpy(banded.row(y), band.row(y), std::size_t(band.data().width()) * 16);
     }
     EXPECT_TRUE(identical(whole, banded));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(GraphQueries, PendingInputIsReadOnceItsPixelsAreFilledIn) {
+    // A render planned now, drawn later: the node's extent is the planned one, and the
+    // pixels are whatever the image object holds when the Graph is evaluated.
+    std::mt19937 rng(5);
+    const Box frame{0, 0, 40, 30}, planned{3, 4, 25, 20};
+    const Image base = hostile_image(rng, frame, frame);
+    Image pending(frame, Box{});
+    Graph g;
+    const NodeId p = g.input_pending(pending, planned, "render");
+    const NodeId root = g.binary(BinaryOp::Over, p, g.input(base, "base"));
+    EXPECT_TRUE(g.is_input(p));
+    EXPECT_EQ(g.extent(p), planned);
+    pending = hostile_image(rng, frame, planned);
+    Graph h;
+    const NodeId want = h.binary(BinaryOp::Over, h.input(pending), h.input(base));
+    EXPECT_TRUE(identical(g.evaluate(root), h.evaluate(want)));
+}
+
+TEST(GraphQueries, IsInputAfterSimplification) {
+    const Box frame{0, 0, 8, 8};
+    const Image A(frame, frame), nothing(frame, Box{});
+    Graph g;
+    const NodeId a = g.input(A, "A");
+    EXPECT_TRUE(g.is_input(a));
+    EXPECT_FALSE(g.is_input(g.clear()));
+    EXPECT_FALSE(g.is_input(g.unary(comp::UnaryOp::Darken, a, 0.5f)));
+    EXPECT_FALSE(g.is_input(g.input(nothing, "empty")));  // an empty input is clear
+    EXPECT_TRUE(g.is_input(g.binary(BinaryOp::Over, a, g.clear())));  // A over clear is A
+}
+
+TEST(GraphQueries, InputsReadAreThoseTheSimplifiedRootsStillRead) {
+    const Box frame{0, 0, 8, 8};
+    const Image A(frame, frame), B(frame, frame), C(frame, frame);
+    Graph g;
+    const NodeId a = g.input(A, "A"), b = g.input(B, "B"), c = g.input(C, "C");
+    const NodeId src = g.binary(BinaryOp::Src, a, b);  // src reads A only
+    const NodeId over = g.binary(BinaryOp::Over, c, a);
+    EXPECT_EQ(g.inputs_read({src}), (std::vector<const Image*>{&A}));
+    EXPECT_EQ(g.inputs_read({over, src}), (std::vector<const Image*>{&C, &A}));  // each once
+    EXPECT_TRUE(g.inputs_read({g.clear()}).empty());
+}
+
+TEST(GraphQueries, SubstitutedSavedValuesGiveTheSameBits) {
+    // Saving an intermediate and reading the saved image in its place is exact in float32:
+    // the intermediate is rounded to float either way.
+    std::mt19937 rng(13);
+    const Box frame{0, 0, 83, 47};
+    for (int trial = 0; trial < 40; ++trial) {
+        std::vector<Image> inputs;
+        for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+        RandomDag dag;
+        build_random(rng, inputs, 2 + int(rng() % 10), dag);
+        if (dag.graph.is_clear(dag.root)) continue;  // nothing to copy: the copy has no frame
+        const std::vector<NodeId> order = dag.graph.schedule(dag.root);
+        std::map<NodeId, const Image*> values;
+        std::vector<Image> saved(order.size());
+        for (std::size_t k = 0; k + 1 < order.size(); ++k)
+            if (rng() % 3 == 0) {
+                saved[k] = dag.graph.evaluate(order[k]);
+                values.emplace(order[k], &saved[k]);
+            }
+        Graph copy;
+        const NodeId root = dag.graph.substitute(dag.root, values, copy);
+        ASSERT_TRUE(identical(copy.evaluate(root), dag.graph.evaluate(dag.root)))
+            << "trial " << trial << "\n" << dag.graph.describe(dag.root) << "copy:\n" << copy.describe(root);
+    }
+}
+
+TEST(GraphQueries, SubstituteReadsTheSavedImageInsteadOfTheNode) {
+    const Box frame{0, 0, 8, 8};
+    const Image A(frame, frame), B(frame, frame);
+    Graph g;
+    const NodeId a = g.input(A, "A");
+    const NodeId d = g.unary(comp::UnaryOp::Darken, a, 0.5f);
+    const NodeId root = g.binary(BinaryOp::Over, d, g.input(B, "B"));
+    const Image saved = g.evaluate(d), saved_a = g.evaluate(a);
+    Graph copy;
+    // Inputs are never replaced: reading the saved copy of an input gains nothing.
+    const NodeId r = g.substitute(root, {{d, &saved}, {a, &saved_a}}, copy);
+    EXPECT_NE(copy.describe(r).find("input saved %" + std::to_string(d)), std::string::npos) << copy.describe(r);
+    EXPECT_EQ(copy.inputs_read({r}), (std::vector<const Image*>{&saved, &B}));
+    EXPECT_FALSE(copy.is_input(r));
+}
+
+TEST(GraphQueries, SubstituteWithNothingSavedCopiesTheDag) {
+    const Box frame{0, 0, 8, 8};
+    const Image A(frame, frame), B(frame, Box{2, 2, 6, 6});
+    Graph g;
+    const NodeId root = g.binary(BinaryOp::Atop, g.unary(comp::UnaryOp::Dissolve, g.input(A, "A"), 0.5f), g.input(B, "B"));
+    Graph copy;
+    const NodeId r = g.substitute(root, {}, copy);
+    // The same DAG, numbered in schedule order.
+    EXPECT_EQ(copy.size(), g.size());
+    EXPECT_EQ(copy.extent(r), g.extent(root));
+    EXPECT_NE(copy.describe(r).find("%3 = atop(%1, %2)"), std::string::npos) << copy.describe(r);
+    EXPECT_TRUE(identical(copy.evaluate(r), g.evaluate(root)));
+}
+
+TEST(GraphQueries, DescribeProgramShowsSlotsAndTheStoreMode) {
+    const Box frame{0, 0, 64, 64};
+    const Image A(frame, frame), B(frame, frame), C(frame, frame);
+    Graph g;
+    const NodeId a = g.input(A, "A"), b = g.input(B, "B"), c = g.input(C, "C");
+    // darken(A) is read after `C over B` is computed, so it lives in a slot; the chain
+    // `(C over B)` -> atop works in place in the output.
+    const NodeId d = g.unary(comp::UnaryOp::Darken, a, 0.5f);
+    const NodeId root = g.binary(BinaryOp::Atop, d, g.binary(BinaryOp::Over, c, b));
+    const std::string small = g.describe_program(root, frame);
+    EXPECT_NE(small.find("program for " + comp::to_string(frame)), std::string::npos) << small;
+    EXPECT_NE(small.find("store in place"), std::string::npos) << small;
+    EXPECT_NE(small.find("float32"), std::string::npos) << small;
+    // Slots are counted before the chain moves into the output (the span length is sized
+    // on that count), so `C over B` still counts as one.
+    EXPECT_NE(small.find("2 slots of 4096 pixels"), std::string::npos) << small;
+    EXPECT_NE(small.find("darken(%0, 0.5)  slot 0"), std::string::npos) << small;
+    EXPECT_NE(small.find("in place in the output"), std::string::npos) << small;
+    EXPECT_NE(small.find("input A  read in place"), std::string::npos) << small;
+    // One line a step after the totals.
+    EXPECT_EQ(std::count(small.begin(), small.end(), '\n'), 1 + int(g.schedule(root).size())) << small;
+
+    const std::string large = g.describe_program(root, Box{0, 0, 4096, 4096});  // 256 MiB of output
+    EXPECT_NE(large.find("store non-temporal"), std::string::npos) << large;
+    EXPECT_EQ(large.find("in place in the output"), std::string::npos) << large;
+
+    comp::EvalOptions wide;
+    wide.precision = comp::Precision::Float64;
+    const std::string f64 = g.describe_program(root, frame, wide);
+    EXPECT_NE(f64.find("store slot copy"), std::string::npos) << f64;
+    EXPECT_NE(f64.find("float64"), std::string::npos) << f64;
+    EXPECT_NE(f64.find("input A  widened into slot"), std::string::npos) << f64;
+
+    wide.span_pixels = 100;
+    EXPECT_NE(g.describe_program(root, frame, wide).find("of 100 pixels"), std::string::npos);
 }
 
 }  // namespace

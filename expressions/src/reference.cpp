@@ -21,24 +21,8 @@ std::string factor_text(Factor f, const char* other) {
     return "?";
 }
 
-// The extent rule of ops.h in words, per row.
-std::string extent_text(const BinaryOpInfo& row) {
-    auto part = [](Factor f, const char* self) -> std::string {
-        switch (f) {
-            case Factor::Zero: return "";
-            case Factor::OtherAlpha: return "A∩B";
-            default: return self;
-        }
-    };
-    std::string a = part(row.fa, "A"), b = part(row.fb, "B");
-    if (a.empty() && b.empty()) return "nothing";
-    if (a.empty()) return b;
-    if (b.empty()) return a;
-    if (a == b) return a;
-    if (a == "A∩B") return b;
-    if (b == "A∩B") return a;
-    return "A∪B";
-}
+// The extent rule of ops.h, as the reference prints it.
+std::string extent_text(const BinaryOpInfo& row) { return std::string(to_string(extent_rule(row.op))); }
 
 std::string spellings(const BinaryOpInfo& row) {
     std::string out;

@@ -36,8 +36,11 @@ using comp::AlphaRule;
 using comp::Factor;
 using comp::detail::binary_table;
 
+// Alpha is clamped to [0, 1] here, inside the factors, and only here: a `plus` can leave
+// alpha above 1 (kept, never clamped in storage), and an unclamped 1 - a would then
+// subtract the other image. NaN passes through (it propagates).
 template <typename T>
-inline T clamp01(T a) {  // NaN passes through, as in comp::factor_value
+inline T clamp01(T a) {
     return a < T(0) ? T(0) : (a > T(1) ? T(1) : a);
 }
 

@@ -60,19 +60,47 @@ std::optional<UnaryOp> find_unary_op(std::string_view name) {
     return std::nullopt;
 }
 
-Box contribution(Factor f, const Box& self, const Box& other) {
-    switch (f) {
-        case Factor::Zero: return Box{};
-        case Factor::OtherAlpha: return intersect(self, other);
-        case Factor::One:
-        case Factor::OneMinusOtherAlpha: return self.empty() ? Box{} : self;
+ExtentRule extent_rule(BinaryOp op) {
+    // What an operand contributes, by its factor: nothing, the overlap A∩B, or all of itself.
+    enum class Part { None, Overlap, Self };
+    auto part = [](Factor f) {
+        switch (f) {
+            case Factor::Zero: return Part::None;
+            case Factor::OtherAlpha: return Part::Overlap;
+            case Factor::One:
+            case Factor::OneMinusOtherAlpha: return Part::Self;
+        }
+        return Part::None;
+    };
+    const BinaryOpInfo& row = info(op);
+    const Part a = part(row.fa), b = part(row.fb);
+    if (a == Part::Self && b == Part::Self) return ExtentRule::Union;
+    if (a == Part::Self) return ExtentRule::A;  // A ∪ (A∩B) = A
+    if (b == Part::Self) return ExtentRule::B;
+    if (a == Part::Overlap || b == Part::Overlap) return ExtentRule::Intersection;
+    return ExtentRule::Nothing;
+}
+
+std::string_view to_string(ExtentRule rule) {
+    switch (rule) {
+        case ExtentRule::Nothing: return "nothing";
+        case ExtentRule::A: return "A";
+        case ExtentRule::B: return "B";
+        case ExtentRule::Intersection: return "A∩B";
+        case ExtentRule::Union: return "A∪B";
     }
-    return Box{};
+    return "";
 }
 
 Box extent(BinaryOp op, const Box& a, const Box& b) {
-    const BinaryOpInfo& row = info(op);
-    return hull(contribution(row.fa, a, b), contribution(row.fb, b, a));
+    switch (extent_rule(op)) {
+        case ExtentRule::Nothing: return Box{};
+        case ExtentRule::A: return a.empty() ? Box{} : a;
+        case ExtentRule::B: return b.empty() ? Box{} : b;
+        case ExtentRule::Intersection: return intersect(a, b);
+        case ExtentRule::Union: return hull(a, b);
+    }
+    return Box{};
 }
 
 BinarySpanFn binary_span(BinaryOp op) { return kernels().binary[std::size_t(op)]; }

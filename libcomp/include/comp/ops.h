@@ -59,21 +59,6 @@ const std::array<UnaryOpInfo, unary_op_count>& unary_ops();
 const UnaryOpInfo& info(UnaryOp op);
 std::optional<UnaryOp> find_unary_op(std::string_view name);
 
-// The value of a factor given the other operand's alpha. Alpha is clamped to [0, 1] here,
-// and only here: a `plus` can leave alpha above 1 (kept, never clamped in storage), and an
-// unclamped 1 - a would then subtract the other image. NaN passes through (it propagates).
-template <typename T>
-inline T factor_value(Factor f, T other_alpha) {
-    T a = other_alpha < T(0) ? T(0) : (other_alpha > T(1) ? T(1) : other_alpha);
-    switch (f) {
-        case Factor::Zero: return T(0);
-        case Factor::One: return T(1);
-        case Factor::OtherAlpha: return a;
-        case Factor::OneMinusOtherAlpha: return T(1) - a;
-    }
-    return T(0);
-}
-
 // True when the factor is 1 where the other operand is absent (alpha 0): the operand then
 // passes through unchanged. This one fact drives the simplifier (X over clear -> X) and the
 // evaluator's handling of pixels outside the other operand's extent.
@@ -85,8 +70,12 @@ constexpr bool passes_alone(Factor f) {
 // Outside its data window an image is (0,0,0,0). Operand A contributes nowhere if Fa = 0,
 // only inside A∩B if Fa = aB, else everywhere inside A; likewise B. The result's extent is
 // the hull of the contributions: `A in B` is the intersection, `A over B` the union,
-// `clear` nothing.
-Box contribution(Factor f, const Box& self, const Box& other);
+// `clear` nothing. extent_rule reads it off the factors once; extent() computes with it and
+// the reference (--list-operators, docs/language.md) prints it.
+enum class ExtentRule { Nothing, A, B, Intersection, Union };
+ExtentRule extent_rule(BinaryOp op);
+// "nothing", "A", "B", "A∩B", "A∪B".
+std::string_view to_string(ExtentRule rule);
 Box extent(BinaryOp op, const Box& a, const Box& b);
 
 // ---- Span kernels ----------------------------------------------------------------------

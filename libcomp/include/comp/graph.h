@@ -8,6 +8,9 @@
 // span with intermediates in small per-thread buffers: one read of each input pixel, one
 // write of each output pixel, no whole-image temporaries. The eager API (composite.h) is
 // a one-node Graph, so fused and eager results agree bit for bit by construction.
+// The builder is graph.cpp; how a root is evaluated (the compiled program of steps and
+// slots, and the tile loop) is the executor's, libcomp/src/program.h, which
+// describe_program prints.
 #pragma once
 
 #include <cstddef>

@@ -258,10 +258,8 @@ struct Evaluator::Impl {
 
     // Draws the planned renders that the values at `roots` still read.
     void draw_needed_renders(const Graph& g, const std::vector<NodeId>& roots) {
-        std::set<const Image*> needed;
-        for (NodeId root : roots)
-            for (NodeId n : g.schedule(root))
-                if (g.node(n).kind == Graph::Kind::Input) needed.insert(g.node(n).image);
+        const std::vector<const Image*> read = g.inputs_read(roots);
+        std::set<const Image*> needed(read.begin(), read.end());
         for (auto& [key, r] : renders) {
             if (r.drawn || !needed.count(&r.image)) continue;
             Image image = raster::render(scene(r.path), r.request);
@@ -317,7 +315,7 @@ struct Evaluator::Impl {
                     }
                     case FunctionKind::Render: {
                         Render& r = plan_render(e);
-                        return l.graph.input_band(r.image, r.extent,
+                        return l.graph.input_pending(r.image, r.extent,
                                                   label.empty() ? std::string(script.source.slice(e.range)) : label);
                     }
                 }
@@ -452,30 +450,13 @@ struct Evaluator::Impl {
 
     static bool reuses(const Graph& g, NodeId root, const std::map<NodeId, const Image*>& done) {
         for (NodeId n : g.schedule(root))
-            if (done.count(n) && g.node(n).kind != Graph::Kind::Input) return true;
+            if (done.count(n) && !g.is_input(n)) return true;
         return false;
     }
 
     // A copy of the DAG under root into `to`, with the nodes in `done` replaced by their images.
     static NodeId substitute(const Graph& from, NodeId root, const std::map<NodeId, const Image*>& done, Graph& to) {
-        std::map<NodeId, NodeId> map;
-        for (NodeId id : from.schedule(root)) {
-            const Graph::Node& n = from.node(id);
-            NodeId m;
-            if (auto d = done.find(id); d != done.end() && n.kind != Graph::Kind::Input) {
-                m = to.input(*d->second, "saved %" + std::to_string(id));
-            } else {
-                switch (n.kind) {
-                    case Graph::Kind::Clear: m = to.clear(); break;
-                    case Graph::Kind::Input: m = to.input(*n.image, n.name); break;
-                    case Graph::Kind::Binary: m = to.binary(n.binary, map.at(n.a), map.at(n.b)); break;
-                    case Graph::Kind::Unary: m = to.unary(n.unary, map.at(n.a), n.parameter); break;
-                    default: m = to.clear(); break;
-                }
-            }
-            map[id] = m;
-        }
-        return map.at(root);
+        return from.substitute(root, done, to);
     }
 
     std::vector<std::string> files(int frame) const {

@@ -256,17 +256,17 @@ TEST(GraphQueries, PendingInputIsReadOnceItsPixelsAreFilledIn) {
     // pixels are whatever the image object holds when the Graph is evaluated.
     std::mt19937 rng(5);
     const Box frame{0, 0, 40, 30}, planned{3, 4, 25, 20};
-    const Image base = hostile_image(rng, frame, frame);
+    const Image base = random_image(rng, frame, frame, hostile);
     Image pending(frame, Box{});
     Graph g;
     const NodeId p = g.input_pending(pending, planned, "render");
     const NodeId root = g.binary(BinaryOp::Over, p, g.input(base, "base"));
     EXPECT_TRUE(g.is_input(p));
     EXPECT_EQ(g.extent(p), planned);
-    pending = hostile_image(rng, frame, planned);
+    pending = random_image(rng, frame, planned, hostile);
     Graph h;
     const NodeId want = h.binary(BinaryOp::Over, h.input(pending), h.input(base));
-    EXPECT_TRUE(identical(g.evaluate(root), h.evaluate(want)));
+    EXPECT_TRUE(same_bits(g.evaluate(root), h.evaluate(want)));
 }
 
 TEST(GraphQueries, IsInputAfterSimplification) {
@@ -300,7 +300,7 @@ TEST(GraphQueries, SubstitutedSavedValuesGiveTheSameBits) {
     const Box frame{0, 0, 83, 47};
     for (int trial = 0; trial < 40; ++trial) {
         std::vector<Image> inputs;
-        for (int i = 0; i < 3; ++i) inputs.push_back(hostile_image(rng, frame, random_box(rng, frame)));
+        for (int i = 0; i < 3; ++i) inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
         RandomDag dag;
         build_random(rng, inputs, 2 + int(rng() % 10), dag);
         if (dag.graph.is_clear(dag.root)) continue;  // nothing to copy: the copy has no frame
@@ -314,7 +314,7 @@ TEST(GraphQueries, SubstitutedSavedValuesGiveTheSameBits) {
             }
         Graph copy;
         const NodeId root = dag.graph.substitute(dag.root, values, copy);
-        ASSERT_TRUE(identical(copy.evaluate(root), dag.graph.evaluate(dag.root)))
+        ASSERT_TRUE(same_bits(copy.evaluate(root), dag.graph.evaluate(dag.root)))
             << "trial " << trial << "\n" << dag.graph.describe(dag.root) << "copy:\n" << copy.describe(root);
     }
 }
@@ -346,7 +346,7 @@ TEST(GraphQueries, SubstituteWithNothingSavedCopiesTheDag) {
     EXPECT_EQ(copy.size(), g.size());
     EXPECT_EQ(copy.extent(r), g.extent(root));
     EXPECT_NE(copy.describe(r).find("%3 = atop(%1, %2)"), std::string::npos) << copy.describe(r);
-    EXPECT_TRUE(identical(copy.evaluate(r), g.evaluate(root)));
+    EXPECT_TRUE(same_bits(copy.evaluate(r), g.evaluate(root)));
 }
 
 TEST(GraphQueries, DescribeProgramShowsSlotsAndTheStoreMode) {

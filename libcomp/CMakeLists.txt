@@ -38,7 +38,7 @@ set_target_properties(comp_raster PROPERTIES EXPORT_NAME raster
 install(TARGETS comp_raster EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # Everything OpenImageIO does for comp lives in a module that libcomp loads on first use
-# (io.cpp), from the folder libcomp.so is in: Debian's OpenImageIO costs about a second and
+# (src/oiio_module.cpp), from the folder libcomp.so is in: Debian's OpenImageIO costs about a second and
 # 120 MB of libraries per process, which EXR-only work should not pay.
 add_library(comp_oiio MODULE oiio/oiio_io.cpp)
 set_target_properties(comp_oiio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -25,32 +25,11 @@ std::string number_lines(const Script& script, const std::vector<double>& values
     return lines;
 }
 
+// Whether the value at `root` reads a saved value that is not an input itself.
 bool reuses(const Graph& g, NodeId root, const std::map<NodeId, const Image*>& done) {
     for (NodeId n : g.schedule(root))
-        if (done.count(n) && g.node(n).kind != Graph::Kind::Input) return true;
+        if (done.count(n) && !g.is_input(n)) return true;
     return false;
-}
-
-// A copy of the DAG under root into `to`, with the nodes in `done` replaced by their images.
-NodeId substitute(const Graph& from, NodeId root, const std::map<NodeId, const Image*>& done, Graph& to) {
-    std::map<NodeId, NodeId> map;
-    for (NodeId id : from.schedule(root)) {
-        const Graph::Node& n = from.node(id);
-        NodeId m;
-        if (auto d = done.find(id); d != done.end() && n.kind != Graph::Kind::Input) {
-            m = to.input(*d->second, "saved %" + std::to_string(id));
-        } else {
-            switch (n.kind) {
-                case Graph::Kind::Clear: m = to.clear(); break;
-                case Graph::Kind::Input: m = to.input(*n.image, n.name); break;
-                case Graph::Kind::Binary: m = to.binary(n.binary, map.at(n.a), map.at(n.b)); break;
-                case Graph::Kind::Unary: m = to.unary(n.unary, map.at(n.a), n.parameter); break;
-                default: m = to.clear(); break;
-            }
-        }
-        map[id] = m;
-    }
-    return map.at(root);
 }
 
 }  // namespace
@@ -129,7 +108,7 @@ struct Evaluator::Impl {
             out.result = *d->second;
         } else if (reuse && reuses(g, root, done)) {
             Graph copy(options.graph);
-            NodeId r = substitute(g, root, done, copy);
+            NodeId r = g.substitute(root, done, copy);
             out.result = copy.evaluate(r, options.eval);
         } else {
             out.result = g.evaluate(root, options.eval);

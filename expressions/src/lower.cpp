@@ -92,8 +92,8 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         }
         case FunctionKind::Render: {
             PlannedRender& r = bindings_.resources.plan_render(id);
-            return graph_.input_band(r.image, r.plan.extent(),
-                                     label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label);
+            std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
+            return graph_.input_pending(r.image, r.plan.extent(), std::move(name));
         }
     }
     throw Error("comp::expr: cannot lower " + to_string(script_.ast, id));

@@ -149,12 +149,9 @@ PlannedRender& Resources::plan_render(ExprId call) {
 }
 
 void Resources::draw_needed(const Graph& graph, const std::vector<NodeId>& roots) {
-    std::set<const Image*> needed;
-    for (NodeId root : roots)
-        for (NodeId n : graph.schedule(root))
-            if (graph.node(n).kind == Graph::Kind::Input) needed.insert(graph.node(n).image);
+    const std::vector<const Image*> read = graph.inputs_read(roots);
     for (auto& [key, r] : renders_) {
-        if (r.drawn || !needed.count(&r.image)) continue;
+        if (r.drawn || std::find(read.begin(), read.end(), &r.image) == read.end()) continue;
         r.image = r.plan.draw();  // the Graph keeps pointing at r.image
         r.drawn = true;
         ++stats_.renders;

@@ -234,7 +234,7 @@ void whole_frame(Session& s, int f, const std::string& out_path) {
     auto done = std::chrono::steady_clock::now();
     if (s.options.verbose) {
         if (job.sequence) std::cerr << "frame " << f << ":\n";
-        std::cerr << result.description;
+        std::cerr << result.description << result.program;
         std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
                   << comp::to_string(result.result.data()) << "\n";
         std::fprintf(stderr, "time: read %.1f ms, render/load %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
@@ -300,6 +300,9 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
     if (s.options.verbose) {
         if (s.job.sequence) std::cerr << "frame " << f << ":\n";
         std::cerr << low.description;
+        // The program each band ran (the last, shorter band compiles the same steps).
+        const comp::Box band{data.x0, data.y0, data.x1, std::min(data.y1, data.y0 + st.band_rows)};
+        if (st.bands > 0) std::cerr << low.graph.describe_program(low.result, band, s.eval);
         std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
                   << "\n";
         std::fprintf(stderr,

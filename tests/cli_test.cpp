@@ -234,6 +234,24 @@ TEST_F(Cli, VerbosePrintsTheDagAndTimes) {
     EXPECT_NE(r.err.find("time:"), std::string::npos) << r.err;
 }
 
+// After the DAG, -v prints the compiled program that ran: per band when streaming, per value
+// with --save.
+TEST_F(Cli, VerbosePrintsTheCompiledProgramAfterTheDag) {
+    write("a.exr", make(1));
+    write("b.exr", make(2));
+    Result r = comp({"-v", "-e", "X = A over B; X in B", "A=a.exr", "B=b.exr", "-o", "x.exr"});
+    EXPECT_EQ(r.status, 0) << r.err;
+    std::size_t dag = r.err.find("in(%"), program = r.err.find("program for [1,7)x[1,5): "), result = r.err.find("result:");
+    ASSERT_NE(program, std::string::npos) << r.err;
+    EXPECT_LT(dag, program) << r.err;
+    EXPECT_LT(program, result) << r.err;
+    EXPECT_NE(r.err.find("in place in the output"), std::string::npos) << r.err;
+    r = comp({"-v", "-e", "X = A over B; X in B", "A=a.exr", "B=b.exr", "-o", "x.exr", "--save", "X=s.exr"});
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("# X\nprogram for "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("# result\nprogram for "), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, ListOperatorsMarkdownIsWhatTheLanguageDocContains) {
     Result r = comp({"--list-operators", "--markdown"});
     ASSERT_EQ(r.status, 0);

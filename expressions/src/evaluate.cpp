@@ -98,6 +98,7 @@ struct Evaluator::Impl {
             } else {
                 it->second = g.evaluate(n, options.eval);
                 done.emplace(n, &it->second);
+                out.program += program("# " + name, g, n);
             }
             out.description += "# " + name + "\n" + g.describe(n);
         }
@@ -110,9 +111,18 @@ struct Evaluator::Impl {
             Graph copy(options.graph);
             NodeId r = g.substitute(root, done, copy);
             out.result = copy.evaluate(r, options.eval);
+            out.program += program("# result", copy, r);
         } else {
             out.result = g.evaluate(root, options.eval);
+            out.program += program("# result", g, root);
         }
+    }
+
+    // What Graph::evaluate(root) ran, under `heading`: the program for root's whole extent
+    // (nothing where that is empty: no program runs).
+    std::string program(const std::string& heading, const Graph& g, NodeId root) const {
+        if (g.extent(root).empty()) return {};
+        return heading + "\n" + g.describe_program(root, g.extent(root), options.eval);
     }
 };
 

@@ -99,6 +99,10 @@ struct Evaluation {
     Image result;
     std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
     std::string description;             // the DAG (Graph::describe) of what was evaluated
+    // The compiled program (Graph::describe_program) of each value evaluated, headed "# NAME"
+    // or "# result" as in `description`: none for a value that is empty or was already
+    // evaluated (a saved value that the result or another save is).
+    std::string program;
     double prepare_ms = 0;               // building the graph: load() reads and render()s
     double composite_ms = 0;             // the fused evaluation of the saved values and result
 };

@@ -379,7 +379,7 @@ int main(int argc, char** argv) {
     app.add_option("--threads", o.threads, "threads to use; 0: all")->check(CLI::NonNegativeNumber);
     app.add_option("--frames", o.frames, "process frames A to B: #### or %04d in file names, `frame` in scripts")
         ->type_name("A-B");
-    app.add_flag("-v,--verbose", o.verbose, "print the DAG, extents and times on stderr");
+    app.add_flag("-v,--verbose", o.verbose, "print the DAG, the compiled program, extents and times on stderr");
     app.add_flag("--check", o.check, "parse and validate (inputs exist and are readable) without rendering");
     app.add_flag("--list-operators", o.list_operators, "print every operator with its formula and extent");
     app.add_flag("--markdown", o.markdown, "with --list-operators: as Markdown tables");

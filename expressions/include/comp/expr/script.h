@@ -7,9 +7,10 @@
 // compile() parses and checks: every name defined before use (so there are no cycles),
 // types (number / per-frame number / image; strings and lists only as arguments of load and
 // render), argument counts, keyword arguments, constant parameter ranges, and which
-// statements reach the result. evaluate() folds the numbers for one frame, lowers the
-// statements the result depends on into one comp::Graph (which shares, simplifies and runs
-// the fused, tiled evaluation), and reads or renders only the images that are needed.
+// statements reach the result; what it resolves is kept as the checked form (checked.h).
+// evaluate() folds the numbers for one frame, lowers the statements the result depends on
+// into one comp::Graph (which shares, simplifies and runs the fused, tiled evaluation) by
+// walking the checked form, and reads or renders only the images that are needed.
 #pragma once
 
 #include <functional>

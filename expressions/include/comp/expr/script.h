@@ -7,9 +7,10 @@
 // compile() parses and checks: every name defined before use (so there are no cycles),
 // types (number / per-frame number / image; strings and lists only as arguments of load and
 // render), argument counts, keyword arguments, constant parameter ranges, and which
-// statements reach the result. evaluate() folds the numbers for one frame, lowers the
-// statements the result depends on into one comp::Graph (which shares, simplifies and runs
-// the fused, tiled evaluation), and reads or renders only the images that are needed.
+// statements reach the result; what it resolves is kept as the checked form (checked.h).
+// evaluate() folds the numbers for one frame, lowers the statements the result depends on
+// into one comp::Graph (which shares, simplifies and runs the fused, tiled evaluation) by
+// walking the checked form, and reads or renders only the images that are needed.
 #pragma once
 
 #include <functional>
@@ -21,14 +22,12 @@
 
 #include "comp/error.h"
 #include "comp/expr/ast.h"
+#include "comp/expr/checked.h"
 #include "comp/expr/diagnostic.h"
 #include "comp/graph.h"
 #include "comp/image.h"
 
 namespace comp::expr {
-
-enum class Type { Error, Number, Image, String, List };
-std::string_view type_name(Type t);  // "a number", "an image", ...
 
 struct CompileOptions {
     std::vector<std::string> inputs;  // names bound outside the script (NAME=FILE)
@@ -55,11 +54,15 @@ struct Script {
     std::vector<bool> input_used;          // parallel to options.inputs
     int result = -1;                       // the statement whose value is the result
     std::map<std::string, int, std::less<>> names;  // statement name -> first statement defining it
+    CheckedScript checked;                 // what the check phase resolved (comp/expr/checked.h)
 
     bool ok() const { return !has_errors(diagnostics); }
     std::string format_diagnostics() const { return format(diagnostics, source); }
     // The statement defining `name`, or -1.
     int find(std::string_view name) const;
+    // Whether `name` is defined by a statement whose value is a load() call (`P = load(...)`),
+    // which is what --colorspace NAME=CS can apply to. Answered even for a script with errors.
+    bool is_load_statement(std::string_view name) const;
 };
 
 // Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder
@@ -97,6 +100,10 @@ struct Evaluation {
     Image result;
     std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
     std::string description;             // the DAG (Graph::describe) of what was evaluated
+    // The compiled program (Graph::describe_program) of each value evaluated, headed "# NAME"
+    // or "# result" as in `description`: none for a value that is empty or was already
+    // evaluated (a saved value that the result or another save is).
+    std::string program;
     double prepare_ms = 0;               // building the graph: load() reads and render()s
     double composite_ms = 0;             // the fused evaluation of the saved values and result
 };

@@ -608,6 +608,4 @@ RenderPlan plan(const Scene& scene, const RenderRequest& request) {
 
 comp::Image render(const Scene& scene, const RenderRequest& request) { return plan(scene, request).draw(); }
 
-comp::Box render_extent(const Scene& scene, const RenderRequest& request) { return plan(scene, request).extent(); }
-
 }  // namespace comp::raster

@@ -86,9 +86,6 @@ RenderPlan plan(const Scene& scene, const RenderRequest& request);
 // plan(scene, request).draw().
 comp::Image render(const Scene& scene, const RenderRequest& request);
 
-// plan(scene, request).extent(). Transitional: goes once the evaluator keeps its plans.
-comp::Box render_extent(const Scene& scene, const RenderRequest& request);
-
 // Object names in scene order.
 std::vector<std::string> object_names(const Scene& scene);
 std::vector<std::string> light_names(const Scene& scene);

@@ -10,6 +10,8 @@
 #include <new>
 #include <sstream>
 
+#include "comp/limits.h"
+
 namespace comp {
 
 Box intersect(const Box& a, const Box& b) {
@@ -29,6 +31,30 @@ std::string to_string(const Box& b) {
     s << "[" << b.x0 << "," << b.x1 << ")x[" << b.y0 << "," << b.y1 << ")";
     return s.str();
 }
+
+namespace {
+
+// The bytes of a buffer of `floats_per_pixel` over `box`, refused (LimitError) when a side
+// does not fit an int, the size overflows or it is more than the memory budget: a window
+// from a hostile header or two layers placed far apart must give a clear error, never a
+// size that wraps round to a small buffer the kernels then write past.
+std::size_t checked_buffer_bytes(const Box& box, std::size_t floats_per_pixel) {
+    if (box.empty()) return 0;
+    auto describe = [&] {
+        return "an image of " + std::to_string(std::int64_t(box.x1) - box.x0) + " x " +
+               std::to_string(std::int64_t(box.y1) - box.y0) + " pixels (data window " + to_string(box) + ")";
+    };
+    constexpr std::int64_t max_side = std::numeric_limits<int>::max();
+    if (std::int64_t(box.x1) - box.x0 > max_side || std::int64_t(box.y1) - box.y0 > max_side)
+        throw LimitError(describe() + ": a side is more than " + std::to_string(max_side) + " pixels");
+    std::size_t bytes = 0;
+    if (__builtin_mul_overflow(std::size_t(box.area()), floats_per_pixel * sizeof(float), &bytes))
+        throw LimitError(describe() + ": its size in bytes overflows");
+    if (bytes > memory_budget()) reserve_memory(bytes, describe());
+    return bytes;
+}
+
+}  // namespace
 
 void Image::FreeDeleter::operator()(float* p) const { std::free(p); }
 
@@ -51,6 +77,7 @@ Image::Buffer Image::allocate(std::size_t floats) {
 
 Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
     : display_(display), data_(data.empty() ? Box{} : data) {
+    checked_buffer_bytes(data_, channels + (with_depth ? 1 : 0));
     rgba_ = allocate(pixel_count() * channels);
     capacity_ = pixel_count();
     if (init == Init::Zero && rgba_) std::memset(rgba_.get(), 0, pixel_count() * channels * sizeof(float));
@@ -78,6 +105,7 @@ Image& Image::operator=(const Image& other) {
 void Image::reset_data_window(const Box& data) {
     const Box d = data.empty() ? Box{} : data;
     if (std::size_t(d.area()) > capacity_) {
+        checked_buffer_bytes(d, channels + (depth_ ? 1 : 0));
         rgba_ = allocate(std::size_t(d.area()) * channels);
         capacity_ = std::size_t(d.area());
         if (depth_) depth_ = allocate(capacity_);

@@ -19,8 +19,10 @@ namespace comp {
 struct Box {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 
-    constexpr int width() const { return x1 > x0 ? x1 - x0 : 0; }
-    constexpr int height() const { return y1 > y0 ? y1 - y0 : 0; }
+    // A side wider than an int can hold (only a hostile window has one; Image refuses it)
+    // reads as INT_MAX rather than overflowing.
+    constexpr int width() const { return side(x0, x1); }
+    constexpr int height() const { return side(y0, y1); }
     constexpr bool empty() const { return x1 <= x0 || y1 <= y0; }
     constexpr std::int64_t area() const { return std::int64_t(width()) * height(); }
     constexpr bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
@@ -28,6 +30,12 @@ struct Box {
         return b.empty() || (b.x0 >= x0 && b.x1 <= x1 && b.y0 >= y0 && b.y1 <= y1);
     }
     friend constexpr bool operator==(const Box&, const Box&) = default;
+
+  private:
+    static constexpr int side(int lo, int hi) {
+        std::int64_t d = std::int64_t(hi) - lo;
+        return d <= 0 ? 0 : d > 0x7fffffff ? 0x7fffffff : int(d);
+    }
 };
 
 // The pixels in both boxes. Empty when they do not overlap.

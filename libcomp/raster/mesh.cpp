@@ -8,7 +8,11 @@
 #include <random>
 
 #include "comp/error.h"
+#include "comp/files.h"
+#include "comp/limits.h"
+#include "raster/obj_scan.h"
 #include "raster/scene.h"
+#include "raster/scene_limits.h"
 
 namespace comp::raster {
 
@@ -170,13 +174,53 @@ void object_bounds(const Object& o, Vec3& lo, Vec3& hi) {
     }
 }
 
+namespace {
+
+// What parsing and building a mesh of these counts allocates: the text twice (tinyobjloader
+// copies it), its attribute and index arrays, and the Mesh with one vertex per corner.
+std::size_t obj_memory(const ObjCounts& c, std::size_t text_bytes) {
+    std::size_t attributes = (c.positions + c.normals) * 3 * sizeof(float) + c.texcoords * 2 * sizeof(float);
+    std::size_t indices = c.corners * sizeof(tinyobj::index_t) + c.triangles * 3 * sizeof(tinyobj::index_t);
+    std::size_t mesh = c.triangles * (3 * (sizeof(Vec3) * 2 + sizeof(Vec2) + sizeof(Vec4)) + sizeof(std::array<int, 3>));
+    return 2 * text_bytes + attributes + indices + mesh;
+}
+
+// Every value tinyobjloader parsed is finite, and every index it gives is in range (the
+// scan has already made sure of it; this is the check where the values are used).
+void check_parsed(const tinyobj::attrib_t& attrib, const std::vector<tinyobj::shape_t>& shapes, const std::string& path) {
+    auto finite = [&](const std::vector<tinyobj::real_t>& v, std::size_t per, const char* what) {
+        for (std::size_t i = 0; i < v.size(); ++i)
+            if (!std::isfinite(v[i])) throw IoError(path, std::string(what) + " " + std::to_string(i / per + 1) + " is not a finite number");
+    };
+    finite(attrib.vertices, 3, "vertex position");
+    finite(attrib.normals, 3, "vertex normal");
+    finite(attrib.texcoords, 2, "texture coordinate");
+    const std::size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3, nt = attrib.texcoords.size() / 2;
+    for (const auto& shape : shapes)
+        for (const auto& ix : shape.mesh.indices)
+            if (ix.vertex_index < 0 || std::size_t(ix.vertex_index) >= nv || ix.normal_index >= int(nn) ||
+                ix.texcoord_index >= int(nt) || ix.normal_index < -1 || ix.texcoord_index < -1)
+                throw IoError(path, "a face index is out of range");
+}
+
+}  // namespace
+
 Mesh load_obj(const std::string& path) {
+    std::string text = read_file(path, memory_budget(), "OBJ mesh");
+    ObjCounts counts = scan_obj(text, path);
+    if (counts.triangles > limits::max_scene_triangles())
+        throw IoError(path, std::to_string(counts.triangles) + " triangles; a scene has at most " +
+                                std::to_string(limits::max_scene_triangles()) + " (raise it with COMP_MAX_TRIANGLES)");
+    reserve_memory(obj_memory(counts, text.size()), path + ": an OBJ mesh of " + std::to_string(counts.triangles) + " triangles");
     tinyobj::ObjReaderConfig config;
     config.triangulate = true;
     config.vertex_color = false;
     tinyobj::ObjReader reader;
-    if (!reader.ParseFromFile(path, config)) throw IoError(path, "cannot read OBJ: " + reader.Error());
+    // From the text already read: tinyobjloader's own file reading would open whatever a
+    // `mtllib` line names (a FIFO included); comp uses no materials from OBJ files.
+    if (!reader.ParseFromString(text, "", config)) throw IoError(path, "cannot read OBJ: " + reader.Error());
     const auto& attrib = reader.GetAttrib();
+    check_parsed(attrib, reader.GetShapes(), path);
     Mesh m;
     for (const auto& shape : reader.GetShapes()) {
         const auto& idx = shape.mesh.indices;

@@ -9,6 +9,7 @@ namespace comp::raster {
 namespace {
 
 constexpr int max_poly = 12;  // a triangle cut by 6 planes has at most 9 corners
+constexpr double max_window = double(1 << 20);  // pixels: keeps edge products far from 2^63
 
 // Signed distance to a clip plane, >= 0 inside. Planes: near z >= -w, far z <= w,
 // and the guard-band sides |x|, |y| <= guard * w.
@@ -116,6 +117,10 @@ void emit_triangle(TriangleList& out, const ClipVertex v[3], Viewport vp, Cull c
         double iw = 1.0 / double(a[i].clip.w);
         double xn = a[i].clip.x * iw, yn = a[i].clip.y * iw, zn = a[i].clip.z * iw;
         double xw = (xn + 1.0) * 0.5 * vp.width, yw = (1.0 - yn) * 0.5 * vp.height;
+        // Clipped to the guard band, a vertex lies within a few frames of the window; NaN or
+        // a huge value means w = 0 or input that overflowed: drop the triangle rather than
+        // convert it to an integer (undefined) and overflow the edge functions.
+        if (!(std::abs(xw) < max_window && std::abs(yw) < max_window)) return;
         w[i] = {std::llround(xw * double(subpixel)), std::llround(yw * double(subpixel)),
                 float(std::clamp((zn + 1.0) * 0.5, 0.0, 1.0)), float(iw), a[i].attr.data()};
     }

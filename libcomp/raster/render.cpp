@@ -14,6 +14,7 @@
 //      (closed ones far faces first, then near faces) or order-independent (the fragments
 //      of each sample sorted by depth, then composited);
 //   3. the pass's colour is added into the tile's accumulator.
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -24,6 +25,7 @@
 #include "comp/error.h"
 #include "comp/raster/render.h"
 #include "raster/raster.h"
+#include "raster/render_budget.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
 #include "raster/shadow.h"
@@ -425,7 +427,8 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     f.pass = request.pass;
     f.vp = {scene.width, scene.height};
     int samples = request.samples > 0 ? request.samples : scene.samples;
-    if (samples > 256) throw Error(scene.source + ": " + std::to_string(samples) + " samples; at most 256");
+    if (samples > max_samples)
+        throw Error(scene.source + ": " + std::to_string(samples) + " samples; at most " + std::to_string(max_samples));
     f.pattern = sample_pattern(samples);
 
     // Which objects and lights.
@@ -437,6 +440,7 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     // The vertex stage for the chosen objects.
     const bool lit_pass = f.pass == Pass::Color || f.pass == Pass::Shadow;
     f.list.n_attr = lit_pass ? a_direct + 3 * int(scene.lights.size()) : a_col + 4;
+    reserve_vertex_stage(scene, chosen, f.list.n_attr);
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
         if (!chosen[i]) continue;
         DrawObject d;
@@ -461,20 +465,26 @@ comp::Image render(const Scene& scene, const RenderRequest& request) {
 
     comp::Box display = scene_display(scene);
     comp::Box data = intersect(f.list.bounds, display);
+    reserve_frame(scene, data, f.pass == Pass::Depth, 0);
     comp::Image out(display, data, Init::Uninitialized, f.pass == Pass::Depth);
     if (data.empty()) return out;
 
-    tbb::task_arena arena(request.threads > 0 ? request.threads : tbb::task_arena::automatic);
+    // More threads than the machine has gain nothing (and TBB fails on tens of thousands).
+    tbb::task_arena arena(request.threads > 0 ? std::min(request.threads, tbb::info::default_concurrency())
+                                              : tbb::task_arena::automatic);
 
     // Shadow maps, only where a pass will read them: the colour pass on shadow-receiving lit
     // objects, and the shadow pass for the measured lights.
     f.map_of_light.assign(scene.lights.size(), -1);
     bool receivers = false;
+    std::size_t shadow_bytes = 0;
     for (const DrawObject& d : f.objects) receivers |= d.obj->lit && d.obj->receive_shadows;
     if (lit_pass && receivers)
         for (std::size_t i = 0; i < scene.lights.size(); ++i) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;
+            shadow_bytes += shadow_map_bytes(scene, l);
+            reserve_frame(scene, data, f.pass == Pass::Depth, shadow_bytes);
             f.map_of_light[i] = int(f.maps.size());
             f.maps.push_back(build_light_shadow(scene, l, arena));
         }

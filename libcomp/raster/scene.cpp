@@ -8,16 +8,19 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
+#include <unordered_set>
 
 #include "comp/error.h"
-#include "comp/io.h"
+#include "comp/files.h"
 #include "raster/scene.h"
+#include "raster/scene_json.h"
+#include "raster/scene_limits.h"
 #include "raster/texture.h"
 
 namespace comp::raster {
@@ -166,6 +169,8 @@ class Fields {
         const json* v = get(key);
         if (!v) return def;
         if (!v->is_number_integer()) fail_at(key, "expected an integer, got " + describe(*v));
+        if (v->is_number_unsigned() && v->get<unsigned long long>() > (unsigned long long)hi)
+            fail_at(key, v->dump() + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
         long long x = v->get<long long>();
         if (x < lo || x > hi)
             fail_at(key, std::to_string(x) + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
@@ -227,6 +232,8 @@ class Fields {
     double number_value(const json& v, const std::string& p, double lo, double hi) const {
         if (!v.is_number()) fail(ctx_, p, "expected a number, got " + describe(v));
         double x = v.get<double>();
+        // Every number is used as a float: one beyond float's range would become infinite.
+        lo = std::max(lo, -double(FLT_MAX)), hi = std::min(hi, double(FLT_MAX));
         if (!std::isfinite(x) || x < lo || x > hi) {
             std::ostringstream os;
             os << x << " is out of range [" << lo << ", " << hi << "]";
@@ -265,6 +272,17 @@ class Fields {
     std::string path_;
     std::set<std::string> known_;
 };
+
+// slices and stacks of a sphere or cylinder, each within its limit and their product too:
+// what the shape costs to build and draw.
+std::pair<int, int> tessellation(Fields& f, int slices_default, int slices_min, int stacks_default, int stacks_min) {
+    int slices = f.integer("slices", slices_default, slices_min, limits::max_slices);
+    int stacks = f.integer("stacks", stacks_default, stacks_min, limits::max_stacks);
+    if ((long long)slices * stacks > limits::max_tessellation)
+        f.fail_at("stacks", std::to_string(slices) + " slices x " + std::to_string(stacks) + " stacks is more than " +
+                                std::to_string(limits::max_tessellation) + " facets (more than any frame shows)");
+    return {slices, stacks};
+}
 
 // A transform list [{"translate":[..]}, {"rotate":[deg,x,y,z]}, {"scale":[..] or s}], applied
 // in order like the GL calls: M = M1 * M2 * ..., so the last one acts on the vertex first.
@@ -399,7 +417,7 @@ std::shared_ptr<const Texture> read_texture(Fields& obj) {
     if (checker) {
         Fields c(f.ctx(), *f.get("checker"), f.path("checker"));
         int checks = c.integer("checks", 8, 1, 4096);
-        int size = c.integer("size", 64, 1, 8192);
+        int size = c.integer("size", 64, 1, limits::max_checker_side);
         Vec4 a{1, 1, 1, 1}, b{0, 0, 0, 1};
         if (const json* cv = c.get("colors")) {
             std::string cp = c.path("colors");
@@ -412,7 +430,7 @@ std::shared_ptr<const Texture> read_texture(Fields& obj) {
         base = make_checker(size, checks, a, b);
     } else {
         std::string name = f.string("file", "");
-        base = image_to_level(comp::read(f.ctx().resolve(name)));
+        base = load_texture_level(f.ctx().resolve(name));
     }
     auto wrap_opts = std::vector<std::pair<std::string, Wrap>>{
         {"repeat", Wrap::Repeat}, {"clamp_to_edge", Wrap::ClampToEdge}, {"clamp_to_border", Wrap::ClampToBorder}};
@@ -456,7 +474,7 @@ ShadowSettings read_shadow(Fields& lf) {
     }
     Fields f(lf.ctx(), *v, lf.path("shadow"));
     s.enabled = f.boolean("enabled", true);
-    s.size = f.integer("size", 1024, 1, 16384);
+    s.size = f.integer("size", 1024, 1, limits::max_shadow_map_side);
     s.fov = float(f.number("fov", 0, 0, 179));
     if (f.has("frustum")) {
         auto n = f.numbers("frustum", 4, 4);
@@ -543,14 +561,16 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         o.closed = true;
     } else if (type == "sphere") {
         float r = float(f.number("radius", 1, 1e-9));
-        mesh = make_sphere(r, f.integer("slices", 32, 3, 4096), f.integer("stacks", 16, 2, 4096));
+        auto [slices, stacks] = tessellation(f, 32, 3, 16, 2);
+        mesh = make_sphere(r, slices, stacks);
         o.closed = true;
     } else if (type == "cylinder") {
         float base = float(f.number("base", 1, 0)), top = float(f.number("top", base, 0));
         float h = float(f.number("height", 1, 1e-9));
         if (base == 0 && top == 0) f.fail_at("top", "base and top radius are both zero");
         bool caps = f.boolean("caps", true);
-        mesh = make_cylinder(base, top, h, f.integer("slices", 32, 3, 4096), f.integer("stacks", 1, 1, 4096), caps);
+        auto [slices, stacks] = tessellation(f, 32, 3, 1, 1);
+        mesh = make_cylinder(base, top, h, slices, stacks, caps);
         o.closed = caps;
     } else if (type == "rect2d") {
         float l = float(f.required_number("left")), r = float(f.required_number("right"));
@@ -572,7 +592,7 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         if (!f.has("file")) fail(f.ctx(), path, "a mesh needs 'file' (an OBJ file)");
         mesh = load_obj(f.ctx().resolve(f.string("file", "")));
     } else if (type == "stars") {
-        int count = f.integer("count", 500, 1, 1000000);
+        int count = f.integer("count", 500, 1, limits::max_stars);
         unsigned seed = unsigned(f.integer("seed", 1, 0, 1 << 30));
         float r = float(f.number("radius", 50, 1e-6)), s = float(f.number("size", 0.15, 1e-9));
         mesh = make_stars(count, seed, r, s, f.vec3("center", {0, 0, 0}));
@@ -618,25 +638,17 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
 
 std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std::string& source_name) {
     Context ctx{source_name, std::filesystem::path(source_name).parent_path()};
-    json j;
-    try {
-        j = json::parse(json_text);
-    } catch (const json::parse_error& e) {
-        // nlohmann says "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
-        std::string what = e.what();
-        auto pos = what.find("] ");
-        fail(ctx, "", "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
-    }
+    json j = parse_scene_json(json_text, source_name);
     auto scene = std::make_shared<Scene>();
     scene->source = source_name;
     Fields top(ctx, j, "");
     if (const json* im = top.get("image")) {
         Fields f(ctx, *im, "image");
-        scene->width = f.integer("width", 256, 1, 16384);
-        scene->height = f.integer("height", 256, 1, 16384);
+        scene->width = f.integer("width", 256, 1, limits::max_frame_side);
+        scene->height = f.integer("height", 256, 1, limits::max_frame_side);
         f.finish();
     }
-    scene->samples = top.integer("samples", 1, 1, 256);
+    scene->samples = top.integer("samples", 1, 1, limits::max_frame_samples);
     scene->camera = read_camera(top, scene->width, scene->height);
     scene->global_ambient = top.rgb("ambient", {0.2f, 0.2f, 0.2f});
     scene->transparency = top.choice("transparency", Transparency::Sorted, std::vector<std::pair<std::string, Transparency>>{
@@ -669,12 +681,19 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     const json* os = top.get("objects");
     if (!os) fail(ctx, "", "missing required key 'objects'");
     if (!os->is_array()) top.fail_at("objects", "expected an array of objects");
+    if (os->size() > limits::max_objects)
+        top.fail_at("objects", std::to_string(os->size()) + " objects; at most " + std::to_string(limits::max_objects));
+    std::unordered_set<std::string> object_names;
+    std::size_t triangles = 0;
     for (std::size_t i = 0; i < os->size(); ++i) {
         std::string p = "objects[" + std::to_string(i) + "]";
         scene->objects.push_back(read_object(top, (*os)[i], p, i, depth_test));
-        for (std::size_t k = 0; k < i; ++k)
-            if (scene->objects[k].name == scene->objects[i].name)
-                fail(ctx, p + ".name", "duplicate object name '" + scene->objects[i].name + "'");
+        if (!object_names.insert(scene->objects[i].name).second)
+            fail(ctx, p + ".name", "duplicate object name '" + scene->objects[i].name + "'");
+        triangles += scene->objects[i].mesh->triangles.size();
+        if (triangles > limits::max_scene_triangles())
+            fail(ctx, p, "the scene has more than " + std::to_string(limits::max_scene_triangles()) +
+                             " triangles (raise the limit with COMP_MAX_TRIANGLES)");
         if (scene->objects[i].is_line2d && !scene->camera.orthographic)
             fail(ctx, p + ".type", "line2d needs an ortho camera (its width is in pixels)");
     }
@@ -683,11 +702,7 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
 }
 
 std::shared_ptr<const Scene> load_scene(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path, "cannot open scene file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parse_scene(text.str(), path);
+    return parse_scene(read_file(path, limits::max_scene_file_bytes, "scene file"), path);
 }
 
 comp::Box scene_display(const Scene& scene) { return {0, 0, scene.width, scene.height}; }

@@ -87,7 +87,19 @@ ShadowMap render_map(const Scene& s, const ShadowSettings& ss, const Mat4& lv, c
     return map;
 }
 
+// A point light inside the scene's bounding sphere, with no fov given, needs a cube map.
+bool needs_cube_map(const Light& l, Vec3 centre, float r) {
+    return l.type == LightType::Point && l.shadow.fov <= 0 && length(centre - l.position_world) <= r;
+}
+
 }  // namespace
+
+int shadow_map_faces(const Scene& s, const Light& l) {
+    Vec3 centre;
+    float r;
+    scene_sphere(s, centre, r);
+    return needs_cube_map(l, centre, r) ? 6 : 1;
+}
 
 LightShadow build_light_shadow(const Scene& s, const Light& l, tbb::task_arena& arena) {
     const ShadowSettings& ss = l.shadow;
@@ -108,7 +120,7 @@ LightShadow build_light_shadow(const Scene& s, const Light& l, tbb::task_arena& 
     }
     float d = length(centre - l.position_world);
     float fa = ss.far > 0 ? ss.far : d + r;
-    if (l.type == LightType::Point && ss.fov <= 0 && d <= r) {
+    if (needs_cube_map(l, centre, r)) {
         // Inside the scene: a cube map, six 90-degree frusta that tile all directions.
         float n = ss.near > 0 ? ss.near : fa * 1e-3f;
         const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};

@@ -35,7 +35,8 @@ struct ShadowMap {
         if (c.w <= 0) return false;  // behind a point/spot light
         float x = c.x / c.w, y = c.y / c.w;
         z = (c.z / c.w + 1.f) * 0.5f;
-        if (x < -1 || x > 1 || y < -1 || y > 1 || z > 1) return false;
+        // Written so that NaN (from coordinates that overflowed) is outside too.
+        if (!(x >= -1 && x <= 1 && y >= -1 && y <= 1 && z <= 1)) return false;
         // The bias matrix of the lecture (0.5 x + 0.5), then texels; rows go down like the map.
         tx = (x + 1.f) * 0.5f * float(size);
         ty = (1.f - y) * 0.5f * float(size);
@@ -67,6 +68,8 @@ struct LightShadow {
     }
 };
 
+// How many maps build_light_shadow() makes for l: 6 for a cube map, else 1.
+int shadow_map_faces(const Scene& scene, const Light& l);
 // Renders light l's map(s) from every object with cast_shadows, in parallel on `arena`.
 LightShadow build_light_shadow(const Scene& scene, const Light& l, tbb::task_arena& arena);
 

@@ -4,9 +4,26 @@
 #include <algorithm>
 #include <cmath>
 
+#include "comp/error.h"
+#include "comp/files.h"
+#include "comp/io.h"
+#include "comp/limits.h"
+#include "raster/scene_limits.h"
+
 namespace comp::raster {
 
+namespace {
+
+// A w x h level 0 and its mipmaps (a third more) in float RGBA, checked against the budget
+// before the first of them is allocated.
+void reserve_texture(std::int64_t w, std::int64_t h, const std::string& what) {
+    reserve_memory(std::size_t(w * h) * 4 * sizeof(float) / 3 * 4, what);
+}
+
+}  // namespace
+
 MipLevel make_checker(int size, int checks, Vec4 a, Vec4 b) {
+    reserve_texture(size, size, "a " + std::to_string(size) + " x " + std::to_string(size) + " checker texture");
     MipLevel l;
     l.width = l.height = size;
     l.rgba.resize(std::size_t(size) * size * 4);
@@ -36,6 +53,26 @@ MipLevel image_to_level(const comp::Image& image) {
         }
     }
     return l;
+}
+
+MipLevel load_texture_level(const std::string& path) {
+    // comp::read opens the file itself (and looks at its first bytes for EXR's magic
+    // number), so what it is is checked first: a FIFO would block it forever.
+    require_regular_file(path, "texture");
+    try {
+        comp::Image image = comp::read(path);
+        const Box& d = image.display();
+        constexpr int max = limits::max_texture_side;
+        if (d.width() > max || d.height() > max)
+            throw IoError(path, "a texture of " + std::to_string(d.width()) + " x " + std::to_string(d.height()) +
+                                    " texels; at most " + std::to_string(max) + " on a side");
+        // Level 0 covers the display window, which a header can make far larger than the data.
+        reserve_texture(d.width(), d.height(), "a texture of " + std::to_string(d.width()) + " x " +
+                                                   std::to_string(d.height()) + " texels");
+        return image_to_level(image);
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    }
 }
 
 std::vector<MipLevel> build_mipmaps(MipLevel base) {
@@ -80,6 +117,15 @@ int wrap_index(int i, int n, Wrap w) {
     return 0;
 }
 
+// floor(x) as a texel index. NaN (a degenerate texture matrix, or coordinates overflowed
+// to infinity) reads as 0 and anything past 2^30 texels as 2^30, where a float has no
+// fraction left anyway, so the conversion to int is always defined.
+int texel_floor(float x) {
+    constexpr float lim = float(1 << 30);
+    if (std::isnan(x)) return 0;
+    return int(std::clamp(std::floor(x), -lim, lim));
+}
+
 Vec4 fetch(const Texture& tex, const MipLevel& l, int s, int t) {
     int ws = wrap_index(s, l.width, tex.wrap_s), wt = wrap_index(t, l.height, tex.wrap_t);
     if (ws < 0 || wt < 0) return tex.border;
@@ -94,9 +140,9 @@ Vec4 lerp(const Vec4& a, const Vec4& b, float f) {
 Vec4 sample_level(const Texture& tex, const MipLevel& l, float s, float t, bool linear) {
     // Texel (i, j) covers [i, i+1) x [j, j+1) in texel units; its centre is at i + 1/2.
     float u = s * float(l.width), v = t * float(l.height);
-    if (!linear) return fetch(tex, l, int(std::floor(u)), int(std::floor(v)));
+    if (!linear) return fetch(tex, l, texel_floor(u), texel_floor(v));
     float fu = u - 0.5f, fv = v - 0.5f;
-    int i0 = int(std::floor(fu)), j0 = int(std::floor(fv));
+    int i0 = texel_floor(fu), j0 = texel_floor(fv);
     float a = fu - float(i0), b = fv - float(j0);
     Vec4 bottom = lerp(fetch(tex, l, i0, j0), fetch(tex, l, i0 + 1, j0), a);
     Vec4 top = lerp(fetch(tex, l, i0, j0 + 1), fetch(tex, l, i0 + 1, j0 + 1), a);
@@ -123,7 +169,8 @@ Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
         case Filter::NearestMipmapNearest:
         case Filter::LinearMipmapNearest: {
             // The level nearest to lambda: d = ceil(lambda + 1/2) - 1, as the GL spec rounds.
-            int lv = std::min(last, int(std::ceil(lambda + 0.5f)) - 1);
+            // (lambda is clamped first: it is +inf for an infinite footprint.)
+            int lv = int(std::ceil(std::min(lambda, float(last)) + 0.5f)) - 1;
             return sample_level(tex, tex.levels[std::max(lv, 0)], s, t, tex.min_filter == Filter::LinearMipmapNearest);
         }
         case Filter::NearestMipmapLinear:

@@ -14,6 +14,9 @@ MipLevel make_checker(int size, int checks, Vec4 a, Vec4 b);
 // A comp image (row 0 on top) as a level whose row 0 is t = 0, so the picture stands upright
 // on a quad with s,t = x,y.
 MipLevel image_to_level(const comp::Image& image);
+// An image file as level 0 of a texture, held to limits::max_texture_side and the memory
+// budget (IoError naming the file); only a regular file is read (a FIFO is refused at once).
+MipLevel load_texture_level(const std::string& path);
 // Level 0 followed by box-filtered halvings down to 1x1 (what gluBuild2DMipmaps makes).
 std::vector<MipLevel> build_mipmaps(MipLevel base);
 

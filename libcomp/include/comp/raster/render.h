@@ -32,11 +32,16 @@ enum class Pass { Color, Shadow, Matte, Depth };
 std::optional<Pass> find_pass(std::string_view name);
 std::string_view pass_name(Pass pass);
 
+// The most anti-aliasing samples per pixel, for a scene's "samples" and a request's alike
+// (the script checker holds render(samples=...) to it too): each sample draws the whole
+// scene once more, and 256 already resolve coverage to 1/256 (the grid is 1/256 pixel).
+inline constexpr int max_samples = 256;
+
 struct RenderRequest {
     Pass pass = Pass::Color;
     std::vector<std::string> objects;   // names of objects to draw; empty = all
     std::vector<std::string> lights;    // shadow pass: lights whose loss is measured; empty = all
-    int samples = 0;                    // anti-aliasing samples per pixel; 0 = the scene's own
+    int samples = 0;                    // anti-aliasing samples per pixel (1..max_samples); 0 = the scene's own
     int threads = 0;                    // 0 = all
 };
 

@@ -205,8 +205,9 @@ void check_parsed(const tinyobj::attrib_t& attrib, const std::vector<tinyobj::sh
 
 }  // namespace
 
-Mesh load_obj(const std::string& path) {
-    std::string text = read_file(path, memory_budget(), "OBJ mesh");
+Mesh load_obj(const std::string& path) { return parse_obj(read_file(path, memory_budget(), "OBJ mesh"), path); }
+
+Mesh parse_obj(std::string text, const std::string& path) {
     ObjCounts counts = scan_obj(text, path);
     if (counts.triangles > limits::max_scene_triangles())
         throw IoError(path, std::to_string(counts.triangles) + " triangles; a scene has at most " +
@@ -227,7 +228,7 @@ Mesh load_obj(const std::string& path) {
         for (std::size_t f = 0; f + 2 < idx.size(); f += 3) {
             Vec3 p[3];
             for (int k = 0; k < 3; ++k) {
-                int vi = idx[f + k].vertex_index;
+                std::size_t vi = std::size_t(idx[f + k].vertex_index);  // in range: check_parsed
                 p[k] = {attrib.vertices[3 * vi], attrib.vertices[3 * vi + 1], attrib.vertices[3 * vi + 2]};
             }
             // Without normals in the file, each face gets its geometric normal (flat look).
@@ -236,12 +237,11 @@ Mesh load_obj(const std::string& path) {
             for (int k = 0; k < 3; ++k) {
                 const auto& ix = idx[f + k];
                 Vec3 n = face;
+                const std::size_t ni = std::size_t(ix.normal_index), ti = std::size_t(ix.texcoord_index);
                 if (ix.normal_index >= 0)
-                    n = normalize({attrib.normals[3 * ix.normal_index], attrib.normals[3 * ix.normal_index + 1],
-                                   attrib.normals[3 * ix.normal_index + 2]});
+                    n = normalize({attrib.normals[3 * ni], attrib.normals[3 * ni + 1], attrib.normals[3 * ni + 2]});
                 Vec2 uv{};
-                if (ix.texcoord_index >= 0)
-                    uv = {attrib.texcoords[2 * ix.texcoord_index], attrib.texcoords[2 * ix.texcoord_index + 1]};
+                if (ix.texcoord_index >= 0) uv = {attrib.texcoords[2 * ti], attrib.texcoords[2 * ti + 1]};
                 tri[k] = add_vertex(m, p[k], n, uv);
             }
             m.triangles.push_back(tri);

@@ -147,8 +147,10 @@ Mesh make_sphere(float radius, int slices, int stacks);
 Mesh make_cylinder(float base, float top, float height, int slices, int stacks, bool caps);
 Mesh make_rect2d(float left, float right, float bottom, float top);
 Mesh make_stars(int count, unsigned seed, float radius, float size, Vec3 center);
-// Throws comp::Error naming the file.
+// Throws comp::Error naming the file (raster/obj_scan.h says what is checked).
 Mesh load_obj(const std::string& path);
+// The same for an OBJ file's text; `path` names it in messages.
+Mesh parse_obj(std::string text, const std::string& path);
 // The box around an object's vertices in its own space (for sorting and light frusta).
 void object_bounds(const Object& o, Vec3& lo, Vec3& hi);
 

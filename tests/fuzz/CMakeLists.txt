@@ -16,3 +16,26 @@ target_include_directories(expr_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/expressions/i
 target_compile_options(expr_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 target_link_options(expr_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(expr_fuzz PRIVATE comp)
+
+# --- Hostile input (issue 16): scene files and OBJ meshes --------------------------------
+#
+#   cmake --build build-fuzz --target scene_fuzz obj_fuzz
+#   build-fuzz/tests/fuzz/scene_fuzz -max_total_time=300 -max_len=8192 fuzz-corpus/scene examples/scenes
+#   build-fuzz/tests/fuzz/obj_fuzz -max_total_time=300 -max_len=8192 fuzz-corpus/obj
+#
+# The rasterizer's sources (and the limits and file readers it uses) are compiled into each
+# target, as the expression sources are into expr_fuzz; libcomp (and comp_raster, where the
+# rasterizer is a library of its own) is linked as built for everything else.
+file(GLOB COMP_FUZZ_RASTER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/libcomp/raster/*.cpp)
+foreach(fuzz_target scene_fuzz obj_fuzz)
+  add_executable(${fuzz_target} ${fuzz_target}.cpp ${COMP_FUZZ_RASTER_SOURCES}
+    ${PROJECT_SOURCE_DIR}/libcomp/src/limits.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/files.cpp)
+  target_include_directories(${fuzz_target} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
+  target_compile_options(${fuzz_target} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(${fuzz_target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${fuzz_target} PRIVATE comp nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader TBB::tbb)
+  if(TARGET comp_raster)
+    target_link_libraries(${fuzz_target} PRIVATE comp_raster)
+  endif()
+  add_dependencies(${fuzz_target} comp_oiio)  # textures are read through it
+endforeach()

@@ -1,0 +1,488 @@
+// Hostile input (issue 16): every bad file, scene, mesh and texture gives a clear error that
+// names the culprit — no crash, no hang, no unbounded memory. The hostile files are made
+// here at run time and kept small (a "decompression bomb" is a header that claims a huge
+// image). Library-level cases call comp directly; CLI cases run the `comp` binary
+// (COMP_EXE) and check its exit status, its message, that nothing was written and that an
+// existing output is intact. Every run that could hang on a FIFO is bounded in time.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "comp/error.h"
+#include "comp/files.h"
+#include "comp/image.h"
+#include "comp/io.h"
+#include "comp/limits.h"
+#include "comp/raster/render.h"
+#include "raster/scene.h"
+
+namespace fs = std::filesystem;
+using namespace comp::raster;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+void put(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+std::string quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+// The message of what `f` throws as comp::Error, or "(no error)".
+template <class F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const comp::Error& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+std::string scene_error(const std::string& json) {
+    return error_of([&] { parse_scene(json, "scene.json"); });
+}
+
+std::string obj_error(const std::string& text) {
+    return error_of([&] { parse_obj(text, "m.obj"); });
+}
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// A scene of a 256 x 256 frame with these objects (JSON text) and lights.
+std::string scene_with(const std::string& objects, const std::string& lights = "[]", int side = 256) {
+    return R"({"image": {"width": )" + std::to_string(side) + R"(, "height": )" + std::to_string(side) +
+           R"(}, "camera": {"lookat": {"eye": [0, 0, 5], "at": [0, 0, 0]}}, "lights": )" + lights +
+           R"(, "objects": )" + objects + "}";
+}
+
+// Big-endian 32 bits, and the CRC-32 PNG chunks carry.
+void put32(std::string& s, std::uint32_t v) {
+    for (int shift = 24; shift >= 0; shift -= 8) s += char((v >> shift) & 0xff);
+}
+std::uint32_t crc32(const std::string& bytes) {
+    std::uint32_t c = 0xffffffffu;
+    for (unsigned char b : bytes) {
+        c ^= b;
+        for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+}
+void png_chunk(std::string& png, const std::string& type, const std::string& data) {
+    put32(png, std::uint32_t(data.size()));
+    png += type + data;
+    put32(png, crc32(type + data));
+}
+// A PNG of about 60 bytes whose header claims width x height RGBA pixels.
+std::string png_bomb(std::uint32_t width, std::uint32_t height) {
+    std::string png = "\x89PNG\r\n\x1a\n", ihdr;
+    put32(ihdr, width);
+    put32(ihdr, height);
+    ihdr += std::string("\x08\x06\x00\x00\x00", 5);  // 8 bits, RGBA, deflate, no filter, no interlace
+    png_chunk(png, "IHDR", ihdr);
+    png_chunk(png, "IDAT", std::string("\x78\x9c\x03\x00\x00\x00\x00\x01", 8));
+    png_chunk(png, "IEND", "");
+    return png;
+}
+
+// A folder of the test's own, removed when the test passes.
+class Hostile : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        dir_ = fs::temp_directory_path() / ("comp_hostile_" + std::to_string(::getpid()) + "_" + name);
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override {
+        comp::set_memory_budget(0);
+        if (!HasFailure()) fs::remove_all(dir_);
+    }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    std::string fifo(const std::string& name) const {
+        std::string p = path(name);
+        EXPECT_EQ(::mkfifo(p.c_str(), 0600), 0);
+        return p;
+    }
+
+    fs::path dir_;
+};
+
+// ---- Size arithmetic and the memory budget ---------------------------------------------
+
+TEST(HostileLimits, CheckedArithmeticNamesWhatOverflowed) {
+    EXPECT_EQ(comp::checked_mul<std::size_t>(3, 4, "x"), 12u);
+    EXPECT_EQ(comp::checked_add<std::int64_t>(-3, 4, "x"), 1);
+    EXPECT_EQ(error_of([] { comp::checked_mul<std::size_t>(SIZE_MAX / 2, 3, "a frame"); }),
+              "a frame: " + std::to_string(SIZE_MAX / 2) + " x 3 overflows");
+    EXPECT_THROW(comp::checked_add<std::int64_t>(INT64_MAX, 1, "z"), comp::LimitError);
+}
+
+TEST(HostileLimits, MemorySizesParseLikeTheirUnits) {
+    EXPECT_EQ(comp::parse_memory_size("4G"), std::size_t(4) << 30);
+    EXPECT_EQ(comp::parse_memory_size("512M"), std::size_t(512) << 20);
+    EXPECT_EQ(comp::parse_memory_size("512mb"), std::size_t(512) << 20);
+    EXPECT_EQ(comp::parse_memory_size("1GiB"), std::size_t(1) << 30);
+    EXPECT_EQ(comp::parse_memory_size("64K"), std::size_t(64) << 10);
+    EXPECT_EQ(comp::parse_memory_size("1000"), 1000u);
+    for (const char* bad : {"", "0", "G", "4X", "-1G", "4 G", "1.5G", "99999999999999T"})
+        EXPECT_THROW(comp::parse_memory_size(bad), comp::Error) << bad;
+    EXPECT_EQ(error_of([] { comp::parse_memory_size("lots"); }), "'lots' is not a memory size (e.g. 4G, 512M)");
+}
+
+TEST(HostileLimits, TheBudgetRefusesWithOneMessage) {
+    EXPECT_GT(comp::memory_budget(), std::size_t(1) << 20);  // some fraction of a real machine
+    comp::set_memory_budget(std::size_t(8) << 20);
+    EXPECT_EQ(comp::memory_budget(), std::size_t(8) << 20);
+    comp::reserve_memory(std::size_t(8) << 20, "fits");
+    EXPECT_EQ(error_of([] { comp::reserve_memory((std::size_t(8) << 20) + 1, "a shadow map"); }),
+              "a shadow map: needs 9 MiB, more than the memory budget of 8 MiB (raise it with --memory or COMP_MEMORY)");
+    comp::set_memory_budget(0);
+    EXPECT_GT(comp::memory_budget(), std::size_t(8) << 20);
+}
+
+// ---- Image allocation ------------------------------------------------------------------
+
+TEST(HostileImage, TwoFarApartPixelsGiveAClearErrorNotAWrappedSize) {
+    // The union of 1-pixel layers at (-2^29, -2^29) and (2^29-1, 2^29-1): 2^60 pixels of 16
+    // bytes, which wrapped to 0 bytes before.
+    comp::Box far{-(1 << 29), -(1 << 29), 1 << 29, 1 << 29};
+    std::string e = error_of([&] { comp::Image im(comp::Box{0, 0, 1, 1}, far); });
+    EXPECT_TRUE(has(e, "1073741824 x 1073741824 pixels")) << e;
+    EXPECT_TRUE(has(e, "overflows")) << e;
+    EXPECT_THROW(comp::Image(comp::Box{0, 0, 1, 1}, far, comp::Init::Uninitialized, true), comp::LimitError);
+}
+
+TEST(HostileImage, SidesPastAnIntAndSizesPastTheBudgetAreRefused) {
+    comp::Box wide{INT_MIN, 0, INT_MAX, 1};
+    EXPECT_EQ(wide.width(), INT_MAX);  // saturates instead of overflowing
+    EXPECT_TRUE(has(error_of([&] { comp::Image im(wide, wide); }), "more than 2147483647 pixels"));
+    comp::set_memory_budget(std::size_t(1) << 20);
+    std::string e = error_of([] { comp::Image im(1024, 1024); });
+    EXPECT_TRUE(has(e, "1024 x 1024 pixels")) << e;
+    EXPECT_TRUE(has(e, "needs 16 MiB, more than the memory budget of 1 MiB")) << e;
+    comp::Image small(128, 128);  // 256 KiB
+    EXPECT_THROW(small.reset_data_window({0, 0, 1024, 1024}), comp::LimitError);
+}
+
+// ---- Reading files ---------------------------------------------------------------------
+
+TEST_F(Hostile, OnlyRegularFilesAreReadAndNeverBlock) {
+    put(path("s.json"), "{}");
+    EXPECT_EQ(comp::read_file(path("s.json"), 100, "scene file"), "{}");
+    std::string f = fifo("pipe");
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(error_of([&] { comp::read_file(f, 100, "scene file"); }), f + ": is a FIFO, not a regular file");
+    EXPECT_EQ(error_of([&] { comp::require_regular_file(f, "texture"); }), f + ": is a FIFO, not a regular file");
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+    EXPECT_EQ(error_of([&] { comp::read_file(dir_.string(), 100, "scene file"); }),
+              dir_.string() + ": is a folder, not a regular file");
+    EXPECT_EQ(error_of([] { comp::read_file("/dev/zero", 100, "OBJ mesh"); }),
+              "/dev/zero: is a character device, not a regular file");
+    EXPECT_EQ(error_of([&] { comp::read_file(path("nope"), 100, "scene file"); }),
+              path("nope") + ": cannot open the scene file: No such file or directory");
+    EXPECT_EQ(error_of([&] { comp::read_file(path("s.json"), 1, "scene file"); }),
+              path("s.json") + ": the scene file is 2 bytes, more than the limit of 1 bytes");
+}
+
+TEST_F(Hostile, FifosAsSceneMeshAndTextureFailAtOnce) {
+    std::string pipe = fifo("pipe");
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_TRUE(has(error_of([&] { load_scene(pipe); }), "is a FIFO"));
+    EXPECT_TRUE(has(error_of([&] { load_obj(pipe); }), "is a FIFO"));
+    std::string e = error_of([&] {
+        parse_scene(R"({"objects": [{"type": "quad", "texture": {"file": "pipe"}}]})", path("s.json"));
+    });
+    EXPECT_EQ(e, pipe + ": is a FIFO, not a regular file");
+    e = error_of([&] { parse_scene(R"({"objects": [{"type": "mesh", "file": "pipe"}]})", path("s.json")); });
+    EXPECT_EQ(e, pipe + ": is a FIFO, not a regular file");
+    // An OBJ's mtllib is never opened (comp uses no OBJ materials): no hang on a FIFO there.
+    put(path("m.obj"), "mtllib pipe\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    EXPECT_EQ(load_obj(path("m.obj")).triangles.size(), 1u);
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+// ---- Scene JSON ------------------------------------------------------------------------
+
+TEST(HostileScene, DeepNestingIsRefusedWhileParsing) {
+    std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
+    EXPECT_EQ(scene_error(deep), "scene.json: [0][0][0][0][0][0][0][0]...: invalid JSON: nested more than 64 levels deep");
+    std::string samples = R"({"samples": )" + std::string(100000, '[') + std::string(100000, ']') + R"(, "objects": []})";
+    EXPECT_TRUE(has(scene_error(samples), "scene.json: samples[0][0]")) << scene_error(samples);
+    // Within the nesting limit, a deep value where a number belongs is the usual field error.
+    std::string nested = std::string(40, '[') + std::string(40, ']');
+    EXPECT_EQ(scene_error(R"({"samples": )" + nested + R"(, "objects": []})"),
+              "scene.json: samples: expected an integer, got an array " + std::string(37, '[') + "...");
+    EXPECT_TRUE(has(scene_error(R"({"image": {"width": )" + nested + R"(}, "objects": []})"), "image.width: expected an integer"));
+    EXPECT_TRUE(has(scene_error(R"({"objects": [{"type": "quad", "lit": false, "color": )" + nested + "}]}"),
+                    "objects[0].color: expected an array of 3 to 4 numbers"));
+}
+
+TEST(HostileScene, JsonErrorsNameTheFileAndThePath) {
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "sphere", "radius": 1e999}]})"),
+              "scene.json: objects[0].radius: invalid JSON: number overflow parsing '1e999'");
+    std::string e = scene_error(R"({"objects": [{"type": "quad"}, {"type": ]})");
+    EXPECT_EQ(e.rfind("scene.json: (top level): invalid JSON: parse error at line 1, column 41", 0), 0u) << e;
+    EXPECT_TRUE(has(e, "(while reading objects[1].type)")) << e;
+}
+
+TEST(HostileScene, NumbersBeyondFloatAndIntegersBeyondLongAreRangeErrors) {
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "sphere", "radius": 1e308}]})"),
+              "scene.json: objects[0].radius: 1e+308 is out of range [1e-09, 3.40282e+38]");
+    EXPECT_TRUE(has(scene_error(R"({"lights": [{"type": "spot", "position": [1e308, 0, 0], "direction": [0, 0, -1]}], "objects": []})"),
+                    "lights[0].position[0]: 1e+308 is out of range"));
+    EXPECT_EQ(scene_error(R"({"samples": 18446744073709551615, "objects": []})"),
+              "scene.json: samples: 18446744073709551615 is out of range [1, 256]");
+    EXPECT_EQ(scene_error(R"({"samples": 257, "objects": []})"), "scene.json: samples: 257 is out of range [1, 256]");
+    EXPECT_EQ(max_samples, 256);
+}
+
+TEST(HostileScene, ShapeCountsAreHeldToTheirLimits) {
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "sphere", "slices": 4096, "stacks": 4096}]})"),
+              "scene.json: objects[0].stacks: 4096 slices x 4096 stacks is more than 1048576 facets (more than any frame shows)");
+    EXPECT_TRUE(has(scene_error(R"({"objects": [{"type": "cylinder", "slices": 2048, "stacks": 1024}]})"), "more than 1048576 facets"));
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "stars", "count": 1000000}]})"),
+              "scene.json: objects[0].count: 1000000 is out of range [1, 100000]");
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "quad", "texture": {"checker": {"size": 8192}}}]})"),
+              "scene.json: objects[0].texture.checker.size: 8192 is out of range [1, 4096]");
+    std::string many = "[";
+    for (int i = 0; i <= 10000; ++i) many += std::string(i ? "," : "") + R"({"type": "quad"})";
+    EXPECT_EQ(scene_error(R"({"objects": )" + many + "]}"), "scene.json: objects: 10001 objects; at most 10000");
+}
+
+TEST(HostileScene, DuplicateNamesAreFoundInLinearTime) {
+    std::string objects = "[";
+    for (int i = 0; i < 9999; ++i) objects += std::string(i ? "," : "") + R"({"type": "quad"})";
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(parse_scene(R"({"objects": )" + objects + "]}", "s.json")->objects.size(), 9999u);
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));  // the quadratic check took minutes
+    EXPECT_EQ(scene_error(R"({"objects": )" + objects + R"(, {"type": "cube", "name": "object17"}]})"),
+              "scene.json: objects[9999].name: duplicate object name 'object17'");
+}
+
+// ---- OBJ meshes ------------------------------------------------------------------------
+
+const std::string three_vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+
+TEST(HostileObj, FaceIndicesOutOfRangeNameTheLineAndTheCorner) {
+    EXPECT_EQ(obj_error(three_vertices + "f 1 2 2147483647\n"),
+              "m.obj: line 4: face corner 3: position index 2147483647 is out of range (3 positions so far)");
+    EXPECT_EQ(obj_error(three_vertices + "f 1 2 4\n"),
+              "m.obj: line 4: face corner 3: position index 4 is out of range (3 positions so far)");
+    EXPECT_EQ(obj_error(three_vertices + "f -4 1 2\n"),
+              "m.obj: line 4: face corner 1: position index -4 is out of range (3 positions so far)");
+    EXPECT_EQ(obj_error(three_vertices + "f 1 2 99999999999999999999\n"),
+              "m.obj: line 4: face corner 3: position index 1000000000000000000 is out of range (3 positions so far)");
+    EXPECT_EQ(obj_error(three_vertices + "f 0 1 2\n"), "m.obj: line 4: face corner 1: position index 0 or missing (OBJ counts from 1)");
+    EXPECT_EQ(obj_error("f 1 2 3\n" + three_vertices), "m.obj: line 1: face corner 1: position index 1 is out of range (0 positions so far)");
+}
+
+TEST(HostileObj, NormalAndTextureIndicesAreCheckedToo) {
+    std::string vn = three_vertices + "vn 0 0 1\n";
+    EXPECT_EQ(obj_error(vn + "f 1//1 2//1 3//2\n"), "m.obj: line 5: face corner 3: normal index 2 is out of range (1 normal so far)");
+    // -2 with one normal resolves to -1, which tinyobjloader reads as "no normal".
+    EXPECT_EQ(obj_error(vn + "f 1//-2 2//1 3//1\n"), "m.obj: line 5: face corner 1: normal index -2 is out of range (1 normal so far)");
+    std::string vt = three_vertices + "vt 0 0\nvt 1 0\n";
+    EXPECT_EQ(obj_error(vt + "f 1/1 2/2 3/3\n"),
+              "m.obj: line 6: face corner 3: texture coordinate index 3 is out of range (2 texture coordinates so far)");
+    EXPECT_EQ(obj_error(vt + "f 1/1/1 2/2 3/-3\n"),
+              "m.obj: line 6: face corner 1: normal index 1 is out of range (0 normals so far)");
+    EXPECT_TRUE(has(obj_error(vt + "f 1/1 2/2 3/-3\n"), "texture coordinate index -3 is out of range"));
+}
+
+TEST(HostileObj, ValidRelativeIndicesAndPolygonsStillLoad) {
+    Mesh m = parse_obj(three_vertices + "v 1 1 0\nvn 0 0 1\nvt 0 0\nf -4/-1/-1 -3/1/1 -2/1/1 -1/1/1\n", "m.obj");
+    EXPECT_EQ(m.triangles.size(), 2u);
+    EXPECT_FLOAT_EQ(m.normals[0].z, 1.f);
+    // Tag lines (tinyobjloader builds arrays of up to 8192 entries for each) are ignored.
+    EXPECT_EQ(parse_obj("t crease 8192/8192/8192\n" + three_vertices + "f 1 2 3\n", "m.obj").triangles.size(), 1u);
+}
+
+TEST(HostileObj, NonFiniteAndOverflowingNumbersAreRefused) {
+    EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 1e999\nf 1 2 3\n"), "m.obj: vertex position 3 is not a finite number");
+    EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 1e2147483648\nf 1 2 3\n"), "m.obj: line 3: the number '1e2147483648' is out of range");
+    EXPECT_EQ(obj_error(three_vertices + "vn 0 0 1e999\nf 1//1 2//1 3//1\n"), "m.obj: vertex normal 1 is not a finite number");
+}
+
+TEST(HostileObj, TriangleCountsAreCheckedBeforeParsing) {
+    EXPECT_EQ(obj_error(three_vertices), "m.obj: OBJ file has no triangles");
+    comp::set_memory_budget(1024);
+    std::string e = obj_error(three_vertices + "f 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\n");
+    EXPECT_TRUE(has(e, "m.obj: an OBJ mesh of 6 triangles: needs 1 MiB, more than the memory budget of 0 MiB")) << e;
+    comp::set_memory_budget(0);
+}
+
+// ---- Textures --------------------------------------------------------------------------
+
+TEST_F(Hostile, ADecompressionBombTextureIsRefusedBeforeDecoding) {
+    put(path("bomb.png"), png_bomb(60000, 60000));  // 60 bytes that claim 57 GB of float pixels
+    comp::set_memory_budget(std::size_t(256) << 20);
+    std::string e = error_of([&] {
+        parse_scene(R"({"objects": [{"type": "quad", "texture": {"file": "bomb.png"}}]})", path("s.json"));
+    });
+    EXPECT_EQ(e.rfind(path("bomb.png") + ": an image of 60000 x 60000 pixels", 0), 0u) << e;
+    EXPECT_TRUE(has(e, "more than the memory budget of 256 MiB")) << e;
+}
+
+TEST_F(Hostile, ATextureWhoseFrameIsHugeIsRefusedByItsSide) {
+    // 1 pixel of data in a display window of 100000^2: the texture would be the whole window.
+    comp::Image im(comp::Box{0, 0, 100000, 100000}, comp::Box{0, 0, 1, 1});
+    comp::write(im, path("wide.exr"));
+    std::string e = error_of([&] {
+        parse_scene(R"({"objects": [{"type": "quad", "texture": {"file": "wide.exr"}}]})", path("s.json"));
+    });
+    EXPECT_EQ(e, path("wide.exr") + ": a texture of 100000 x 100000 texels; at most 16384 on a side");
+}
+
+// ---- Rendering -------------------------------------------------------------------------
+
+TEST(HostileRender, TheFrameAndItsShadowMapsAreHeldToTheBudget) {
+    auto big = parse_scene(scene_with(R"([{"type": "cube", "transform": [{"scale": 8}]}])", "[]", 2048), "big.json");
+    comp::set_memory_budget(std::size_t(32) << 20);
+    EXPECT_TRUE(has(error_of([&] { render(*big, {}); }), "big.json: a render of 2048 x 2048 pixels: needs 64 MiB"));
+    // A point light inside the scene gets a cube map: six faces of 1024^2 floats, 24 MiB.
+    auto cube = parse_scene(scene_with(R"([{"type": "cube", "transform": [{"scale": 8}]}])",
+                                       R"([{"position": [0, 0, 0], "shadow": {"size": 1024}}])", 64),
+                            "cube.json");
+    comp::set_memory_budget(std::size_t(20) << 20);
+    std::string e = error_of([&] { render(*cube, {}); });
+    EXPECT_TRUE(has(e, "cube.json: a render of 64 x 64 pixels and its shadow maps: needs 25 MiB")) << e;
+    comp::set_memory_budget(0);
+    EXPECT_EQ(render(*cube, {}).data(), (comp::Box{0, 0, 64, 64}));
+}
+
+TEST(HostileRender, HugeCoordinatesRenderWithoutUndefinedBehaviour) {
+    // Finite values that overflow to infinity inside the pipeline (run under UBSan: no
+    // float-to-int conversion of NaN or infinity, no 64-bit overflow in edge setup).
+    const char* huge_texture = R"([{"type": "quad", "lit": false, "transform": [{"scale": 4}],
+        "texture": {"checker": {}, "transform": [{"scale": 3e38}], "min_filter": "nearest_mipmap_nearest"}}])";
+    auto textured = parse_scene(scene_with(huge_texture), "t.json");
+    render(*textured, {});
+    const char* far_spot = R"([{"type": "spot", "position": [3e38, 3e38, 0], "direction": [-1, -1, 0],
+        "shadow": {"size": 64}}])";
+    auto spot = parse_scene(scene_with(R"([{"type": "sphere"}, {"type": "cube", "transform": [{"translate": [3e38, 0, 0]}]}])", far_spot), "s.json");
+    for (Pass p : {Pass::Color, Pass::Shadow, Pass::Depth}) {
+        RenderRequest request;
+        request.pass = p;
+        render(*spot, request);
+    }
+    Mesh m = parse_obj("v 0 0 0\nv 3e38 0 0\nv 0 -3e38 0\nf 1 2 3\n", "m.obj");
+    EXPECT_EQ(m.triangles.size(), 1u);
+}
+
+TEST(HostileRender, AbsurdThreadCountsAreCappedByTheMachine) {
+    auto s = parse_scene(scene_with(R"([{"type": "quad"}])", "[]", 32), "s.json");
+    auto start = std::chrono::steady_clock::now();
+    RenderRequest request;
+    request.threads = 1000000;
+    render(*s, request);
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+}
+
+// ---- The comp command ------------------------------------------------------------------
+
+struct CliResult {
+    int status = -1;
+    std::string err;
+};
+
+class HostileCli : public Hostile {
+  protected:
+    // Runs comp in the test's folder with `env` (e.g. "COMP_MEMORY=1M") before it, killed
+    // after 30 s, so that a hang fails the test instead of hanging the suite.
+    CliResult comp(const std::vector<std::string>& args, const std::string& env = "") {
+        std::string cmd = "cd " + quote(dir_.string()) + " && " + env + " timeout 30 " + quote(COMP_EXE);
+        for (const auto& a : args) cmd.append(" ").append(quote(a));
+        cmd.append(" >/dev/null 2>").append(quote(path("stderr.txt")));
+        int raw = std::system(cmd.c_str());
+        CliResult r;
+        r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        r.err = slurp(path("stderr.txt"));
+        return r;
+    }
+    // Fails with exit 1 and a message containing `culprit`, leaving keep.exr as it was.
+    void expect_refused(const std::vector<std::string>& args, const std::string& culprit, const std::string& env = "") {
+        put(path("keep.exr"), "precious");
+        std::vector<std::string> all = args;
+        all.insert(all.end(), {"-o", "keep.exr"});
+        CliResult r = comp(all, env);
+        EXPECT_EQ(r.status, 1) << r.err;
+        EXPECT_TRUE(has(r.err, culprit)) << r.err;
+        EXPECT_EQ(slurp(path("keep.exr")), "precious");
+        for (const auto& entry : fs::directory_iterator(dir_))
+            EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+    }
+};
+
+TEST_F(HostileCli, TwoFarApartLayersWithSaveFailCleanly) {
+    comp::Image a(comp::Box{0, 0, 1, 1}, comp::Box{-(1 << 29), -(1 << 29), -(1 << 29) + 1, -(1 << 29) + 1});
+    comp::Image b(comp::Box{0, 0, 1, 1}, comp::Box{(1 << 29) - 1, (1 << 29) - 1, 1 << 29, 1 << 29});
+    comp::write(a, path("a.exr"));
+    comp::write(b, path("b.exr"));
+    expect_refused({"-e", "X = A over B", "A=a.exr", "B=b.exr", "--save", "X=x.exr"}, "1073741824 x 1073741824 pixels");
+    EXPECT_FALSE(fs::exists(path("x.exr")));
+}
+
+TEST_F(HostileCli, FifoSceneMeshAndTextureFailFast) {
+    fifo("pipe");
+    put(path("mesh.json"), R"({"objects": [{"type": "mesh", "file": "pipe"}]})");
+    put(path("tex.json"), R"({"objects": [{"type": "quad", "texture": {"file": "pipe"}}]})");
+    expect_refused({"-e", "render(\"pipe\")"}, "pipe: is a FIFO, not a regular file");
+    expect_refused({"-e", "render(\"mesh.json\")"}, "pipe: is a FIFO, not a regular file");
+    expect_refused({"-e", "render(\"tex.json\")"}, "pipe: is a FIFO, not a regular file");
+}
+
+TEST_F(HostileCli, BadScenesAndMeshesNameTheCulprit) {
+    put(path("deep.json"), std::string(1000000, '[') + std::string(1000000, ']'));
+    expect_refused({"-e", "render(\"deep.json\")"}, "deep.json: [0][0][0][0][0][0][0][0]...: invalid JSON: nested more than 64 levels deep");
+    put(path("num.json"), R"({"objects": [{"type": "sphere", "radius": 1e999}]})");
+    expect_refused({"-e", "render(\"num.json\")"}, "num.json: objects[0].radius: invalid JSON: number overflow parsing '1e999'");
+    put(path("m.obj"), three_vertices + "f 1 2 2147483647\n");
+    put(path("m.json"), R"({"objects": [{"type": "mesh", "file": "m.obj"}]})");
+    expect_refused({"-e", "render(\"m.json\")"}, "m.obj: line 4: face corner 3: position index 2147483647 is out of range");
+    put(path("big.json"), R"({"objects": [{"type": "sphere", "slices": 4096, "stacks": 4096}]})");
+    expect_refused({"-e", "render(\"big.json\")"}, "big.json: objects[0].stacks: 4096 slices x 4096 stacks");
+}
+
+TEST_F(HostileCli, TheMemoryBudgetAndTheTriangleLimitComeFromTheEnvironment) {
+    put(path("s.json"), scene_with(R"([{"type": "cube", "transform": [{"scale": 8}]}])", "[]", 1024));
+    expect_refused({"-e", "render(\"s.json\")"}, "s.json: a render of 1024 x 1024 pixels: needs 16 MiB, more than the memory budget of 1 MiB",
+                   "COMP_MEMORY=1M");
+    expect_refused({"-e", "render(\"s.json\")"}, "COMP_MEMORY: 'plenty' is not a memory size", "COMP_MEMORY=plenty");
+    put(path("t.json"), R"({"objects": [{"type": "sphere"}]})");
+    expect_refused({"-e", "render(\"t.json\")"}, "t.json: objects[0]: the scene has more than 100 triangles (raise the limit with COMP_MAX_TRIANGLES)",
+                   "COMP_MAX_TRIANGLES=100");
+    put(path("keep.exr"), "precious");
+    EXPECT_EQ(comp({"-e", "render(\"t.json\")", "-o", "ok.exr"}, "COMP_MEMORY=64M COMP_MAX_TRIANGLES=1000").status, 0);
+    EXPECT_TRUE(fs::exists(path("ok.exr")));
+}
+
+TEST_F(HostileCli, RenderSamplesBeyondTheOneLimitFail) {
+    put(path("s.json"), R"({"objects": [{"type": "quad"}]})");
+    put(path("keep.exr"), "precious");
+    CliResult r = comp({"-e", "render(\"s.json\", samples=1000)", "-o", "keep.exr"});
+    EXPECT_NE(r.status, 0);
+    EXPECT_TRUE(has(r.err, "256")) << r.err;  // the one limit, comp::raster::max_samples
+    EXPECT_EQ(slurp(path("keep.exr")), "precious");
+}
+
+}  // namespace

@@ -385,6 +385,12 @@ TEST(HostileRender, HugeCoordinatesRenderWithoutUndefinedBehaviour) {
         request.pass = p;
         render(*spot, request);
     }
+    // A rotated, hugely scaled sphere: NaN positions, which reached int(floor(NaN)) in the
+    // shadow lookup.
+    auto nan = parse_scene(scene_with(R"([{"type": "sphere"}, {"type": "sphere", "transform": [{"rotate": [45, 1, 1, 0]},
+        {"scale": 3e38}, {"translate": [1, -1, 0]}]}])", R"([{"type": "spot", "position": [1, 1, 1], "direction": [-1, -1, -1],
+        "shadow": {"size": 32}}])", 32), "n.json");
+    render(*nan, {});
     Mesh m = parse_obj("v 0 0 0\nv 3e38 0 0\nv 0 -3e38 0\nf 1 2 3\n", "m.obj");
     EXPECT_EQ(m.triangles.size(), 1u);
 }

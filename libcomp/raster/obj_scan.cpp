@@ -82,8 +82,9 @@ class Scanner {
         while (q < e && c_space(*q)) ++q;
         bool negative = q < e && *q == '-';
         if (q < e && (*q == '+' || *q == '-')) ++q;
+        constexpr long long cap = 1000000000000000000LL;
         long long v = 0;
-        for (; q < e && *q >= '0' && *q <= '9'; ++q) v = std::min(v * 10 + (*q - '0'), 1000000000000000000LL);
+        for (; q < e && *q >= '0' && *q <= '9'; ++q) v = v <= cap / 10 ? v * 10 + (*q - '0') : cap;
         while (p < e && *p != '/' && !blank(*p) && *p != '\r') ++p;
         return negative ? -v : v;
     }

@@ -1,8 +1,10 @@
 // libFuzzer target for scene files: comp::raster::parse_scene on any text must give a scene
 // or throw comp::Error — never crash, hang, recurse without bound or allocate past the
-// budget. A scene small enough to draw quickly is rendered too (every pass), so that what
-// the parser lets through (huge, tiny or degenerate numbers) is exercised in the pipeline.
+// budget. Every scene that parses is also rendered, shrunk to a tiny frame, in every pass,
+// so that what the parser lets through (huge, tiny or degenerate numbers) goes through the
+// pipeline too.
 // Build and run: tests/fuzz/README.md.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -14,14 +16,18 @@
 
 namespace {
 
-// Small enough to render in a few milliseconds.
-bool quick_to_render(const comp::raster::Scene& s) {
-    if (std::int64_t(s.width) * s.height > 64 * 64 || s.samples > 4) return false;
+// The scene shrunk to a frame of at most 32 x 32 pixels, 4 samples and shadow maps of 32
+// texels, and no more than 4096 triangles, so that any scene renders in milliseconds (the
+// projection was fixed at parse time, so a smaller viewport shows the same picture).
+bool shrink(comp::raster::Scene& s) {
     std::size_t triangles = 0;
     for (const auto& o : s.objects) triangles += o.mesh->triangles.size();
-    for (const auto& l : s.lights)
-        if (l.shadow.enabled && l.shadow.size > 64) return false;
-    return triangles <= 4096;
+    if (triangles > 4096) return false;
+    s.width = std::min(s.width, 32);
+    s.height = std::min(s.height, 32);
+    s.samples = std::min(s.samples, 4);
+    for (auto& l : s.lights) l.shadow.size = std::min(l.shadow.size, 32);
+    return true;
 }
 
 }  // namespace
@@ -33,11 +39,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)budget;
     using namespace comp::raster;
     try {
-        auto scene = parse_scene(std::string(reinterpret_cast<const char*>(data), size), "fuzz/scene.json");
-        if (!quick_to_render(*scene)) return 0;
+        Scene scene = *parse_scene(std::string(reinterpret_cast<const char*>(data), size), "fuzz/scene.json");
+        if (!shrink(scene)) return 0;
         for (Pass pass : {Pass::Color, Pass::Shadow, Pass::Matte, Pass::Depth}) {
-            comp::Box extent = render_extent(*scene, {.pass = pass, .threads = 1});
-            comp::Image image = render(*scene, {.pass = pass, .threads = 1});
+            RenderRequest request;
+            request.pass = pass;
+            request.threads = 1;
+            comp::Box extent = render_extent(scene, request);
+            comp::Image image = render(scene, request);
             if (image.data() != extent) __builtin_trap();  // render() and render_extent() must agree
         }
     } catch (const comp::Error&) {

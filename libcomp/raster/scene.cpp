@@ -273,7 +273,7 @@ class Fields {
     std::set<std::string> known_;
 };
 
-// slices and stacks of a sphere or cylinder, each within its limit and their product too:
+// The slices and stacks of a sphere or cylinder, each within its limit and so is their product:
 // what the shape costs to build and draw.
 std::pair<int, int> tessellation(Fields& f, int slices_default, int slices_min, int stacks_default, int stacks_min) {
     int slices = f.integer("slices", slices_default, slices_min, limits::max_slices);
@@ -416,7 +416,7 @@ std::shared_ptr<const Texture> read_texture(Fields& obj) {
     MipLevel base;
     if (checker) {
         Fields c(f.ctx(), *f.get("checker"), f.path("checker"));
-        int checks = c.integer("checks", 8, 1, 4096);
+        int checks = c.integer("checks", 8, 1, limits::max_checker_checks);
         int size = c.integer("size", 64, 1, limits::max_checker_side);
         Vec4 a{1, 1, 1, 1}, b{0, 0, 0, 1};
         if (const json* cv = c.get("colors")) {

@@ -13,6 +13,7 @@ namespace comp::raster::limits {
 // The frame, pixels per side: OpenGL's largest common GL_MAX_VIEWPORT_DIMS / texture size.
 inline constexpr int max_frame_side = 16384;
 // Samples per pixel: max_samples in comp/raster/render.h (the language's checker uses it too).
+// Lights: max_lights in raster/scene.h (GL_MAX_LIGHTS).
 inline constexpr int max_frame_samples = max_samples;
 // A shadow map's side in texels, as the frame's.
 inline constexpr int max_shadow_map_side = 16384;
@@ -34,6 +35,8 @@ inline constexpr int max_stars = 100000;
 // A checker texture's side in texels: 4096^2 texels are 256 MiB in float RGBA with mipmaps
 // (the checks are sharp at any size; a larger one only costs memory).
 inline constexpr int max_checker_side = 4096;
+// Squares along a checker's side: more than its texels would only alias.
+inline constexpr int max_checker_checks = 4096;
 // An image texture's side in texels (decoded images larger than this are refused).
 inline constexpr int max_texture_side = 16384;
 // Triangles in a scene, all objects together (meshes and built-in shapes): drawing costs

@@ -258,8 +258,9 @@ TEST(HostileScene, NumbersBeyondFloatAndIntegersBeyondLongAreRangeErrors) {
 
 TEST(HostileScene, ShapeCountsAreHeldToTheirLimits) {
     EXPECT_EQ(scene_error(R"({"objects": [{"type": "sphere", "slices": 4096, "stacks": 4096}]})"),
-              "scene.json: objects[0].stacks: 4096 slices x 4096 stacks is more than 1048576 facets (more than any frame shows)");
-    EXPECT_TRUE(has(scene_error(R"({"objects": [{"type": "cylinder", "slices": 2048, "stacks": 1024}]})"), "more than 1048576 facets"));
+              "scene.json: objects[0].stacks: 4096 slices x 4096 stacks is more than 262144 facets (more than any frame shows)");
+    EXPECT_TRUE(has(scene_error(R"({"objects": [{"type": "cylinder", "slices": 1024, "stacks": 512}]})"), "more than 262144 facets"));
+    EXPECT_EQ(scene_error(R"({"objects": [{"type": "cylinder", "slices": 512, "stacks": 512}]})"), "(no error)");
     EXPECT_EQ(scene_error(R"({"objects": [{"type": "stars", "count": 1000000}]})"),
               "scene.json: objects[0].count: 1000000 is out of range [1, 100000]");
     EXPECT_EQ(scene_error(R"({"objects": [{"type": "quad", "texture": {"checker": {"size": 8192}}}]})"),

@@ -26,10 +26,11 @@ inline constexpr int max_json_depth = 64;
 // stars, and a mesh in an OBJ file, put many shapes in one object.
 inline constexpr std::size_t max_objects = 10000;
 // Sphere and cylinder tessellation: slices and stacks at most 4096 each, and their product
-// at most 1,048,576 (2 million triangles, seconds to draw): 1024 slices already keep the
-// silhouette of a sphere filling a 16384-pixel frame within 0.05 pixel of a circle.
+// at most 262,144 (half a million triangles: some seconds and 300 MB to draw; 1024 x 1024
+// took 16 s and 1.1 GB): 512 slices already keep the silhouette of a sphere filling a
+// 16384-pixel frame within 0.15 pixel of a circle.
 inline constexpr int max_slices = 4096, max_stacks = 4096;
-inline constexpr long long max_tessellation = 1 << 20;
+inline constexpr long long max_tessellation = 1 << 18;
 // Stars in one stars object: 100,000 (200,000 triangles) fill any sky; a million took 36 s.
 inline constexpr int max_stars = 100000;
 // A checker texture's side in texels: 4096^2 texels are 256 MiB in float RGBA with mipmaps
@@ -39,10 +40,11 @@ inline constexpr int max_checker_side = 4096;
 inline constexpr int max_checker_checks = 4096;
 // An image texture's side in texels (decoded images larger than this are refused).
 inline constexpr int max_texture_side = 16384;
-// Triangles in a scene, all objects together (meshes and built-in shapes): drawing costs
-// some microseconds a triangle, so the default (4,194,304) takes tens of seconds; the
-// environment variable COMP_MAX_TRIANGLES raises (or lowers) it for a scene that needs more.
-inline constexpr std::size_t default_max_scene_triangles = std::size_t(1) << 22;
+// Triangles in a scene, all objects together (meshes and built-in shapes): a triangle costs
+// about 8 microseconds and 500 bytes to draw, so the default (2,097,152) takes some 16 s
+// and 1 GB; the environment variable COMP_MAX_TRIANGLES raises (or lowers) it for a scene
+// that needs more (a scanned mesh).
+inline constexpr std::size_t default_max_scene_triangles = std::size_t(1) << 21;
 std::size_t max_scene_triangles();
 
 }  // namespace comp::raster::limits

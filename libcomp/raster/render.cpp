@@ -18,6 +18,7 @@
 //      (closed ones far faces first, then near faces) or order-independent (the fragments
 //      of each sample sorted by depth, then composited);
 //   3. the pass's colour is added into the tile's accumulator.
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -29,6 +30,7 @@
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
 #include "raster/raster.h"
+#include "raster/render_budget.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
 #include "raster/shadow.h"
@@ -94,8 +96,9 @@ struct Frame {
 
 // What one draw adds to a frame: the shadow maps its pass reads, and the drawing order.
 struct Drawing {
-    explicit Drawing(const Frame& f) : frame(f) {}
+    Drawing(const Frame& f, const Box& e) : frame(f), extent(e) {}
     const Frame& frame;
+    Box extent;                       // the data window drawn (the plan's extent)
     std::vector<LightShadow> maps;
     std::vector<int> map_of_light;    // index into maps per scene light, -1 without a map
     std::vector<int> opaque;          // visibility-buffer objects, in scene order
@@ -493,7 +496,8 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
     f.threads = request.threads;
     f.vp = {scene.width, scene.height};
     int samples = request.samples > 0 ? request.samples : scene.samples;
-    if (samples > 256) throw Error(scene.source + ": " + std::to_string(samples) + " samples; at most 256");
+    if (samples > max_samples)
+        throw Error(scene.source + ": " + std::to_string(samples) + " samples; at most " + std::to_string(max_samples));
     f.pattern = sample_pattern(samples);
 
     // Which objects and lights.
@@ -504,6 +508,7 @@ void start_frame(Frame& f, const Scene& scene, const RenderRequest& request) {
 
     // The vertex stage for the chosen objects.
     f.list.n_attr = lit_pass(f.pass) ? a_direct + 3 * int(scene.lights.size()) : a_col + 4;
+    reserve_vertex_stage(scene, chosen, f.list.n_attr);
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
         if (!chosen[i]) continue;
         DrawObject d;
@@ -520,11 +525,14 @@ void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
     const Scene& scene = *f.scene;
     d.map_of_light.assign(scene.lights.size(), -1);
     bool receivers = false;
+    std::size_t shadow_bytes = 0;
     for (const DrawObject& o : f.objects) receivers |= o.obj->lit && o.obj->receive_shadows;
     if (lit_pass(f.pass) && receivers)
         for (std::size_t i = 0; i < scene.lights.size(); ++i) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;
+            shadow_bytes += shadow_map_bytes(scene, l);
+            reserve_frame(scene, d.extent, f.pass == Pass::Depth, shadow_bytes);
             d.map_of_light[i] = int(d.maps.size());
             d.maps.push_back(build_light_shadow(scene, l, arena));
         }
@@ -589,10 +597,13 @@ comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene
 
 comp::Image RenderPlan::draw() const {
     const Frame& f = impl_->frame;
+    reserve_frame(*f.scene, impl_->extent, f.pass == Pass::Depth, 0);
     comp::Image out(display(), impl_->extent, Init::Uninitialized, f.pass == Pass::Depth);
     if (impl_->extent.empty()) return out;
-    tbb::task_arena arena(f.threads > 0 ? f.threads : tbb::task_arena::automatic);
-    Drawing d(f);
+    // More threads than the machine has gain nothing (and TBB fails on tens of thousands).
+    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
+                                        : tbb::task_arena::automatic);
+    Drawing d(f, impl_->extent);
     build_shadow_maps(d, arena);
     order_objects(d);
     draw_tiles(d, out, arena);

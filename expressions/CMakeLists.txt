@@ -6,7 +6,9 @@ if(COMP_EXPR_SOURCES)
   target_include_directories(comp_expressions
     PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(comp_expressions PUBLIC comp PRIVATE comp_raster)  # render() calls
-  set_target_properties(comp_expressions PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  # Installed as comp::expressions, the same name as the alias inside this build.
+  set_target_properties(comp_expressions PROPERTIES EXPORT_NAME expressions
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
   install(TARGETS comp_expressions EXPORT compTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY include/comp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

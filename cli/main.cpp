@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -27,6 +28,7 @@
 #include "comp/expr/reference.h"
 #include "comp/expr/script.h"
 #include "comp/io.h"
+#include "comp/limits.h"
 #include "comp/stream.h"
 
 namespace {
@@ -52,34 +54,59 @@ Binding split_binding(const std::string& text, const char* what) {
     return {text.substr(0, eq), text.substr(eq + 1)};
 }
 
+// Frame numbers are 0 to 999,999,999 (nine digits: a film at 24 fps for a day runs two
+// million frames), and one run processes at most 1,000,000 frames: every frame is checked
+// before the first is written, so a typo like 1-1000000000 must fail now, not after
+// checking a billion frames. A longer sequence is split into several runs.
+constexpr int max_frame_number = 999'999'999;
+constexpr int max_frames_per_run = 1'000'000;
+
 struct FrameRange {
     int first = 0, last = 0;
 };
 
+int parse_frame_number(const std::string& s, const std::string& text) {
+    const bool digits = !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!digits) throw UsageError{"--frames: expected A-B (e.g. 1-48), got '" + text + "'"};
+    long long v = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || v > max_frame_number)
+        throw UsageError{"--frames " + text + ": frame " + s + " is past the last frame number, " +
+                         std::to_string(max_frame_number)};
+    return int(v);
+}
+
 FrameRange parse_frames(const std::string& text) {
     // "A-B" or "N"; frame numbers are non-negative, so the '-' is unambiguous.
     auto dash = text.find('-', 1);
-    auto number = [&](const std::string& s) {
-        std::size_t used = 0;
-        int v = 0;
-        try {
-            v = std::stoi(s, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (used != s.size() || s.empty() || v < 0)
-            throw UsageError{"--frames: expected A-B (e.g. 1-48), got '" + text + "'"};
-        return v;
-    };
     FrameRange r;
-    r.first = number(text.substr(0, dash));
-    r.last = dash == std::string::npos ? r.first : number(text.substr(dash + 1));
+    r.first = parse_frame_number(text.substr(0, dash), text);
+    r.last = dash == std::string::npos ? r.first : parse_frame_number(text.substr(dash + 1), text);
     if (r.last < r.first) throw UsageError{"--frames: the range " + text + " runs backwards"};
+    if (r.last - r.first >= max_frames_per_run)
+        throw UsageError{"--frames " + text + ": " + std::to_string(r.last - r.first + 1) + " frames, more than " +
+                         std::to_string(max_frames_per_run) + " in one run (split the range into several runs)"};
     return r;
+}
+
+// More threads than any machine comp runs on has; TBB's global_control hangs or crashes
+// when asked for tens of thousands.
+constexpr int max_threads = 1024;
+
+// CLI11 puts "--threads: " in front of what this returns; "" accepts the value.
+std::string check_threads(const std::string& value) {
+    const std::string range = "expected 0 to " + std::to_string(max_threads) + " threads (0: all)";
+    long long n = 0;
+    auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
+    if (end != value.data() + value.size() || value.empty() || (ec != std::errc() && ec != std::errc::result_out_of_range))
+        return "'" + value + "' is not a number: " + range;
+    if (ec != std::errc() || n < 0 || n > max_threads) return value + " is out of range: " + range;
+    return {};
 }
 
 struct Options {
     std::string script_file, text, output, output_colorspace, data_type, compression, frames;
+    std::optional<std::string> memory;  // --memory SIZE
     std::vector<std::string> positional, saves, colorspaces;
     int threads = 0;
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
@@ -332,7 +359,18 @@ void write_frames(Session& s) {
     }
 }
 
+// --memory SIZE replaces COMP_MEMORY and the default budget (comp/limits.h) for the run.
+void apply_memory_budget(const Options& o) {
+    if (!o.memory) return;
+    try {
+        comp::set_memory_budget(comp::parse_memory_size(*o.memory));
+    } catch (const comp::Error& e) {
+        throw UsageError{std::string("--memory: ") + e.what()};
+    }
+}
+
 int run(const Options& o) {
+    apply_memory_budget(o);
     Job job = parse_job(o);
     expr::Script script = compile_script(o, job);
     expr::EvaluateOptions eo;
@@ -376,7 +414,10 @@ int main(int argc, char** argv) {
     app.add_option("--data-type", o.data_type, "pixel type of the written files")
         ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
     app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none)");
-    app.add_option("--threads", o.threads, "threads to use; 0: all")->check(CLI::NonNegativeNumber);
+    app.add_option("--threads", o.threads, "threads to use, at most 1024; 0: all")
+        ->check(CLI::Validator(check_threads, "0..1024"));
+    app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")
+        ->type_name("SIZE");
     app.add_option("--frames", o.frames, "process frames A to B: #### or %04d in file names, `frame` in scripts")
         ->type_name("A-B");
     app.add_flag("-v,--verbose", o.verbose, "print the DAG, the compiled program, extents and times on stderr");

@@ -5,11 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 
 #include "comp/expr/script.h"
+#include "comp/files.h"
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
 #include "functions.h"
@@ -436,8 +435,12 @@ class Checker {
                         error(Code::TypeMismatch, v.range, where + " needs a number, found " + std::string(type_name(n.type)));
                     return false;
                 }
-                if (n.per_frame || n.constant < 1 || n.constant > 4096 || n.constant != std::floor(n.constant)) {
-                    error(Code::BadArgumentValue, v.range, where + " must be a whole number from 1 to 4096 (not per frame)");
+                // The one limit the renderer holds a scene's and a request's samples to, so
+                // that what passes here (and --check) also renders.
+                constexpr int most = raster::max_samples;
+                if (n.per_frame || n.constant < 1 || n.constant > most || n.constant != std::floor(n.constant)) {
+                    error(Code::BadArgumentValue, v.range,
+                          where + " must be a whole number from 1 to " + std::to_string(most) + " (not per frame)");
                     return false;
                 }
                 return true;
@@ -547,14 +550,16 @@ Script compile(std::string text, std::string source_name, CompileOptions options
     return s;
 }
 
+// Scripts are written by hand: 16 MiB is far beyond any real one, and bounds what a mistaken
+// path (a huge image named as the script) costs before the parser rejects it.
+constexpr std::size_t max_script_bytes = std::size_t(16) << 20;
+
 Script compile_file(const std::string& path, CompileOptions options) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path, "cannot open the script");
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw IoError(path, "cannot read the script");
+    // Only a regular file, read without blocking: a FIFO or /dev/zero given as the script
+    // fails at once with an IoError naming it.
+    std::string text = comp::read_file(path, max_script_bytes, "script");
     std::string dir = std::filesystem::path(path).parent_path().string();
-    return compile(text.str(), path, std::move(options), dir);
+    return compile(text, path, std::move(options), dir);
 }
 
 }  // namespace comp::expr

@@ -481,4 +481,99 @@ TEST_F(HostileCli, RenderSamplesBeyondTheOneLimitFail) {
     EXPECT_EQ(slurp(path("keep.exr")), "precious");
 }
 
+// ---- The command line's own limits -----------------------------------------------------
+
+// Options whose values are out of bounds are usage errors (exit 2), found before any input is
+// read or anything written; the message names the option and the value.
+class HostileCommandLine : public HostileCli {
+  protected:
+    // Runs comp with `args` and `-o keep.exr`; expects `status`, a message containing
+    // `culprit`, keep.exr as it was, no temporary left and an answer within 10 s.
+    void expect_status(int status, const std::vector<std::string>& args, const std::string& culprit,
+                       const std::string& env = "") {
+        comp::test::write_text(path("keep.exr"), "precious");
+        std::vector<std::string> all = args;
+        all.insert(all.end(), {"-o", "keep.exr"});
+        const auto start = std::chrono::steady_clock::now();
+        CliResult r = comp(all, env);
+        EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10)) << r.err;
+        EXPECT_EQ(r.status, status) << r.err;
+        EXPECT_TRUE(has(r.err, culprit)) << r.err;
+        EXPECT_TRUE(slurp(path("keep.exr")) == "precious") << "keep.exr was overwritten";
+        for (const auto& entry : fs::directory_iterator(dir_))
+            EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+    }
+    // A scene whose render fills its frame of side x side pixels.
+    void write_scene(int side) {
+        comp::test::write_text(path("s.json"), scene_with(R"([{"type": "cube", "transform": [{"scale": 8}]}])", "[]", side));
+    }
+};
+
+TEST_F(HostileCommandLine, MemoryOptionSetsTheBudgetAndRefusesWhatIsNotASize) {
+    write_scene(1024);
+    const std::vector<std::string> render = {"-e", "render(\"s.json\")"};
+    auto with = [&](std::vector<std::string> first) {
+        first.insert(first.end(), render.begin(), render.end());
+        return first;
+    };
+    expect_status(2, with({"--memory", "4X"}), "comp: --memory: '4X' is not a memory size (e.g. 4G, 512M)");
+    expect_status(2, with({"--memory", "0"}), "comp: --memory: '0' is not a memory size");
+    expect_status(2, with({"--memory", ""}), "comp: --memory: '' is not a memory size");
+    expect_status(2, with({"--memory", "99999999999T"}), "comp: --memory: '99999999999T' is not a memory size");
+    expect_status(1, with({"--memory", "1M"}), "s.json: a render of 1024 x 1024 pixels: needs 16 MiB, more than the memory budget of 1 MiB");
+    // --memory replaces COMP_MEMORY, even one that is not a size.
+    expect_status(1, with({"--memory", "1M"}), "more than the memory budget of 1 MiB", "COMP_MEMORY=64G");
+    EXPECT_EQ(comp(with({"--memory", "64M", "-o", "ok.exr"}), "COMP_MEMORY=plenty").status, 0);
+    EXPECT_TRUE(fs::exists(path("ok.exr")));
+}
+
+TEST_F(HostileCommandLine, ThreadsBeyondTheLimitOrNegativeAreUsageErrors) {
+    write_scene(32);
+    const std::string script = "render(\"s.json\")";
+    expect_status(2, {"--threads", "70000", "-e", script}, "--threads: 70000 is out of range: expected 0 to 1024 threads");
+    expect_status(2, {"--threads", "1025", "-e", script}, "--threads: 1025 is out of range: expected 0 to 1024 threads");
+    expect_status(2, {"--threads", "99999999999", "-e", script}, "--threads: 99999999999 is out of range");
+    expect_status(2, {"--threads", "-1", "-e", script}, "--threads: -1 is out of range: expected 0 to 1024 threads");
+    expect_status(2, {"--threads", "many", "-e", script}, "--threads: 'many' is not a number");
+    EXPECT_EQ(comp({"--threads", "1024", "-e", script, "-o", "ok.exr"}).status, 0);
+    EXPECT_TRUE(fs::exists(path("ok.exr")));
+}
+
+TEST_F(HostileCommandLine, FrameRangesBeyondTheLimitsAreUsageErrorsAtOnce) {
+    write_scene(32);
+    const std::string script = "render(\"s.json\")";
+    expect_status(2, {"--frames", "0-2147483647", "-e", script},
+                  "--frames 0-2147483647: frame 2147483647 is past the last frame number, 999999999");
+    expect_status(2, {"--frames", "0-99999999999999999999", "-e", script}, "frame 99999999999999999999 is past the last");
+    expect_status(2, {"--frames", "1-1000000000", "-e", script}, "frame 1000000000 is past the last frame number");
+    expect_status(2, {"--frames", "1-1000001", "-e", script},
+                  "--frames 1-1000001: 1000001 frames, more than 1000000 in one run");
+    expect_status(2, {"--frames", "0-999999999", "--check", "-e", script}, "1000000000 frames, more than 1000000");
+    expect_status(2, {"--frames", "-5", "-e", script}, "--frames: expected A-B (e.g. 1-48), got '-5'");
+    expect_status(2, {"--frames", "9-3", "-e", script}, "--frames: the range 9-3 runs backwards");
+    // The last frame number itself is fine.
+    EXPECT_EQ(comp({"--frames", "999999999", "-e", script, "-o", "ok.#########.exr"}).status, 0);
+    EXPECT_TRUE(fs::exists(path("ok.999999999.exr")));
+}
+
+TEST_F(HostileCommandLine, TheScriptMustBeARegularFile) {
+    fifo("pipe");
+    fs::create_directories(path("folder"));
+    expect_status(1, {"pipe"}, "comp: pipe: is a FIFO, not a regular file");
+    expect_status(1, {"/dev/zero"}, "comp: /dev/zero: is a character device, not a regular file");
+    expect_status(1, {"folder"}, "comp: folder: is a folder, not a regular file");
+    expect_status(1, {"missing.comp"}, "comp: missing.comp: cannot open the script: No such file or directory");
+    comp::test::write_text(path("huge.comp"), std::string((16 << 20) + 1, ' '));
+    expect_status(1, {"huge.comp"}, "comp: huge.comp: the script is 16777217 bytes, more than the limit of 16777216 bytes");
+}
+
+TEST_F(HostileCommandLine, RenderSamplesPastTheRenderersLimitAreScriptErrors) {
+    write_scene(32);
+    // At check time, with and without --check: exit 2, E212 naming the one limit.
+    expect_status(2, {"-e", "render(\"s.json\", samples=1000)"},
+                  "samples= of render() must be a whole number from 1 to 256 (not per frame)");
+    expect_status(2, {"--check", "-e", "render(\"s.json\", samples=257)"}, "from 1 to 256");
+    EXPECT_EQ(comp({"-e", "render(\"s.json\", samples=256)", "-o", "ok.exr"}).status, 0);
+}
+
 }  // namespace

@@ -360,6 +360,7 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    comp::install_signal_cleanup();  // no .tmp file left behind by Ctrl-C, kill or a closed terminal
     Options o;
     CLI::App app{"comp: composite images with Porter-Duff expressions.\n\n"
                  "  comp [options] SCRIPT_FILE [NAME=FILE ...]\n"

@@ -482,3 +482,185 @@ TEST_F(HostileCli, RenderSamplesBeyondTheOneLimitFail) {
 }
 
 }  // namespace
+
+// ---- Image files, outputs and temporaries (comp::read, comp::write, comp/stream.h) ------
+
+#include <signal.h>
+#include <spawn.h>
+
+#include "comp/stream.h"
+
+extern char** environ;
+
+namespace {
+
+// A valid 1 x 1 EXR (no compression) with one header attribute's bytes replaced: the first
+// `old_bytes` found are overwritten by `new_bytes` (the same length).
+std::string patched_exr(const std::string& path, const std::string& old_bytes, const std::string& new_bytes) {
+    comp::WriteOptions none;
+    none.compression = "none";
+    comp::write(comp::Image(1, 1), path, none);
+    std::string bytes = slurp(path);
+    const std::size_t at = bytes.find(old_bytes);
+    EXPECT_NE(at, std::string::npos);
+    if (at != std::string::npos) bytes.replace(at, new_bytes.size(), new_bytes);
+    comp::test::write_text(path, bytes);
+    return path;
+}
+
+std::string le32(std::int32_t v) {
+    std::string s;
+    for (int shift = 0; shift < 32; shift += 8) s += char((std::uint32_t(v) >> shift) & 0xff);
+    return s;
+}
+
+// "dataWindow", its type and size, then the window's corners.
+std::string data_window_attribute(std::int32_t x0, std::int32_t y0, std::int32_t x1, std::int32_t y1) {
+    return std::string("dataWindow\0box2i\0", 17) + le32(16) + le32(x0) + le32(y0) + le32(x1) + le32(y1);
+}
+
+// Two 1-pixel EXRs at (-2^29, -2^29) and (2^29 - 1, 2^29 - 1): their union is 2^30 x 2^30.
+void write_far_apart_pair(const std::string& a, const std::string& b) {
+    comp::write(comp::Image(comp::Box{0, 0, 1, 1}, comp::Box{-(1 << 29), -(1 << 29), -(1 << 29) + 1, -(1 << 29) + 1}), a);
+    comp::write(comp::Image(comp::Box{0, 0, 1, 1}, comp::Box{(1 << 29) - 1, (1 << 29) - 1, 1 << 29, 1 << 29}), b);
+}
+
+}  // namespace
+
+TEST_F(Hostile, FifosAndDevicesAsImagesFailAtOnce) {
+    std::string pipe = fifo("pipe.exr");
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(error_of([&] { comp::read(pipe); }), pipe + ": is a FIFO, not a regular file");
+    EXPECT_EQ(error_of([&] { comp::open_band_source(pipe); }), pipe + ": is a FIFO, not a regular file");
+    EXPECT_EQ(error_of([] { comp::read("/dev/zero"); }), "/dev/zero: is a character device, not a regular file");
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+TEST_F(Hostile, AnExrHeaderClaimingAHugeDataWindowIsRefusedBeforeAnyChunkList) {
+    // 2^30 x 2^30, as in the issue (OpenEXRCore itself refuses corners past 2^30 - 2).
+    const std::string big = patched_exr(path("big.exr"), data_window_attribute(0, 0, 0, 0),
+                                        data_window_attribute(-(1 << 29), -(1 << 29), (1 << 29) - 1, (1 << 29) - 1));
+    EXPECT_LT(fs::file_size(big), 1000u);
+    auto start = std::chrono::steady_clock::now();
+    for (const std::string& e : {error_of([&] { comp::read(big); }), error_of([&] { comp::open_band_source(big); })}) {
+        EXPECT_TRUE(has(e, big + ": ")) << e;
+        EXPECT_TRUE(has(e, "chunks, more than a file of")) << e;
+    }
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+    // A window whose corner is INT_MAX cannot become a half-open box.
+    const std::string edge = patched_exr(path("edge.exr"), data_window_attribute(0, 0, 0, 0),
+                                         data_window_attribute(INT_MAX, 0, INT_MAX, 0));
+    EXPECT_TRUE(has(error_of([&] { comp::read(edge); }), edge + ": ")) << error_of([&] { comp::read(edge); });
+}
+
+TEST_F(Hostile, AnExrAttributeClaimingMoreBytesThanTheFileIsNotAllocated) {
+    // The compression attribute's size (1) becomes 1.66 GB in a file of a few hundred bytes.
+    const std::string lie = patched_exr(path("lie.exr"), std::string("compression\0compression\0", 24) + le32(1),
+                                        std::string("compression\0compression\0", 24) + le32(1660000000));
+    for (const std::string& e : {error_of([&] { comp::read(lie); }), error_of([&] { comp::open_band_source(lie); })})
+        EXPECT_TRUE(has(e, lie + ": EXR header attribute 'compression' (compression) claims 1660000000 bytes")) << e;
+}
+
+TEST_F(Hostile, TheLongestLegalOutputNameCanBeWritten) {
+    const std::string name = std::string(245, 'n') + ".exr";  // 249 characters
+    comp::write(comp::Image(2, 2), path(name));
+    EXPECT_EQ(comp::read(path(name)).data().width(), 2);
+    const std::string wide = std::string(80, 'a') + "\xc3\xa9" + std::string(160, 'b') + ".png";  // é where it is cut
+    comp::WriteOptions png;
+    comp::write(comp::Image(2, 2), path(wide), png);
+    EXPECT_TRUE(fs::exists(path(wide)));
+    for (const auto& entry : fs::directory_iterator(dir_))
+        EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+TEST_F(Hostile, CompressionLevelsAreIntegersInRange) {
+    for (const char* bad : {"zip:1e308", "zip:10", "zip:-1", "zip:4.5", "zips:x", "dwaa:inf", "dwab:1e308"}) {
+        comp::WriteOptions o;
+        o.compression = bad;
+        const std::string e = error_of([&] { comp::write(comp::Image(1, 1), path("o.exr"), o); });
+        EXPECT_TRUE(has(e, path("o.exr") + ": EXR compression '" + bad + "': level")) << e;
+    }
+    EXPECT_FALSE(fs::exists(path("o.exr")));
+    comp::WriteOptions ok;
+    ok.compression = "zip:9";
+    comp::write(comp::Image(1, 1), path("o.exr"), ok);
+    ok.compression = "dwaa:45";
+    comp::write(comp::Image(1, 1), path("o.exr"), ok);
+}
+
+TEST_F(Hostile, AResultTooLargeToWalkIsRefusedBeforeTheFirstBand) {
+    write_far_apart_pair(path("a.exr"), path("b.exr"));
+    comp::Box far{-(1 << 29), -(1 << 29), 1 << 29, 1 << 29};
+    std::string e = error_of([&] { comp::open_band_sink(path("out.exr"), comp::Box{0, 0, 1, 1}, far); });
+    EXPECT_TRUE(has(e, path("out.exr") + ": the result's data window")) << e;
+    EXPECT_TRUE(has(e, "1073741824 x 1073741824 pixels, more than the limit of 4294967296 output pixels")) << e;
+    // stream() itself refuses too, for a sink of the caller's own.
+    auto sa = comp::open_band_source(path("a.exr")), sb = comp::open_band_source(path("b.exr"));
+    comp::Image band_a, band_b;
+    comp::Graph g;
+    comp::NodeId over = g.binary(comp::BinaryOp::Over, g.input_band(band_a, sa->data(), "A"), g.input_band(band_b, sb->data(), "B"));
+    struct NoSink : comp::BandSink {
+        void write(const comp::Image&) override { ADD_FAILURE() << "a band was written"; }
+        void commit() override {}
+    } sink;
+    EXPECT_THROW(comp::stream(g, over, {{sa.get(), &band_a}, {sb.get(), &band_b}}, sink), comp::LimitError);
+    EXPECT_FALSE(fs::exists(path("out.exr")));
+}
+
+TEST_F(HostileCli, ImageFilesThatLieOrBlockNameTheFile) {
+    fifo("pipe.exr");
+    expect_refused({"-e", "A", "A=pipe.exr"}, "pipe.exr: ");  // the command's own check of its inputs
+    patched_exr(path("big.exr"), data_window_attribute(0, 0, 0, 0), data_window_attribute(-(1 << 29), -(1 << 29), (1 << 29) - 1, (1 << 29) - 1));
+    expect_refused({"-e", "A", "A=big.exr"}, "big.exr: the EXR header's data window");
+    expect_refused({"-e", "A", "A=big.exr", "--save", "A=x.exr"}, "big.exr: ");
+    comp::write(comp::Image(1, 1), path("one.exr"));
+    expect_refused({"-e", "A", "A=one.exr", "--compression", "zip:1e308"},
+                   "keep.exr: EXR compression 'zip:1e308': level '1e308' is not an integer from 0 to 9");
+}
+
+TEST_F(HostileCli, TwoFarApartLayersAreRefusedUpFrontWhenStreamed) {
+    write_far_apart_pair(path("a.exr"), path("b.exr"));
+    auto start = std::chrono::steady_clock::now();
+    expect_refused({"-e", "A over B", "A=a.exr", "B=b.exr"},
+                   "keep.exr: the result's data window [-536870912,536870912)x[-536870912,536870912) is 1073741824 x "
+                   "1073741824 pixels, more than the limit of 4294967296 output pixels (raise it with COMP_MAX_OUTPUT_PIXELS)");
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+    comp::write(comp::Image(64, 64), path("s.exr"));
+    expect_refused({"-e", "A", "A=s.exr"}, "more than the limit of 100 output pixels", "COMP_MAX_OUTPUT_PIXELS=100");
+    expect_refused({"-e", "A", "A=s.exr"}, "COMP_MAX_OUTPUT_PIXELS: 'lots' is not a positive whole number",
+                   "COMP_MAX_OUTPUT_PIXELS=lots");
+}
+
+TEST_F(HostileCli, ATerminatedRunLeavesNoTemporary) {
+    // An input big enough that writing it (float, zip at its slowest) takes a while.
+    comp::Image big(2048, 2048);
+    std::uint32_t state = 1;
+    for (std::size_t i = 0; i < big.pixel_count() * 4; ++i) big.pixels()[i] = float((state = state * 1664525u + 1013904223u) >> 8);
+    comp::WriteOptions none;
+    none.compression = "none";
+    comp::write(big, path("big.exr"), none);
+    for (int sig : {SIGTERM, SIGINT, SIGHUP}) {
+        comp::test::write_text(path("keep.exr"), "precious");
+        std::vector<std::string> args = {COMP_EXE, "-e", "A", "A=" + path("big.exr"), "-o", path("keep.exr"),
+                                         "--data-type", "float", "--compression", "zip:9"};
+        std::vector<char*> argv;
+        for (auto& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        pid_t pid = 0;
+        ASSERT_EQ(posix_spawn(&pid, COMP_EXE, nullptr, nullptr, argv.data(), environ), 0);
+        bool saw_temporary = false;
+        for (int i = 0; i < 20000 && !saw_temporary; ++i) {  // up to 20 s
+            for (const auto& entry : fs::directory_iterator(dir_))
+                saw_temporary = saw_temporary || entry.path().filename().string().find(".tmp") != std::string::npos;
+            if (!saw_temporary) ::usleep(1000);
+        }
+        EXPECT_TRUE(saw_temporary) << "comp finished before the signal: make the job longer";
+        ::kill(pid, sig);
+        int status = 0;
+        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << status;
+        EXPECT_EQ(slurp(path("keep.exr")), "precious");
+        for (const auto& entry : fs::directory_iterator(dir_))
+            EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    }
+}

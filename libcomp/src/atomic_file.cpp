@@ -3,17 +3,22 @@
 #include "atomic_file.h"
 
 #include <fcntl.h>
+#include <limits.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <vector>
 
 #include "comp/error.h"
+#include "comp/io.h"
 
 namespace comp::detail {
 namespace {
@@ -30,6 +35,76 @@ mode_t current_umask() {
     return 022;
 }
 
+// The temporaries' paths, for the signal handler (install_signal_cleanup). Fixed size and
+// plain C strings, because a handler may only read memory that is never reallocated; a slot
+// is published by setting `used` after its path is written, and released before the path
+// may be overwritten. More temporaries open at once than slots are simply not cleaned up
+// on a signal (comp opens one per output).
+constexpr int signal_slots = 64;
+struct SignalSlot {
+    volatile std::sig_atomic_t used = 0;
+    char path[PATH_MAX] = {};
+};
+SignalSlot signal_registry[signal_slots];
+std::mutex registry_mutex;  // between threads registering; the handler never locks
+
+// The slot now holding `path` (absolute, so a handler's unlink does not depend on the
+// current folder), or -1 when it does not fit.
+int register_temporary(const std::string& path) {
+    std::error_code ec;
+    const std::string abs = fs::absolute(path, ec).string();
+    if (ec || abs.size() >= PATH_MAX) return -1;
+    std::lock_guard lock(registry_mutex);
+    for (int i = 0; i < signal_slots; ++i) {
+        if (signal_registry[i].used) continue;
+        std::memcpy(signal_registry[i].path, abs.c_str(), abs.size() + 1);
+        std::atomic_signal_fence(std::memory_order_seq_cst);
+        signal_registry[i].used = 1;
+        return i;
+    }
+    return -1;
+}
+
+void unregister_temporary(int slot) {
+    if (slot < 0) return;
+    std::lock_guard lock(registry_mutex);
+    signal_registry[slot].used = 0;
+}
+
+volatile std::sig_atomic_t cleaning_up = 0;
+
+// Async-signal-safe: unlink(), signal() and raise() only.
+extern "C" void remove_temporaries_and_reraise(int sig) {
+    if (!cleaning_up) {
+        cleaning_up = 1;
+        for (SignalSlot& slot : signal_registry)
+            if (slot.used) ::unlink(slot.path);
+    }
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
+// The longest file name most file systems take (NAME_MAX of ext4, XFS, tmpfs, ...).
+constexpr std::size_t max_leaf = 255;
+
+// The leaf of the temporary for a target whose stem and extension are these: hidden,
+// ".<stem>.tmp-XXXXXX<ext>", with the stem shortened (at a UTF-8 character boundary) when
+// the whole would pass max_leaf, so every legal target name has a temporary. mkstemps's
+// random part keeps shortened names unique.
+std::string temporary_leaf(std::string stem, const std::string& ext) {
+    static constexpr std::string_view middle = ".tmp-XXXXXX";
+    const std::size_t fixed = 1 + middle.size() + ext.size();
+    const std::size_t room = fixed < max_leaf ? max_leaf - fixed : 0;
+    if (stem.size() > room) {
+        std::size_t cut = room;
+        while (cut > 0 && (static_cast<unsigned char>(stem[cut]) & 0xC0) == 0x80) --cut;
+        stem.resize(cut);
+    }
+    std::string leaf = ".";
+    leaf.append(stem).append(middle).append(ext);
+    return leaf;
+}
+
 // A temporary file beside `target`, same extension so writers choose the same format.
 // Created (so the name is ours) with the mode a new file would get under the umask; the
 // descriptor is returned open.
@@ -37,8 +112,7 @@ int make_temp(const std::string& target, std::string& name_out) {
     fs::path t(target);
     fs::path dir = t.parent_path().empty() ? fs::path(".") : t.parent_path();
     std::string ext = t.extension().string();
-    std::string leaf = ".";
-    leaf.append(t.stem().string()).append(".tmp-XXXXXX").append(ext);
+    const std::string leaf = temporary_leaf(t.stem().string(), ext);
     std::string name = (dir / leaf).string();
     std::vector<char> tmpl(name.begin(), name.end());
     tmpl.push_back('\0');
@@ -56,11 +130,13 @@ int failure() { return errno ? errno : EIO; }
 
 AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
     const int fd = make_temp(target_, temporary_);
+    signal_slot_ = register_temporary(temporary_);
     stream_ = fdopen(fd, "w+b");
     if (!stream_) {
         const int e = errno;
         close(fd);
         std::remove(temporary_.c_str());
+        unregister_temporary(signal_slot_);
         throw IoError(target_, "cannot create a file in folder '" +
                                    fs::path(temporary_).parent_path().string() + "': " + std::strerror(e));
     }
@@ -68,7 +144,9 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
 
 AtomicFile::~AtomicFile() {
     if (stream_) std::fclose(stream_);
+    // Removed before it leaves the registry: a signal in between finds no file, harmlessly.
     if (!committed_) std::remove(temporary_.c_str());
+    unregister_temporary(signal_slot_);
 }
 
 // Moves the stream to `offset`, remembering a failure.
@@ -131,3 +209,18 @@ void AtomicFile::commit() {
 }
 
 }  // namespace comp::detail
+
+namespace comp {
+
+void install_signal_cleanup() {
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction old{};
+        if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // nohup: stay ignored
+        struct sigaction act{};
+        act.sa_handler = &detail::remove_temporaries_and_reraise;
+        sigemptyset(&act.sa_mask);
+        sigaction(sig, &act, nullptr);
+    }
+}
+
+}  // namespace comp

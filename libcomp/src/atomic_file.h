@@ -5,7 +5,8 @@
 // images, the EXR band sink, the OpenImageIO module) writes into an AtomicFile: a temporary
 // beside the target, renamed over it by commit() once the writer has finished and every
 // write has succeeded, and removed when the AtomicFile is destroyed without a commit (an
-// exception, an abandoned sink).
+// exception, an abandoned sink). On SIGINT, SIGTERM or SIGHUP, install_signal_cleanup's
+// handler (comp/io.h) removes every temporary still open.
 //
 // Writers write through write() and seek() rather than opening the temporary themselves,
 // because the format libraries do not all report a failed write: libpng ignores it, libtiff
@@ -63,6 +64,7 @@ class AtomicFile {
     std::FILE* stream_ = nullptr;
     std::uint64_t position_ = 0, end_ = 0;
     int error_ = 0;
+    int signal_slot_ = -1;  // where install_signal_cleanup's handler finds the temporary
     bool reading_ = false;  // the last stream operation was a read
     bool committed_ = false;
 };

@@ -29,7 +29,10 @@
 #include <mutex>
 #include <memory>
 
+#include <sys/stat.h>
+
 #include "comp/error.h"
+#include "comp/limits.h"
 
 namespace comp::exr {
 namespace {
@@ -101,6 +104,86 @@ struct Decoder {
     }
 };
 
+// Reads a NUL-terminated name of at most 255 characters; false at end of file or past that.
+bool read_name(std::FILE* f, std::string& name) {
+    name.clear();
+    for (int c; (c = std::fgetc(f)) != EOF;) {
+        if (c == 0) return true;
+        if (name.size() >= 255) return false;
+        name += char(c);
+    }
+    return false;
+}
+
+// Walks the header's attributes (every header of a multi-part file) before OpenEXR reads
+// them, refusing one whose size claims more bytes than the file has: OpenEXR would allocate
+// what the attribute claims (a 383-byte file can claim a 1.66 GB string). Each attribute
+// takes at least 6 bytes, so the walk is bounded by the file's size.
+void check_attribute_sizes(const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return;  // OpenEXR reports it
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> closer(f, &std::fclose);
+    struct stat st{};
+    unsigned char head[8];
+    if (fstat(fileno(f), &st) != 0 || std::fread(head, 1, 8, f) != 8) return;
+    const std::uint64_t file_size = std::uint64_t(st.st_size);
+    const bool multipart = head[5] & 0x10;  // version flags, bit 12
+    std::string name, type;
+    for (bool first_of_header = true;;) {
+        if (!read_name(f, name)) return;  // truncated or malformed: OpenEXR says what is wrong
+        if (name.empty()) {
+            if (!multipart || first_of_header) return;  // the end of the (last) header
+            first_of_header = true;
+            continue;
+        }
+        first_of_header = false;
+        unsigned char size_bytes[4];
+        if (!read_name(f, type) || std::fread(size_bytes, 1, 4, f) != 4) return;
+        const std::int32_t size = std::int32_t(std::uint32_t(size_bytes[0]) | std::uint32_t(size_bytes[1]) << 8 |
+                                               std::uint32_t(size_bytes[2]) << 16 | std::uint32_t(size_bytes[3]) << 24);
+        const std::uint64_t left = file_size - std::uint64_t(std::ftell(f));
+        if (size < 0 || std::uint64_t(size) > left)
+            throw IoError(path, "EXR header attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
+                                    " bytes, more than the " + std::to_string(left) + " bytes left in the file");
+        if (std::fseek(f, size, SEEK_CUR) != 0) return;
+    }
+}
+
+std::uint64_t file_size_of(const std::string& path) {
+    struct stat st{};
+    return ::stat(path.c_str(), &st) == 0 ? std::uint64_t(st.st_size) : 0;
+}
+
+// An EXR window (inclusive corners) as comp's half-open Box, refused when a side is empty or
+// does not fit an int (max + 1 would overflow).
+Box window_box(const std::string& path, const char* which, const exr_attr_box2i_t& w) {
+    const std::int64_t width = std::int64_t(w.max.x) - w.min.x + 1, height = std::int64_t(w.max.y) - w.min.y + 1;
+    if (width < 1 || height < 1 || width > INT32_MAX || height > INT32_MAX || w.max.x == INT32_MAX ||
+        w.max.y == INT32_MAX)
+        throw IoError(path, std::string("the EXR's ") + which + " window (" + std::to_string(w.min.x) + ", " +
+                                std::to_string(w.min.y) + ") - (" + std::to_string(w.max.x) + ", " +
+                                std::to_string(w.max.y) + ") is not one comp can hold");
+    return Box{w.min.x, w.min.y, w.max.x + 1, w.max.y + 1};
+}
+
+// Before a chunk list is built: every chunk has an 8-byte entry in the file's offset table,
+// so a header claiming more chunks than the file can list is refused (a 363-byte file with a
+// 2^30-row data window would otherwise build a 2^30-entry list); and one chunk's decoded
+// pixels (16 bytes each, as comp holds them) are held to the memory budget.
+void check_chunks(const std::string& path, const Box& data, std::int64_t chunks, std::int64_t chunk_pixels) {
+    const std::uint64_t size = file_size_of(path);
+    const std::int64_t table = checked_mul<std::int64_t>(chunks, 8, "the EXR's chunk offset table");
+    if (std::uint64_t(table) > size)
+        throw IoError(path, "the EXR header's data window " + to_string(data) + " has " + std::to_string(chunks) +
+                                " chunks, more than a file of " + std::to_string(size) + " bytes can hold");
+    const std::int64_t bytes = checked_mul<std::int64_t>(chunk_pixels, 16, "an EXR chunk's pixels");
+    try {
+        reserve_memory(std::size_t(bytes), "an EXR chunk of " + std::to_string(chunk_pixels) + " pixels");
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    }
+}
+
 }  // namespace
 
 Role channel_role(const std::string& name) {
@@ -140,6 +223,7 @@ struct Reader::State {
     // Chunks that straddle a band edge, decoded whole and kept until their last row is used.
     std::map<std::size_t, Image> partial;
 
+    bool list_chunks();
     // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
     // in parallel, each thread with its own decoder.
     void decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets);
@@ -283,6 +367,33 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
     if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
 }
 
+// The chunk list: for scanlines every chunk; for tiles the tiles of level 0. Checked
+// against the file's size first (check_chunks). False when OpenEXR gives no chunk layout
+// the fast path decodes.
+bool Reader::State::list_chunks() {
+    if (storage == EXR_STORAGE_SCANLINE) {
+        int32_t n = 0;
+        if (exr_get_scanlines_per_chunk(c.ctx, 0, &n) != EXR_ERR_SUCCESS || n < 1) return false;
+        lines = n;
+        check_chunks(path, data, (std::int64_t(data.height()) + n - 1) / n, std::int64_t(data.width()) * n);
+        for (int y = data.y0; y < data.y1; y += n) chunks.push_back({data.x0, y, data.width(), std::min(n, data.y1 - y)});
+        return true;
+    }
+    int32_t tw = 0, th = 0, lw = 0, lh = 0;
+    if (exr_get_tile_sizes(c.ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
+        exr_get_level_sizes(c.ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
+        return false;
+    if (lw != data.width() || lh != data.height()) return false;
+    tile_w = tw;
+    tile_h = th;
+    const std::int64_t across = (std::int64_t(lw) + tw - 1) / tw, down = (std::int64_t(lh) + th - 1) / th;
+    check_chunks(path, data, across * down, std::int64_t(tw) * th);
+    for (int ty = 0; ty < down; ++ty)
+        for (int tx = 0; tx < across; ++tx)
+            chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw), std::min(th, lh - ty * th)});
+    return true;
+}
+
 Reader::Reader(std::unique_ptr<State> s) : s_(std::move(s)) {}
 Reader::~Reader() = default;
 const Box& Reader::data() const { return s_->data; }
@@ -296,6 +407,7 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = &remember_error;
     last_core_message.clear();
+    check_attribute_sizes(path);
     if (exr_start_read(&s->c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return nullptr;
     exr_context_t ctx = s->c.ctx;
 
@@ -337,30 +449,9 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report
     if (exr_get_data_window(ctx, 0, &dw) != EXR_ERR_SUCCESS || exr_get_display_window(ctx, 0, &disp) != EXR_ERR_SUCCESS)
         return nullptr;
     // EXR windows are inclusive; comp's boxes are half-open.
-    s->data = Box{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
-    s->display = Box{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
-    const Box& data = s->data;
-
-    // The chunk list: for scanlines every chunk; for tiles the tiles of level 0.
-    if (s->storage == EXR_STORAGE_SCANLINE) {
-        int32_t lines = 0;
-        if (exr_get_scanlines_per_chunk(ctx, 0, &lines) != EXR_ERR_SUCCESS || lines < 1) return nullptr;
-        s->lines = lines;
-        for (int y = data.y0; y < data.y1; y += lines)
-            s->chunks.push_back({data.x0, y, data.width(), std::min(lines, data.y1 - y)});
-    } else {
-        int32_t tw = 0, th = 0, lw = 0, lh = 0;
-        if (exr_get_tile_sizes(ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
-            exr_get_level_sizes(ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
-            return nullptr;
-        if (lw != data.width() || lh != data.height()) return nullptr;
-        s->tile_w = tw;
-        s->tile_h = th;
-        for (int ty = 0; ty * th < lh; ++ty)
-            for (int tx = 0; tx * tw < lw; ++tx)
-                s->chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw),
-                                     std::min(th, lh - ty * th)});
-    }
+    s->data = window_box(path, "data", dw);
+    s->display = window_box(path, "display", disp);
+    if (!s->list_chunks()) return nullptr;
     if (report) {
         report->channels.clear();
         for (int i = 0; i < chlist->num_channels; ++i) report->channels.emplace_back(chlist->entries[i].name.str);
@@ -437,6 +528,21 @@ struct ParsedCompression {
     std::optional<double> level;
 };
 
+// zlib's levels are the integers 0 to 9; a DWA level is any finite non-negative float.
+// Checked here, so no level reaches a conversion it does not fit (int(1e308) is undefined).
+double parse_level(const std::string& text, const std::string& level, Imf::Compression value) {
+    if (value == Imf::ZIP_COMPRESSION || value == Imf::ZIPS_COMPRESSION) {
+        const bool digit = level.size() == 1 && level[0] >= '0' && level[0] <= '9';
+        if (!digit) throw Error("EXR compression '" + text + "': level '" + level + "' is not an integer from 0 to 9");
+        return double(level[0] - '0');
+    }
+    char* end = nullptr;
+    double v = std::strtod(level.c_str(), &end);
+    if (*end != '\0' || !(v >= 0) || !(v <= std::numeric_limits<float>::max()))
+        throw Error("EXR compression '" + text + "': level '" + level + "' is not a finite non-negative number");
+    return v;
+}
+
 ParsedCompression parse_compression(const std::string& text) {
     ParsedCompression out;
     if (text.empty()) return out;
@@ -456,13 +562,7 @@ ParsedCompression parse_compression(const std::string& text) {
         for (const auto& c : compression_names) known += (known.empty() ? "" : ", ") + std::string(c.name);
         throw Error("unknown EXR compression '" + text + "' (known: " + known + ")");
     }
-    if (!level.empty()) {
-        char* end = nullptr;
-        double v = std::strtod(level.c_str(), &end);
-        if (*end != '\0' || !(v >= 0))
-            throw Error("EXR compression '" + text + "': level '" + level + "' is not a non-negative number");
-        out.level = v;
-    }
+    if (!level.empty()) out.level = parse_level(text, level, out.value);
     return out;
 }
 

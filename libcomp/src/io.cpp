@@ -14,6 +14,8 @@
 #include "atomic_file.h"
 #include "color.h"
 #include "comp/error.h"
+#include "comp/files.h"
+#include "comp/limits.h"
 #include "exr_io.h"
 #include "io_policy.h"
 #include "oiio_module.h"
@@ -30,6 +32,9 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
     std::error_code ec;
     if (!fs::exists(path, ec)) throw IoError(path, "no such file");
     if (fs::is_directory(path, ec)) throw IoError(path, "is a folder, not an image file");
+    // Before anything opens it: a FIFO would block the first open (is_exr's), a device
+    // would be read without end.
+    require_regular_file(path, "image");
     if (exr::is_exr(path)) {
         if (std::optional<Image> img = exr::read(path, report)) {
             // An EXR holds associated values: as they are, unless told they are not linear.
@@ -63,6 +68,9 @@ Image read(const std::string& path, const ReadOptions& options) {
 Image read(const std::string& path, const ReadOptions& options, ReadReport& report) {
     try {
         return read_file(path, options, report);
+    } catch (const LimitError& e) {
+        // The size the file's header asked for, named by the file rather than by a temporary.
+        throw IoError(path, e.what());
     } catch (const std::bad_alloc&) {
         throw IoError(path, "not enough memory for an image of this size");
     }

@@ -2,10 +2,14 @@
 #include "comp/stream.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 
 #include "comp/error.h"
+#include "comp/files.h"
+#include "comp/limits.h"
 
 namespace comp {
 namespace {
@@ -33,7 +37,45 @@ class ImageSink : public BandSink {
     WriteOptions options_;
 };
 
+std::int64_t output_pixels_from_environment() {
+    const char* env = std::getenv("COMP_MAX_OUTPUT_PIXELS");
+    if (!env || !*env) return std::int64_t(1) << 32;
+    std::int64_t v = 0;
+    const char* end = env + std::strlen(env);
+    auto [stop, ec] = std::from_chars(env, end, v);
+    if (ec != std::errc() || stop != end || v < 1)
+        throw Error(std::string("COMP_MAX_OUTPUT_PIXELS: '") + env + "' is not a positive whole number");
+    return v;
+}
+
+// Throws LimitError when an output's data window has more pixels than max_output_pixels():
+// refused before a band is read, since walking its rows would take hours and the file
+// itself would not fit any disk (the union of two far-apart layers).
+void check_output_pixels(const Box& data) {
+    const std::int64_t limit = max_output_pixels();
+    if (data.area() <= limit) return;
+    throw LimitError("the result's data window " + to_string(data) + " is " + std::to_string(data.width()) + " x " +
+                     std::to_string(data.height()) + " pixels, more than the limit of " + std::to_string(limit) +
+                     " output pixels (raise it with COMP_MAX_OUTPUT_PIXELS)");
+}
+
+// The band buffers stream() will hold at once (one band per input, and the output band),
+// held to the memory budget before the first is allocated.
+void reserve_band_buffers(const Box& extent, const std::vector<StreamInput>& inputs, int band_rows) {
+    const std::string what = "bands of " + std::to_string(band_rows) + " rows for a result " +
+                             std::to_string(extent.width()) + " pixels wide";
+    std::size_t columns = std::size_t(extent.width());
+    for (const StreamInput& in : inputs) columns = checked_add(columns, std::size_t(in.source->data().width()), what);
+    const std::size_t pixels = checked_mul(columns, std::size_t(band_rows), what);
+    reserve_memory(checked_mul(pixels, std::size_t(16), what), what);
+}
+
 }  // namespace
+
+std::int64_t max_output_pixels() {
+    static const std::int64_t limit = output_pixels_from_environment();
+    return limit;
+}
 
 void ImageSource::read(Image& band) {
     const Box& b = band.data();
@@ -44,12 +86,24 @@ void ImageSource::read(Image& band) {
 }
 
 std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options) {
-    if (auto exr = open_exr_band_source(path, options)) return exr;
+    // Before anything opens it (a FIFO would block the EXR probe); comp::read checks the
+    // same for the files it reads whole.
+    require_regular_file(path, "image");
+    try {
+        if (auto exr = open_exr_band_source(path, options)) return exr;
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    }
     return std::make_unique<ImageSource>(comp::read(path, options));
 }
 
 std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
                                          const WriteOptions& options) {
+    try {
+        check_output_pixels(data);
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    }
     if (auto exr = open_exr_band_sink(path, display, data, options)) return exr;
     return std::make_unique<ImageSink>(path, display, data, options);
 }
@@ -65,6 +119,8 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         band_rows = int(std::clamp<std::size_t>((std::size_t(1) << 20) / row_bytes / 32 * 32, 32, 1024));
     }
     stats.band_rows = band_rows;
+    check_output_pixels(e);
+    reserve_band_buffers(e, inputs, band_rows);
     Image out(graph.display(), Box{}, Init::Uninitialized);
     std::size_t peak_bands = 0;
     for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {

@@ -49,6 +49,14 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 // failure never leaves a half-written file or clobbers an existing one.
 void write(const Image& image, const std::string& path, const WriteOptions& options = {});
 
+// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove every temporary output
+// comp has open (the files write() and the band sinks write before renaming them over
+// their targets), then re-raise the signal with its default action, so the process ends as
+// it would have and no ".tmp" file is left behind. A signal the process ignores (nohup's
+// SIGHUP) stays ignored. For programs (the comp command calls it first thing); a library
+// user with handlers of its own need not call it. The handler is async-signal-safe.
+void install_signal_cleanup();
+
 // The colour spaces the active OpenColorIO config ($OCIO, or comp's built-in) offers.
 std::vector<std::string> colorspaces();
 

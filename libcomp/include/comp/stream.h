@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -82,6 +83,13 @@ std::unique_ptr<BandSource> open_band_source(const std::string& path, const Read
 std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,
                                          const WriteOptions& options = {});
 
+// The most pixels an output's data window may have: 2^32 by default (65536 x 65536, or
+// 64 GiB as comp holds it; a bigger result is nearly always two layers placed far apart,
+// whose union would take hours to walk and exabytes to store). The environment variable
+// COMP_MAX_OUTPUT_PIXELS sets another limit. open_band_sink() refuses a larger data window
+// with IoError naming the output, stream() with LimitError, before any band is read.
+std::int64_t max_output_pixels();
+
 struct StreamInput {
     BandSource* source;
     Image* band;  // the Image the Graph reads this input from (Graph::input_band)
@@ -97,7 +105,8 @@ struct StreamStats {
 // Evaluates root over its extent band by band: each input's band is read, the DAG runs
 // over the band (evaluate_into), and the band goes to the sink; then the sink is committed.
 // band_rows: 0 picks a height that keeps each input's band near 1 MiB (and a multiple of 32,
-// OpenEXR's largest scanline chunk).
+// OpenEXR's largest scanline chunk). Throws LimitError, before the first band, when the
+// extent has more than max_output_pixels() or the band buffers exceed the memory budget.
 StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, BandSink& sink,
                    const EvalOptions& options = {}, int band_rows = 0);
 

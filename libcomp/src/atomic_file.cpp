@@ -126,11 +126,34 @@ int make_temp(const std::string& target, std::string& name_out) {
 // errno after a failed call, never 0 (some stdio failures leave it unset).
 int failure() { return errno ? errno : EIO; }
 
+// Blocks SIGINT, SIGTERM and SIGHUP in this thread while alive, so that a temporary is
+// registered before a signal can end the process (one arriving between its creation and
+// its registration would leave it behind); a blocked signal is delivered on unblocking.
+class CleanupSignalsBlocked {
+  public:
+    CleanupSignalsBlocked() {
+        sigset_t set;
+        sigemptyset(&set);
+        for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&set, sig);
+        pthread_sigmask(SIG_BLOCK, &set, &old_);
+    }
+    ~CleanupSignalsBlocked() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+
+  private:
+    sigset_t old_;
+};
+
+int make_registered_temp(const std::string& target, std::string& name_out, int& slot_out) {
+    CleanupSignalsBlocked blocked;
+    const int fd = make_temp(target, name_out);
+    slot_out = register_temporary(name_out);
+    return fd;
+}
+
 }  // namespace
 
 AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
-    const int fd = make_temp(target_, temporary_);
-    signal_slot_ = register_temporary(temporary_);
+    const int fd = make_registered_temp(target_, temporary_, signal_slot_);
     stream_ = fdopen(fd, "w+b");
     if (!stream_) {
         const int e = errno;

@@ -664,3 +664,10 @@ TEST_F(HostileCli, ATerminatedRunLeavesNoTemporary) {
             EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
     }
 }
+
+TEST_F(Hostile, TheExrBandSourceAloneNeverBlocksOnAFifo) {
+    std::string pipe = fifo("pipe.exr");
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(comp::open_exr_band_source(pipe), nullptr);  // not an EXR: the caller decides
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}

@@ -29,7 +29,9 @@
 #include <mutex>
 #include <memory>
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "comp/error.h"
 #include "comp/limits.h"
@@ -199,11 +201,14 @@ Role channel_role(const std::string& name) {
 }
 
 bool is_exr(const std::string& path) {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) return false;
+    // Opened without blocking and read only if regular: a FIFO is not an EXR, and asking
+    // must not wait for a writer (callers refuse such files with require_regular_file).
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return false;
+    struct stat st{};
     unsigned char magic[4] = {};
-    bool ok = std::fread(magic, 1, 4, f) == 4;
-    std::fclose(f);
+    const bool ok = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::read(fd, magic, 4) == 4;
+    ::close(fd);
     return ok && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01;
 }
 

@@ -24,7 +24,8 @@ namespace comp::exr {
 enum class Role { R, G, B, A, Y, Z, None };
 Role channel_role(const std::string& name);
 
-// True when the file starts with the OpenEXR magic number.
+// True when the file is a regular file that starts with the OpenEXR magic number. Never
+// blocks (a FIFO is opened without waiting for a writer, and is not an EXR).
 bool is_exr(const std::string& path);
 
 // An open EXR file that the fast path can decode, band by band or whole.

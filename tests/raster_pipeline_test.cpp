@@ -386,7 +386,9 @@ TEST(RasterCoverage, SamplePatternsAreStratified) {
         EXPECT_EQ(int(ys.size()), n);
         for (auto [x, y] : p) {
             (void)y;
-            if (n > 1) EXPECT_EQ(x * n / 256, int(std::distance(xs.begin(), xs.find(x)))) << "n=" << n;
+            if (n > 1) {
+                EXPECT_EQ(x * n / 256, int(std::distance(xs.begin(), xs.find(x)))) << "n=" << n;
+            }
         }
     }
     EXPECT_EQ(sample_pattern(1)[0], (std::array<int, 2>{128, 128}));  // the pixel centre

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "comp/error.h"
+#include "comp/files.h"
 #include "comp/expr/reference.h"
 #include "comp/expr/script.h"
 #include "comp/io.h"
@@ -183,11 +184,15 @@ void apply_colorspaces(const Options& o, Job& job, expr::Script& script, expr::E
     }
 }
 
-bool readable_file(const std::string& path) {
+// An input every frame will read: missing or unreadable gets the usual message; there but
+// not a regular file (a FIFO, a device, a folder) says what it is, by the rule every reader
+// applies (comp/files.h), before anything opens it.
+void check_readable(const std::string& path) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) return false;
-    std::ifstream in(path, std::ios::binary);
-    return bool(in);
+    if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+        comp::require_regular_file(path, "input");
+    if (!std::filesystem::is_regular_file(path, ec) || !std::ifstream(path, std::ios::binary))
+        throw comp::IoError(path, "no such readable file");
 }
 
 // Nothing is written before every frame is known to be able to run.
@@ -203,8 +208,7 @@ void check_before_writing(const Job& job, const expr::Script& script, expr::Eval
         for (std::size_t i = 0; i < job.bindings.size(); ++i)
             if (script.input_used[i]) files.push_back(job.at_frame(job.bindings[i].file, f));
         for (const auto& p : evaluator.files(f)) files.push_back(p);
-        for (const auto& p : files)
-            if (!readable_file(p)) throw comp::IoError(p, "no such readable file");
+        for (const auto& p : files) check_readable(p);
     }
 }
 

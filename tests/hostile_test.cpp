@@ -704,7 +704,7 @@ TEST_F(Hostile, AResultTooLargeToWalkIsRefusedBeforeTheFirstBand) {
 
 TEST_F(HostileCli, ImageFilesThatLieOrBlockNameTheFile) {
     fifo("pipe.exr");
-    expect_refused({"-e", "A", "A=pipe.exr"}, "pipe.exr: ");  // the command's own check of its inputs
+    expect_refused({"-e", "A", "A=pipe.exr"}, "pipe.exr: is a FIFO, not a regular file");  // the command's own check of its inputs
     patched_exr(path("big.exr"), data_window_attribute(0, 0, 0, 0), data_window_attribute(-(1 << 29), -(1 << 29), (1 << 29) - 1, (1 << 29) - 1));
     expect_refused({"-e", "A", "A=big.exr"}, "big.exr: the EXR header's data window");
     expect_refused({"-e", "A", "A=big.exr", "--save", "A=x.exr"}, "big.exr: ");

@@ -2,9 +2,7 @@
 #include "comp/stream.h"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
-#include <cstdlib>
 #include <cstring>
 
 #include "comp/error.h"
@@ -37,17 +35,6 @@ class ImageSink : public BandSink {
     WriteOptions options_;
 };
 
-std::int64_t output_pixels_from_environment() {
-    const char* env = std::getenv("COMP_MAX_OUTPUT_PIXELS");
-    if (!env || !*env) return std::int64_t(1) << 32;
-    std::int64_t v = 0;
-    const char* end = env + std::strlen(env);
-    auto [stop, ec] = std::from_chars(env, end, v);
-    if (ec != std::errc() || stop != end || v < 1)
-        throw Error(std::string("COMP_MAX_OUTPUT_PIXELS: '") + env + "' is not a positive whole number");
-    return v;
-}
-
 // Throws LimitError when an output's data window has more pixels than max_output_pixels():
 // refused before a band is read, since walking its rows would take hours and the file
 // itself would not fit any disk (the union of two far-apart layers).
@@ -73,7 +60,7 @@ void reserve_band_buffers(const Box& extent, const std::vector<StreamInput>& inp
 }  // namespace
 
 std::int64_t max_output_pixels() {
-    static const std::int64_t limit = output_pixels_from_environment();
+    static const std::int64_t limit = limit_from_environment("COMP_MAX_OUTPUT_PIXELS", std::int64_t(1) << 32);
     return limit;
 }
 

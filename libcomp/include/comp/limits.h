@@ -8,8 +8,11 @@
 // killer. docs/limits.md lists every limit and why it is what it is.
 #pragma once
 
+#include <charconv>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -65,5 +68,21 @@ std::size_t parse_memory_size(std::string_view text);
 // allocation whose size an input decides; `what` says what is being allocated, as in
 // "a 16384 x 16384 shadow map".
 void reserve_memory(std::size_t bytes, std::string_view what);
+
+// A limit that a user may raise through the environment: the whole number in `variable`
+// (more than zero), or `fallback` when it is unset or empty. Throws Error
+// "<variable>: '<text>' is not a positive whole number" for anything else.
+template <class T>
+T limit_from_environment(const char* variable, T fallback) {
+    static_assert(std::is_integral_v<T>);
+    const char* text = std::getenv(variable);
+    if (!text || !*text) return fallback;
+    T value = 0;
+    const char* end = text + std::strlen(text);
+    auto [stop, ec] = std::from_chars(text, end, value);
+    if (ec != std::errc() || stop != end || value < 1)
+        throw Error(std::string(variable) + ": '" + text + "' is not a positive whole number");
+    return value;
+}
 
 }  // namespace comp

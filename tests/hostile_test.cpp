@@ -467,6 +467,9 @@ TEST_F(HostileCli, TheMemoryBudgetAndTheTriangleLimitComeFromTheEnvironment) {
     comp::test::write_text(path("t.json"), R"({"objects": [{"type": "sphere"}]})");
     expect_refused({"-e", "render(\"t.json\")"}, "t.json: objects[0]: the scene has more than 100 triangles (raise the limit with COMP_MAX_TRIANGLES)",
                    "COMP_MAX_TRIANGLES=100");
+    expect_refused({"-e", "render(\"t.json\")"}, "COMP_MAX_TRIANGLES: '0' is not a positive whole number", "COMP_MAX_TRIANGLES=0");
+    expect_refused({"-e", "render(\"t.json\")"}, "COMP_MAX_TRIANGLES: 'many' is not a positive whole number",
+                   "COMP_MAX_TRIANGLES=many");
     comp::test::write_text(path("keep.exr"), "precious");
     EXPECT_EQ(comp({"-e", "render(\"t.json\")", "-o", "ok.exr"}, "COMP_MEMORY=64M COMP_MAX_TRIANGLES=1000").status, 0);
     EXPECT_TRUE(fs::exists(path("ok.exr")));

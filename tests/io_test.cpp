@@ -831,9 +831,9 @@ void expect_full_disk_fails(const fs::path& dir, const std::string& target, Writ
 
 TEST_F(IoTest, AWriteThatRunsOutOfSpaceFailsAndKeepsTheOldFile) {
     const Image img = noise_image(64, 64);
-    // (Not TIFF: OpenImageIO 2.4's TIFF writer cannot write through comp's checked file;
-    // see oiio_io.cpp.)
-    for (const char* name : {"full.png", "full.jpg", "full.bmp", "full.exr"})
+    // TIFF is written by name (OpenImageIO 2.4's TIFF writer cannot write through comp's
+    // checked file) and checked by reading it back; see oiio_io.cpp.
+    for (const char* name : {"full.png", "full.jpg", "full.bmp", "full.exr", "full.tif"})
         expect_full_disk_fails(dir, file(name), [&] { comp::write(img, file(name)); });
     comp::WriteOptions f32;
     f32.data_type = "float";

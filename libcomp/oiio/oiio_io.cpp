@@ -8,6 +8,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -219,7 +220,8 @@ class AtomicProxy : public OIIO::Filesystem::IOProxy {
 // Only formats whose writer produces through a proxy exactly the bytes it writes to a named
 // file use it (checked byte for byte with OpenImageIO 2.4). TIFF is not one: its writer
 // cannot read back through a proxy the directories libtiff rereads, and the file comes out
-// broken. The other formats write the temporary by name, and their last writes go unchecked.
+// broken. The other formats write the temporary by name, and check_reads_back() stands in
+// for the write checks the proxy would have made.
 bool writes_through_proxy(OIIO::ImageOutput& out) {
     static const char* const verified[] = {"png", "jpeg",     "bmp", "targa", "hdr",
                                            "pnm", "webp",     "gif", "iff",   "jpeg2000"};
@@ -250,6 +252,25 @@ OIIO::ImageSpec output_spec(const OutputPlan& plan, const Box& box, const Box& f
     return spec;
 }
 
+// A format written by name (TIFF and the rarer ones) checks its writes as its library does:
+// libtiff ignores a failed write of its last directory, so on a full disk the close succeeds
+// and the file is truncated. Decoding the whole temporary before it replaces the target is
+// the check that cannot miss; these formats are off the hot path (PNG, JPEG and EXR are not
+// written by name), so the cost of one decode is paid only where it buys safety.
+void check_reads_back(const std::string& path, const std::string& temporary, const OIIO::ImageSpec& wrote) {
+    auto in = OIIO::ImageInput::open(temporary);
+    if (!in) {
+        OIIO::geterror();
+        throw IoError(path, "the file written does not read back (is the disk full?)");
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    std::unique_ptr<float[]> values(new float[std::size_t(spec.width) * spec.height * spec.nchannels * std::max(spec.depth, 1)]);
+    const bool same = spec.width == wrote.width && spec.height == wrote.height && spec.nchannels == wrote.nchannels;
+    if (!same || !in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, values.get()))
+        // (Not OpenImageIO's message: it names the temporary, which the user never sees.)
+        throw IoError(path, "the file written does not read back whole (is the disk full?)");
+}
+
 void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     const std::string& path = plan.path;
     const DataType type = plan.type;
@@ -265,7 +286,8 @@ void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     const std::size_t n = std::size_t(box.area()) * plan.channels;
     // With or without the proxy the name given is the temporary's, so nothing ever writes
     // the target directly.
-    if (writes_through_proxy(*out)) out->set_ioproxy(&proxy);
+    const bool through_proxy = writes_through_proxy(*out);
+    if (through_proxy) out->set_ioproxy(&proxy);
     if (!out->open(file.temporary(), spec)) throw IoError(path, "cannot write: " + out->geterror());
     bool ok;
     if (type == DataType::UInt8) {
@@ -279,6 +301,7 @@ void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     }
     if (!ok) throw IoError(path, "cannot write pixels: " + out->geterror());
     if (!out->close()) throw IoError(path, "cannot finish writing: " + out->geterror());
+    if (!through_proxy) check_reads_back(path, file.temporary(), spec);
 }
 
 const OiioPlugin plugin{&read_oiio, &writer_channels, &write_oiio};

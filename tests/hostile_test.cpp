@@ -360,6 +360,27 @@ TEST(HostileRender, TheFrameAndItsShadowMapsAreHeldToTheBudget) {
     EXPECT_EQ(render(*cube, {}).data(), (comp::Box{0, 0, 64, 64}));
 }
 
+// Order-independent transparency keeps every transparent fragment of a tile until the tile
+// is composited: 400 overlapping quads over a 64-pixel tile are 1.6 million fragments, which
+// the budget must refuse by name before the list grows past it.
+TEST(HostileRender, TransparentOverdrawIsHeldToTheBudget) {
+    std::string quads = "[";
+    for (int i = 0; i < 400; ++i)
+        quads += std::string(i ? "," : "") + R"({"type": "quad", "alpha": 0.01, "transform": [{"translate": [-2, -2, )" +
+                 std::to_string(i * 0.001) + R"(]}, {"scale": 4}]})";
+    std::string json = scene_with(quads + "]", "[]", 64);
+    json.insert(1, R"("transparency": "order_independent", )");
+    auto scene = parse_scene(json, "overdraw.json");
+    comp::set_memory_budget(std::size_t(16) << 20);
+    const std::string e = error_of([&] { render(*scene, {}); });
+    EXPECT_TRUE(has(e, "overdraw.json: order-independent transparency keeping")) << e;
+    EXPECT_TRUE(has(e, "more than the memory budget of 16 MiB")) << e;
+    comp::set_memory_budget(std::size_t(1) << 30);
+    const comp::Image drawn = render(*scene, {});
+    EXPECT_GT(drawn.at(32, 32)[3], 0.9f);  // 1 - 0.99^400 = 0.982
+    comp::set_memory_budget(0);
+}
+
 TEST(HostileRender, HugeCoordinatesRenderWithoutUndefinedBehaviour) {
     // Finite values that overflow to infinity inside the pipeline (run under UBSan: no
     // float-to-int conversion of NaN or infinity, no 64-bit overflow in edge setup).

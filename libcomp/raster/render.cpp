@@ -104,6 +104,7 @@ struct Drawing {
     std::vector<int> opaque;          // visibility-buffer objects, in scene order
     std::vector<Item> transparent;    // blended objects in drawing order
     bool oit = false;
+    int tiles_at_once = 1;            // tiles drawn in parallel (each keeps its own fragments)
 };
 
 // The colour and shadow passes light their fragments; matte and depth do not.
@@ -423,6 +424,9 @@ void draw_transparent(const Drawing& d, Tile& tile, int ox, int oy) {
                 if (o.depth_test && !(z < tile.depth[k])) return;
                 Pixel c = shade(d, t, grid(px, ox), grid(py, oy));
                 if (d.oit) {
+                    if (tile.frags.size() == tile.frags.capacity())
+                        reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
+                                          d.tiles_at_once);
                     tile.frags.push_back({k, z, order++, c});
                     return;
                 }
@@ -604,6 +608,7 @@ comp::Image RenderPlan::draw() const {
     tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
                                         : tbb::task_arena::automatic);
     Drawing d(f, impl_->extent);
+    d.tiles_at_once = arena.max_concurrency();
     build_shadow_maps(d, arena);
     order_objects(d);
     draw_tiles(d, out, arena);

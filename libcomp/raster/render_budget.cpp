@@ -34,6 +34,14 @@ void reserve_frame(const Scene& scene, const Box& data, bool depth, std::size_t 
     reserve_memory(bytes, shadow_bytes ? what + " and its shadow maps" : what);
 }
 
+void reserve_fragments(const Scene& scene, std::size_t fragments, std::size_t bytes_each, int tiles_at_once) {
+    const std::size_t per_tile = checked_mul(fragments, bytes_each, "transparent fragments");
+    const std::size_t bytes = checked_mul(per_tile, std::size_t(std::max(tiles_at_once, 1)), "transparent fragments");
+    if (bytes <= memory_budget()) return;
+    reserve_memory(bytes, scene.source + ": order-independent transparency keeping " + std::to_string(fragments) +
+                              " fragments in each of " + std::to_string(tiles_at_once) + " tiles at once");
+}
+
 std::size_t shadow_map_bytes(const Scene& scene, const Light& l) {
     std::size_t side = std::size_t(l.shadow.size);
     return std::size_t(shadow_map_faces(scene, l)) * side * side * sizeof(float);

@@ -16,6 +16,11 @@ namespace comp::raster {
 void reserve_vertex_stage(const Scene& scene, const std::vector<bool>& chosen, int n_attr);
 // The frame's pixels (data window, with depth for the depth pass) and shadow_bytes of shadow maps.
 void reserve_frame(const Scene& scene, const Box& data, bool depth, std::size_t shadow_bytes);
+// Order-independent transparency keeps every transparent fragment of a tile until the tile
+// is composited: `fragments` of `bytes_each`, in each of the `tiles_at_once` tiles drawn in
+// parallel. Called before the list grows, so a scene of deep overdraw fails with a message
+// naming it rather than std::bad_alloc.
+void reserve_fragments(const Scene& scene, std::size_t fragments, std::size_t bytes_each, int tiles_at_once);
 // What build_light_shadow() allocates for light l: one or six maps of size x size floats.
 std::size_t shadow_map_bytes(const Scene& scene, const Light& l);
 

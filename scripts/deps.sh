@@ -8,6 +8,7 @@ packages=(
   libopenimageio-dev libopencolorio-dev libopenexr-dev libimath-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
+  clang libclang-rt-14-dev  # tests/fuzz/smoke.sh: the libFuzzer targets need clang
 )
 # Extra packages for a caller who wants them, e.g. the benchmark's peers:
 #   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox

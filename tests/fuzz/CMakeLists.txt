@@ -36,3 +36,17 @@ foreach(fuzz_target scene_fuzz obj_fuzz)
   target_link_libraries(${fuzz_target} PRIVATE comp nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader TBB::tbb)
   add_dependencies(${fuzz_target} comp_oiio)  # textures are read through it
 endforeach()
+
+# --- Hostile input (issue 16): EXR headers and chunks through comp's fast reader ----------
+#
+#   cmake --build build-fuzz --target exr_fuzz
+#   build-fuzz/tests/fuzz/exr_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/exr tests/fuzz/seeds/exr
+#
+# exr_io.cpp (and the limit and file checks it calls) carry the instrumentation; OpenEXRCore
+# is linked as Debian ships it, so a fault inside it shows as a crash in its frames.
+add_executable(exr_fuzz exr_fuzz.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/exr_io.cpp
+  ${PROJECT_SOURCE_DIR}/libcomp/src/limits.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/files.cpp)
+target_include_directories(exr_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
+target_compile_options(exr_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+target_link_options(exr_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(exr_fuzz PRIVATE comp PkgConfig::OPENEXR TBB::tbb)

@@ -45,9 +45,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             RenderRequest request;
             request.pass = pass;
             request.threads = 1;
-            comp::Box extent = render_extent(scene, request);
-            comp::Image image = render(scene, request);
-            if (image.data() != extent) __builtin_trap();  // render() and render_extent() must agree
+            const RenderPlan planned = plan(scene, request);
+            const comp::Image image = planned.draw();
+            // The extent the Graph is built with before drawing is the one drawn.
+            if (image.data() != planned.extent()) __builtin_trap();
         }
     } catch (const comp::Error&) {
     }

@@ -1,0 +1,65 @@
+// libFuzzer target for EXR files through comp's own fast reader (libcomp/src/exr_io.cpp):
+// any bytes must give an image whose windows and rows are consistent, `nullptr` from
+// Reader::open (the file needs the general path), or comp::Error — never a read out of
+// bounds, an overflow, or an allocation past the budget that a header asked for.
+// The bytes are written to a file because OpenEXRCore reads through the path as comp
+// does; the file lives in the fuzzer's temporary folder and is rewritten each input.
+// Build and run: tests/fuzz/README.md.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "comp/error.h"
+#include "comp/limits.h"
+#include "src/exr_io.h"
+
+namespace {
+
+const std::string& scratch_path() {
+    static const std::string path =
+        (std::filesystem::temp_directory_path() / ("comp-exr-fuzz-" + std::to_string(getpid()) + ".exr")).string();
+    return path;
+}
+
+bool write_input(const std::uint8_t* data, std::size_t size) {
+    std::FILE* f = std::fopen(scratch_path().c_str(), "wb");
+    if (!f) return false;
+    const bool ok = std::fwrite(data, 1, size, f) == size;
+    return std::fclose(f) == 0 && ok;
+}
+
+// Reads the file band by band, as streaming does: 7 rows at a time so that chunks of 16 or
+// 32 rows straddle bands, then checks what a caller relies on.
+void read_in_bands(comp::exr::Reader& reader) {
+    const comp::Box data = reader.data();
+    if (!reader.display().empty() && data.empty() && data.x1 < data.x0) __builtin_trap();
+    for (int y = data.y0; y < data.y1; y += 7) {
+        const int y1 = int(std::min<std::int64_t>(data.y1, std::int64_t(y) + 7));
+        comp::Image band(reader.display(), comp::Box{data.x0, y, data.x1, y1}, comp::Init::Zero, reader.has_depth());
+        reader.read_rows(band);
+        if (band.data().height() != y1 - y) __builtin_trap();
+    }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
+    (void)budget;
+    if (!write_input(data, size)) return 0;
+    try {
+        comp::ReadReport report;
+        if (auto reader = comp::exr::Reader::open(scratch_path(), &report)) read_in_bands(*reader);
+        if (auto img = comp::exr::read(scratch_path(), report)) {
+            if (!img->display().empty() && img->pixel_count() != std::size_t(img->data().area())) __builtin_trap();
+            if (report.nonfinite < 0) __builtin_trap();
+        }
+    } catch (const comp::Error&) {
+    }
+    return 0;
+}

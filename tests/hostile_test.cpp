@@ -672,6 +672,18 @@ TEST_F(Hostile, AnExrHeaderClaimingAHugeDataWindowIsRefusedBeforeAnyChunkList) {
     EXPECT_TRUE(has(error_of([&] { comp::read(edge); }), edge + ": ")) << error_of([&] { comp::read(edge); });
 }
 
+// Few chunks but wide ones: 300,000 x 9 pixels in a file of a few hundred bytes fits the
+// chunk table and the budget, and would be allocated (and zero-filled) before the first
+// chunk fails to decode; the header is refused against the file's size instead.
+TEST_F(Hostile, AnExrDeclaringMorePixelsThanItsSizeCanHoldIsRefusedBeforeAllocating) {
+    const std::string wide = patched_exr(path("wide.exr"), data_window_attribute(0, 0, 0, 0),
+                                         data_window_attribute(0, 0, 299999, 8));
+    for (const std::string& e : {error_of([&] { comp::read(wide); }), error_of([&] { comp::open_band_source(wide); })}) {
+        EXPECT_TRUE(has(e, wide + ": the EXR header's data window [0,300000)x[0,9) declares")) << e;
+        EXPECT_TRUE(has(e, "at its compression's best ratio")) << e;
+    }
+}
+
 TEST_F(Hostile, AnExrAttributeClaimingMoreBytesThanTheFileIsNotAllocated) {
     // The compression attribute's size (1) becomes 1.66 GB in a file of a few hundred bytes.
     const std::string lie = patched_exr(path("lie.exr"), std::string("compression\0compression\0", 24) + le32(1),

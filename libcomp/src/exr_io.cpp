@@ -186,6 +186,47 @@ void check_chunks(const std::string& path, const Box& data, std::int64_t chunks,
     }
 }
 
+// The most raw pixel bytes one byte of a chunk can decode to, per compression: RLE runs are
+// at most 127 bytes for 2, deflate (ZIP, ZIPS, PXR24 after its 32-to-24-bit step) at most
+// 1032 to 1, B44's smallest block is 3 bytes for 32; PIZ and DWA have no simple bound and get
+// a generous one. Rounded up, so no file OpenEXR can write is refused.
+std::uint64_t max_compression_ratio(exr_compression_t c) {
+    switch (c) {
+        case EXR_COMPRESSION_NONE: return 1;
+        case EXR_COMPRESSION_RLE: return 64;
+        case EXR_COMPRESSION_ZIPS:
+        case EXR_COMPRESSION_ZIP: return 1100;
+        case EXR_COMPRESSION_PXR24: return 1500;
+        case EXR_COMPRESSION_B44:
+        case EXR_COMPRESSION_B44A: return 12;
+        default: return 65536;
+    }
+}
+
+// A tiny file cannot hold a huge image: the pixels its header declares (every full-resolution
+// channel, at its stored size) must fit in the file at the compression's best ratio. This
+// refuses a 1 KB file claiming 300,000 x 9 pixels before a buffer of that size is touched,
+// instead of allocating (within the budget) and failing at the first chunk.
+void check_declared_pixels(const std::string& path, exr_const_context_t ctx, const Box& data) {
+    const exr_attr_chlist_t* chlist = nullptr;
+    exr_compression_t compression = EXR_COMPRESSION_LAST_TYPE;
+    if (exr_get_channels(ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist ||
+        exr_get_compression(ctx, 0, &compression) != EXR_ERR_SUCCESS)
+        return;  // OpenEXR refuses such a file later, with its own message
+    std::uint64_t bytes_per_pixel = 0;
+    for (int i = 0; i < chlist->num_channels; ++i) {
+        const exr_attr_chlist_entry_t& e = chlist->entries[i];
+        if (e.x_sampling == 1 && e.y_sampling == 1) bytes_per_pixel += e.pixel_type == EXR_PIXEL_HALF ? 2 : 4;
+    }
+    const std::uint64_t size = file_size_of(path);
+    const std::uint64_t declared = checked_mul<std::uint64_t>(std::uint64_t(data.area()), bytes_per_pixel, "an EXR's pixels");
+    const std::uint64_t ratio = max_compression_ratio(compression);
+    if (declared / ratio > size)
+        throw IoError(path, "the EXR header's data window " + to_string(data) + " declares " + std::to_string(declared) +
+                                " bytes of pixels, more than a file of " + std::to_string(size) +
+                                " bytes can hold at its compression's best ratio (" + std::to_string(ratio) + " to 1)");
+}
+
 }  // namespace
 
 Role channel_role(const std::string& name) {
@@ -381,6 +422,7 @@ bool Reader::State::list_chunks() {
         if (exr_get_scanlines_per_chunk(c.ctx, 0, &n) != EXR_ERR_SUCCESS || n < 1) return false;
         lines = n;
         check_chunks(path, data, (std::int64_t(data.height()) + n - 1) / n, std::int64_t(data.width()) * n);
+        check_declared_pixels(path, c.ctx, data);
         for (int y = data.y0; y < data.y1; y += n) chunks.push_back({data.x0, y, data.width(), std::min(n, data.y1 - y)});
         return true;
     }
@@ -393,6 +435,7 @@ bool Reader::State::list_chunks() {
     tile_h = th;
     const std::int64_t across = (std::int64_t(lw) + tw - 1) / tw, down = (std::int64_t(lh) + th - 1) / th;
     check_chunks(path, data, across * down, std::int64_t(tw) * th);
+    check_declared_pixels(path, c.ctx, data);
     for (int ty = 0; ty < down; ++ty)
         for (int tx = 0; tx < across; ++tx)
             chunks.push_back({data.x0 + tx * tw, data.y0 + ty * th, std::min(tw, lw - tx * tw), std::min(th, lh - ty * th)});

@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cstdlib>
+#include <initializer_list>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -24,6 +25,7 @@ std::mutex cache_mutex;
 // One loaded config, with the processors made from it so far.
 struct Loaded {
     OCIO::ConstConfigRcPtr config;
+    std::string origin;  // how messages name the config
     std::map<std::pair<std::string, std::string>, OCIO::ConstCPUProcessorRcPtr> processors;
 };
 
@@ -34,6 +36,24 @@ std::map<std::string, Loaded>& configs() {
     return m;
 }
 
+// $OCIO values of the form ocio://NAME name configs built into OpenColorIO 2.2 and later.
+bool names_builtin_config(const std::string& value) { return value.rfind("ocio://", 0) == 0; }
+
+OCIO::ConstConfigRcPtr load_config(const std::string& key, const std::string& origin) {
+    if (key.empty()) {
+        std::istringstream text(comp_builtin_ocio_config);
+        return OCIO::Config::CreateFromStream(text);
+    }
+#if OCIO_VERSION_HEX < 0x02020000
+    // OpenColorIO before 2.2 takes "ocio://default" for a file name and says only that it
+    // cannot read it.
+    if (names_builtin_config(key))
+        throw Error(origin + ": configs built into OpenColorIO (ocio://...) need OpenColorIO 2.2 or later, and comp "
+                    "is built with " OCIO_VERSION_STR "; point $OCIO at a config file instead");
+#endif
+    return OCIO::Config::CreateFromFile(key.c_str());
+}
+
 // The active config's cache entry; cache_mutex must be held.
 Loaded& active_locked() {
     const char* env = std::getenv("OCIO");
@@ -42,17 +62,12 @@ Loaded& active_locked() {
     auto it = m.find(key);
     if (it != m.end()) return it->second;
     Loaded loaded;
+    loaded.origin = key.empty() ? "comp's built-in OpenColorIO config" : "OpenColorIO config '" + key + "' (from $OCIO)";
     try {
-        if (key.empty()) {
-            std::istringstream text(comp_builtin_ocio_config);
-            loaded.config = OCIO::Config::CreateFromStream(text);
-        } else {
-            loaded.config = OCIO::Config::CreateFromFile(key.c_str());
-        }
+        loaded.config = load_config(key, loaded.origin);
         loaded.config->validate();
     } catch (const OCIO::Exception& e) {
-        throw Error(key.empty() ? std::string("comp's built-in OpenColorIO config: ") + e.what()
-                                : "OpenColorIO config '" + key + "' (from $OCIO): " + e.what());
+        throw Error(loaded.origin + ": " + e.what());
     }
     return m.emplace(key, std::move(loaded)).first->second;
 }
@@ -64,15 +79,24 @@ std::vector<std::string> names_of(const OCIO::ConstConfigRcPtr& config) {
     return out;
 }
 
+std::string known_spaces(const Loaded& loaded) {
+    std::string known;
+    for (const std::string& n : names_of(loaded.config)) known += (known.empty() ? "" : ", ") + n;
+    return known;
+}
+
 std::string canonical_locked(Loaded& loaded, const std::string& name) {
     // getColorSpace resolves aliases and role names as well as names.
     OCIO::ConstColorSpaceRcPtr cs = name.empty() ? nullptr : loaded.config->getColorSpace(name.c_str());
-    if (!cs) {
-        std::string known;
-        for (const std::string& n : names_of(loaded.config)) known += (known.empty() ? "" : ", ") + n;
-        throw Error("unknown colour space '" + name + "' (known: " + known + ")");
-    }
+    if (!cs) throw Error("unknown colour space '" + name + "' (known: " + known_spaces(loaded) + ")");
     return cs->getName();
+}
+
+// The space the first of `roles` that the config defines names, or "" when it has none.
+std::string first_role_locked(Loaded& loaded, std::initializer_list<const char*> roles) {
+    for (const char* role : roles)
+        if (loaded.config->hasRole(role)) return canonical_locked(loaded, role);
+    return {};
 }
 
 OCIO::ConstCPUProcessorRcPtr processor(const std::string& from, const std::string& to) {
@@ -104,6 +128,40 @@ std::vector<std::string> names() {
 std::string canonical(const std::string& name) {
     std::lock_guard lock(cache_mutex);
     return canonical_locked(active_locked(), name);
+}
+
+std::string working_space() {
+    std::lock_guard lock(cache_mutex);
+    Loaded& loaded = active_locked();
+    std::string space = first_role_locked(loaded, {OCIO::ROLE_SCENE_LINEAR});
+    if (space.empty())
+        throw Error(loaded.origin + " has no scene_linear role, which names comp's working space; its colour spaces: " +
+                    known_spaces(loaded));
+    return space;
+}
+
+std::string default_space(const std::string& path, bool float_values) {
+    {
+        std::lock_guard lock(cache_mutex);
+        Loaded& loaded = active_locked();
+        // OCIO v2 file rules first, where one says more than the Default rule (which every
+        // config has, and which points at the default role, not at a choice about this file).
+        if (!loaded.config->filepathOnlyMatchesDefaultRule(path.c_str()))
+            return canonical_locked(loaded, loaded.config->getColorSpaceFromFilepath(path.c_str()));
+        if (!float_values) {
+            // Nuke reads 8-bit files in matte_paint (comp: every integer file; Nuke's 16-bit
+            // texture_paint is a log space in the ACES 1.2 config, which no PNG is in).
+            std::string space = first_role_locked(loaded, {OCIO::ROLE_MATTE_PAINT, OCIO::ROLE_COLOR_PICKING,
+                                                           OCIO::ROLE_TEXTURE_PAINT});
+            if (space.empty() && loaded.config->getColorSpace("sRGB")) space = canonical_locked(loaded, "sRGB");
+            if (space.empty())
+                throw Error(loaded.origin + " says nothing about integer (8/16-bit) files: no file rule matches, and it "
+                            "has no matte_paint, color_picking or texture_paint role and no 'sRGB' space; name the "
+                            "file's space (--colorspace NAME=SPACE); its colour spaces: " + known_spaces(loaded));
+            return space;
+        }
+    }
+    return working_space();
 }
 
 bool is_identity(const std::string& from, const std::string& to) {

@@ -20,6 +20,16 @@ std::vector<std::string> names();
 // Throws comp::Error listing the known colour spaces when there is no such space.
 std::string canonical(const std::string& name);
 
+// comp's working space: the space the config's scene_linear role names. Throws comp::Error
+// naming the config and listing its spaces when it has no such role.
+std::string working_space();
+
+// The space a file at `path` holds by default: the config's file rules (OCIO v2) where a
+// rule other than Default matches the path; otherwise the working space for float files and,
+// for integer files, the first of the roles matte_paint, color_picking, texture_paint, else
+// a space named "sRGB". Throws comp::Error listing the config's spaces when none applies.
+std::string default_space(const std::string& path, bool float_values);
+
 // True when converting from `from` to `to` leaves every value unchanged (same space, or
 // an OCIO no-op such as data spaces), so callers can skip the pass.
 bool is_identity(const std::string& from, const std::string& to);

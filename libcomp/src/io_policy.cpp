@@ -21,18 +21,13 @@ std::int64_t count_nonfinite(const Image& img) {
 
 std::string colorspace_for(const std::string& path, const std::string& requested, bool float_values) {
     try {
-        return color::canonical(requested.empty() ? (float_values ? "scene_linear" : "sRGB") : requested);
+        return requested.empty() ? color::default_space(path, float_values) : color::canonical(requested);
     } catch (const Error& e) {
         throw IoError(path, e.what());
     }
 }
 
-// comp's working space is the config's scene_linear role ("linear" in the built-in
-// config), so a $OCIO config with other names (ACES, ...) works too.
-const std::string& working_space() {
-    static const std::string role = "scene_linear";
-    return role;
-}
+std::string working_space() { return color::working_space(); }
 
 // Colour conversions are defined on unassociated colour, so a non-identity conversion of
 // associated pixels divides by alpha first and multiplies back after (alpha-0 colour is

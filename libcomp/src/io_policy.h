@@ -68,12 +68,13 @@ std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
 // NaN/Inf values among the R,G,B,A floats of img (ReadReport::nonfinite).
 std::int64_t count_nonfinite(const Image& img);
 
-// The file's colour space: the caller's choice, else by the kind of values it stores
-// (float: the working space; integer: sRGB). Throws IoError naming `path` for an unknown one.
+// The file's colour space: the caller's choice, else the config's default for the file
+// (color::default_space: file rules, then by the kind of values it stores). Throws IoError
+// naming `path` for an unknown one or a config that gives none.
 std::string colorspace_for(const std::string& path, const std::string& requested, bool float_values);
 
-// comp's working space: the config's scene_linear role.
-const std::string& working_space();
+// comp's working space: the space the config's scene_linear role names (color::working_space).
+std::string working_space();
 
 // Converts premultiplied pixels whose colour is in `from` to `to` (unpremultiplying around
 // a non-identity conversion).

@@ -15,8 +15,10 @@
 namespace comp {
 
 struct ReadOptions {
-    // The colour space the file's values are in; empty: by file kind (8/16-bit integer
-    // PNG, JPEG, TIFF, ... are "sRGB"; float and half files such as EXR are "linear").
+    // The colour space the file's values are in; empty: what the OpenColorIO config says
+    // (its file rules, then float files: the scene_linear role; integer files: matte_paint,
+    // color_picking, texture_paint; docs/numerical-policy.md). Built-in config: "sRGB"
+    // for 8/16-bit PNG, JPEG, TIFF, ...; "linear" for float and half files such as EXR.
     std::string colorspace;
 };
 

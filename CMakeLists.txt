@@ -55,3 +55,27 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/compConfigVersion.c
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/compConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/compConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comp)
+
+# --- pkg-config: `pkg-config --cflags --libs comp` (comp-raster, comp-expressions beside it;
+# the same libraries as comp::comp, comp::raster, comp::expressions; C++20 headers) ---
+file(RELATIVE_PATH PC_PREFIX_FROM_PCDIR ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" PC_PREFIX_FROM_PCDIR "${PC_PREFIX_FROM_PCDIR}")
+foreach(pc comp comp-raster comp-expressions)
+  set(PC_NAME ${pc})
+  string(REPLACE "-" "_" PC_LIB ${pc})
+  if(pc STREQUAL "comp")
+    set(PC_REQUIRES "")
+    set(PC_DESCRIPTION "Porter-Duff compositing: images, operators, fused evaluation, I/O, colour")
+  elseif(pc STREQUAL "comp-raster")
+    set(PC_REQUIRES "comp = ${PROJECT_VERSION}")
+    set(PC_DESCRIPTION "comp's rasterizer: scene files rendered to layers")
+  else()
+    set(PC_REQUIRES "comp = ${PROJECT_VERSION}")
+    set(PC_DESCRIPTION "comp's expression language: scripts compiled and evaluated")
+  endif()
+  configure_file(cmake/comp.pc.in ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()
+
+# --- the docs --help points to (share/doc/comp) ---
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -3,8 +3,8 @@
 //     comp [options] SCRIPT_FILE [NAME=FILE ...]
 //     comp [options] -e 'TEXT' [NAME=FILE ...]
 //
-// Exit status: 0 success; 2 usage or script error (nothing is written); 1 runtime error
-// (unreadable input, mismatched windows, a failed write). A failing frame writes nothing,
+// Exit status: 0 success; 2 usage or script error, a bad option value among them (nothing is
+// written); 1 runtime error (unreadable input, mismatched windows, a failed write). A failing frame writes nothing,
 // and an existing output is left as it was (comp::write renames a finished temporary).
 #include <CLI/CLI.hpp>
 #include <oneapi/tbb/global_control.h>
@@ -31,6 +31,7 @@
 #include "comp/io.h"
 #include "comp/limits.h"
 #include "comp/stream.h"
+#include "options.h"
 
 namespace {
 
@@ -112,11 +113,6 @@ struct Options {
     int threads = 0;
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
 };
-
-std::string help_footer() {
-    return "\nThe language:\n" + expr::language_summary() + "\n" + expr::operator_reference(false) +
-           "\nExit status: 0 success, 2 usage or script error, 1 runtime error. See docs/cli.md.\n";
-}
 
 // What to run, from the command line alone: the script, its bindings and saves, the frames.
 struct Job {
@@ -363,6 +359,13 @@ void write_frames(Session& s) {
     }
 }
 
+// A bad --data-type, --compression or --output-colorspace for the files written is a usage
+// error found before anything is rendered (comp::OptionError), named by the target file.
+void check_outputs(const Options& o, const Job& job, const comp::WriteOptions& wo) {
+    if (!o.output.empty()) comp::check_output(job.at_frame(o.output, job.frames.front()), wo);
+    for (const auto& s : job.saves) comp::check_output(job.at_frame(s.file, job.frames.front()), wo);
+}
+
 // --memory SIZE replaces COMP_MEMORY and the default budget (comp/limits.h) for the run.
 void apply_memory_budget(const Options& o) {
     if (!o.memory) return;
@@ -386,14 +389,15 @@ int run(const Options& o) {
     eo.render_threads = o.threads;
     expr::Evaluator evaluator(script, eo);
     check_before_writing(job, script, evaluator);
-    if (o.check) {
-        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
-        return 0;
-    }
     comp::WriteOptions wo;
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
+    check_outputs(o, job, wo);
+    if (o.check) {
+        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
+        return 0;
+    }
     Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
     write_frames(session);
     return 0;
@@ -408,7 +412,11 @@ int main(int argc, char** argv) {
                  "  comp [options] SCRIPT_FILE [NAME=FILE ...]\n"
                  "  comp [options] -e 'TEXT' [NAME=FILE ...]\n",
                  "comp"};
-    app.footer(help_footer());
+    app.footer(comp::cli::help_footer());
+    app.set_version_flag("--version", comp::cli::version_text(), "print comp's version and exit");
+    bool man = false, completion = false;
+    app.add_flag("--man", man, "print the help as a man page")->group("");  // for the build: cli/CMakeLists.txt
+    app.add_flag("--bash-completion", completion, "print a bash completion script")->group("");
     app.add_option("args", o.positional, "the script file (unless -e), then NAME=FILE bindings");
     auto* text = app.add_option("-e,--expression", o.text, "the script text itself instead of a file");
     app.add_option("-o,--output", o.output, "write the result here (required unless --check)");
@@ -433,9 +441,20 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
         return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ExtrasError& e) {
+        const std::string unknown = comp::cli::unknown_options(app, app.remaining());
+        if (unknown.empty()) app.exit(e);
+        else std::cerr << unknown << "Run with --help for more information.\n";
+        return exit_usage;
     } catch (const CLI::ParseError& e) {
         app.exit(e);
         return exit_usage;
+    }
+    if (man || completion) {
+        std::cout << (man ? comp::cli::man_page(app) : comp::cli::bash_completion(app));
+        return 0;
     }
     if (o.list_operators) {
         std::cout << comp::expr::operator_reference(o.markdown);
@@ -455,6 +474,9 @@ int main(int argc, char** argv) {
         return exit_usage;
     } catch (const comp::expr::ScriptError& e) {
         std::cerr << e.what();
+        return exit_usage;
+    } catch (const comp::OptionError& e) {
+        std::cerr << "comp: " << e.what() << "\n";
         return exit_usage;
     } catch (const comp::Error& e) {
         std::cerr << "comp: " << e.what() << "\n";

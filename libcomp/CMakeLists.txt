@@ -13,10 +13,15 @@ file(CONFIGURE OUTPUT ${COMP_OCIO_HEADER}
   CONTENT "#pragma once\nstatic const char* const comp_builtin_ocio_config = R\"comp_ocio(@COMP_OCIO_TEXT@)comp_ocio\";\n"
   @ONLY)
 
+# comp/version.h: the project version (CMakeLists.txt) as macros, beside comp::version().
+set(COMP_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/include/comp/version.h)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in ${COMP_VERSION_HEADER} @ONLY)
+
 add_library(comp SHARED ${COMP_SOURCES})
 add_library(comp::comp ALIAS comp)
 target_include_directories(comp
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb ${CMAKE_DL_LIBS})
 target_compile_options(comp PRIVATE -O3)
@@ -47,6 +52,7 @@ target_link_libraries(comp_oiio PRIVATE comp PkgConfig::OIIO TBB::tbb)
 target_compile_options(comp_oiio PRIVATE -O3)
 install(TARGETS comp_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/comp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${COMP_VERSION_HEADER} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/comp)
 
 # The span kernels are compiled once per instruction set and picked at run time by CPU
 # (ops.cpp), so a portable build still runs AVX-512 code where it exists.

@@ -162,7 +162,7 @@ std::unique_ptr<OIIO::ImageOutput> create_output(const std::string& path, const 
     auto out = OIIO::ImageOutput::create(path);
     if (!out) {
         OIIO::geterror();  // clear OpenImageIO's pending message
-        throw IoError(path, "unknown image format for extension '." + ext + "'");
+        throw OptionError(path, "unknown image format for extension '." + ext + "'");
     }
     return out;
 }

@@ -91,6 +91,8 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     }
 }
 
+void check_output(const std::string& path, const WriteOptions& options) { plan_output(path, options); }
+
 std::vector<std::string> colorspaces() { return color::names(); }
 
 }  // namespace comp

@@ -23,6 +23,8 @@ std::string colorspace_for(const std::string& path, const std::string& requested
     try {
         return requested.empty() ? color::default_space(path, float_values) : color::canonical(requested);
     } catch (const Error& e) {
+        // A name the caller gave that the config lacks is the option's fault, not the file's.
+        if (!requested.empty()) throw OptionError(path, e.what());
         throw IoError(path, e.what());
     }
 }

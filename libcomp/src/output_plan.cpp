@@ -33,7 +33,7 @@ DataType parse_data_type(const std::string& path, const std::string& name, const
     if (name == "uint16") return DataType::UInt16;
     if (name == "half") return DataType::Half;
     if (name == "float") return DataType::Float;
-    throw IoError(path, "unknown data type '" + name + "' (known: uint8, uint16, half, float)");
+    throw OptionError(path, "unknown data type '" + name + "' (known: uint8, uint16, half, float)");
 }
 
 }  // namespace
@@ -46,7 +46,7 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     OutputPlan plan;
     plan.path = path;
     plan.ext = extension_of(path);
-    if (plan.ext.empty()) throw IoError(path, "no file extension to choose an image format by");
+    if (plan.ext.empty()) throw OptionError(path, "no file extension to choose an image format by");
     fs::path parent = fs::path(path).parent_path();
     std::error_code ec;
     if (!parent.empty() && !fs::is_directory(parent, ec))
@@ -54,16 +54,16 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     plan.type = parse_data_type(path, options.data_type, plan.ext);
     plan.exr = is_exr_extension(plan.ext);
     if (plan.exr) {
-        if (!is_float(plan.type)) throw IoError(path, "EXR stores half or float, not '" + options.data_type + "'");
+        if (!is_float(plan.type)) throw OptionError(path, "EXR stores half or float, not '" + options.data_type + "'");
         try {
             exr::check_compression(options.compression);
         } catch (const Error& e) {
-            throw IoError(path, e.what());
+            throw OptionError(path, e.what());
         }
     } else {
-        plan.channels = oiio().writer_channels(path, plan.ext);
+        plan.channels = oiio().writer_channels(path, plan.ext);  // OptionError: no writer for ext
         if ((plan.ext == "png" || plan.ext == "jpg" || plan.ext == "jpeg") && is_float(plan.type))
-            throw IoError(path, "." + plan.ext + " files store integers; use data type uint8 or uint16");
+            throw OptionError(path, "." + plan.ext + " files store integers; use data type uint8 or uint16");
         plan.associated = is_float(plan.type);
     }
     plan.colorspace = colorspace_for(path, options.colorspace, is_float(plan.type));

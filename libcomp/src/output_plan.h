@@ -38,10 +38,11 @@ struct OutputPlan {
 // True when `path` names an EXR output (.exr, .sxr, .mxr, any case).
 bool is_exr_output(const std::string& path);
 
-// Resolves and checks an output; throws IoError naming `path` for the first problem found
-// (no extension, a missing folder, an unknown or unstorable data type, an unknown
-// compression, an extension no writer takes, an unknown colour space). Loads the
-// OpenImageIO module for formats other than EXR.
+// Resolves and checks an output; throws IoError naming `path` for the first problem found:
+// OptionError for what the options ask that no file could do (no extension, an unknown or
+// unstorable data type, an unknown compression, an extension no writer takes, an unknown
+// colour space), IoError for the rest (a missing folder, a config without a default). Loads
+// the OpenImageIO module for formats other than EXR.
 OutputPlan plan_output(const std::string& path, const WriteOptions& options);
 
 }  // namespace comp::detail

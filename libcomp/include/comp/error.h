@@ -23,4 +23,12 @@ class IoError : public Error {
     std::string path_;
 };
 
+// An option asks for something no file can do, whatever is on disk: an unknown data type,
+// compression, colour space or output format, or a data type the format cannot store. The
+// command reports it as a usage error (exit 2); the message starts with the target path.
+class OptionError : public IoError {
+  public:
+    using IoError::IoError;
+};
+
 }  // namespace comp

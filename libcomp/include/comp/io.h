@@ -51,6 +51,11 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 // failure never leaves a half-written file or clobbers an existing one.
 void write(const Image& image, const std::string& path, const WriteOptions& options = {});
 
+// Checks, before anything is computed, what write() checks first about `path` and
+// `options`: the format, data type, compression and colour space (OptionError), and that
+// the folder exists (IoError). Writes nothing.
+void check_output(const std::string& path, const WriteOptions& options = {});
+
 // Installs handlers for SIGINT, SIGTERM and SIGHUP that remove every temporary output
 // comp has open (the files write() and the band sinks write before renaming them over
 // their targets), then re-raise the signal with its default action, so the process ends as

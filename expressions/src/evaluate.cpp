@@ -143,7 +143,7 @@ std::vector<std::string> Evaluator::files(int frame) const { return impl_->resou
 
 Evaluation Evaluator::run(const Inputs& inputs, int frame) { return impl_->run(inputs, frame); }
 
-Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands) {
+Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands) & {
     return impl_->lower(inputs, frame, bands);
 }
 

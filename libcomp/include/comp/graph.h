@@ -74,6 +74,12 @@ class Graph {
     // planned now (its extent known from the vertex stage) and drawn only if the simplified
     // Graph still reads it. `image` must be the object that will hold the pixels.
     NodeId input_pending(const Image& image, const Box& extent, std::string name = {});
+    // The Graph keeps a pointer to every input, so a temporary (`g.input(comp::read(f))`)
+    // would dangle before the Graph is evaluated: it does not compile. Keep the image in a
+    // variable that outlives the Graph.
+    NodeId input(Image&& image, std::string name = {}) = delete;
+    NodeId input_band(Image&& band, const Box& data, std::string name = {}) = delete;
+    NodeId input_pending(Image&& image, const Box& extent, std::string name = {}) = delete;
     NodeId clear();
     NodeId binary(BinaryOp op, NodeId a, NodeId b);
     // darken / dissolve / opaque. The parameter must be finite; values outside [0, 1] are

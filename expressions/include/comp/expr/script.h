@@ -127,7 +127,10 @@ struct Lowered {
 class Evaluator {
   public:
     // Throws ScriptError if the script has errors.
+    // The Evaluator keeps a reference to `script`, which must outlive it; a temporary
+    // (`Evaluator(compile(text))`) would dangle at once, so it does not compile.
     explicit Evaluator(const Script& script, EvaluateOptions options = {});
+    explicit Evaluator(Script&& script, EvaluateOptions options = {}) = delete;
     ~Evaluator();
     Evaluator(const Evaluator&) = delete;
     Evaluator& operator=(const Evaluator&) = delete;
@@ -148,7 +151,10 @@ class Evaluator {
 
     Evaluation run(const Inputs& inputs, int frame = 0);
     // The result's Graph at `frame`, not evaluated (--save values are not part of it).
-    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {});
+    // The Lowered graph points into this Evaluator's renders and loads, so a temporary
+    // Evaluator cannot lower (`Evaluator(s).lower(...)` does not compile).
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}) &;
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}) && = delete;
 
     // What the caches saved: how often each kind of work was actually done.
     struct Stats {

@@ -85,7 +85,9 @@ class RenderPlan {
     friend RenderPlan plan(const Scene& scene, const RenderRequest& request);
 };
 
-// Throws comp::Error for unknown object or light names, or too many samples.
+// Throws comp::Error for unknown object or light names, or too many samples. The plan keeps
+// a pointer to `scene`: keep the shared_ptr load_scene() returned for as long as the plan
+// (`plan(*load_scene(p), r)` dangles once the statement ends).
 RenderPlan plan(const Scene& scene, const RenderRequest& request);
 
 // plan(scene, request).draw().

@@ -40,7 +40,8 @@ on_grey "$tmp/object.exr" "$size" "$tmp/object-grey.exr"
 on_grey "$tmp/shadow.exr" "$size" "$tmp/shadow-grey.exr"
 oiiotool "$tmp/object-grey.exr" "$tmp/shadow-grey.exr" "$tmp/plate.exr" "$tmp/comp.exr" \
     --mosaic 4x1 --resize 1024x192 --colorconvert linear sRGB -d uint8 -o "$images/05-shadow.png"
-oiiotool "$tmp/comp.exr" --colorconvert linear sRGB -d uint8 -o "$images/05-shadow-comp.png"
+# comp's own PNG, as tests/examples_test.cpp (DocPicturesAreWhatCompMakes) checks it.
+"$comp" examples/05-shadow/shadow.comp -o "$images/05-shadow-comp.png"
 
 mkdir -p "$tmp/transition"
 "$comp" examples/06-transition/transition.comp --frames 1-48 -o "$tmp/transition/t.####.png"

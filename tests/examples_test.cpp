@@ -30,6 +30,7 @@
 
 #include "comp/composite.h"
 #include "comp/io.h"
+#include "comp/version.h"
 #include "support/compare.h"
 #include "support/files.h"
 
@@ -190,6 +191,29 @@ TEST(Examples, PlanetReadmeCommand) {
     for (int y = 0; y < 512; ++y)
         for (int x = 0; x < 512; ++x) min_alpha = std::min(min_alpha, image.at(x, y)[3]);
     EXPECT_EQ(min_alpha, 1.0f);
+    // It is the README's picture, code for code.
+    EXPECT_TRUE(comp::test::same_bits(image, comp::read((kSource / "docs" / "images" / "03-planet.png").string())))
+        << "docs/images/03-planet.png is stale: run examples/make-doc-images.sh";
+}
+
+// The pictures of docs/examples.md that are one output of comp (not a layout by oiiotool) are
+// what this comp makes of the example at full size, code for code, so a picture cannot go
+// stale (examples/make-doc-images.sh writes them; 03 is checked by PlanetReadmeCommand).
+TEST(Examples, DocPicturesAreWhatCompMakes) {
+    const fs::path work = kBinary / "examples_test" / "doc-pictures";
+    fs::remove_all(work);
+    fs::create_directories(work);
+    for (const auto& [script, picture] : std::vector<std::pair<std::string, std::string>>{
+             {"02-blending/blending.comp", "02-blending.png"}, {"05-shadow/shadow.comp", "05-shadow-comp.png"}}) {
+        const fs::path png = work / picture;
+        const int status = run("cd " + quote(kSource.string()) + " && " + quote(COMP_EXE) + " examples/" + script +
+                                   " -o " + quote(png.string()),
+                               work / "comp.log");
+        ASSERT_EQ(status, 0) << slurp(work / "comp.log");
+        EXPECT_TRUE(comp::test::same_bits(comp::read(png.string()),
+                                          comp::read((kSource / "docs" / "images" / picture).string())))
+            << "docs/images/" << picture << " is stale: run examples/make-doc-images.sh";
+    }
 }
 
 TEST(Examples, Planet) {
@@ -357,9 +381,76 @@ TEST(Examples, CppApiAgainstInstalledComp) {
     const comp::Image p = comp::read(pout.string());
     expect_pixel_near(p.at(0, 0), {128 / 255.f, 0, 127 / 255.f, 1}, 2 / 255.f, "red over blue, PNG");
     expect_pixel_near(p.at(1, 0), {0, 0, 1, 1}, 0, "nothing over blue, PNG");
+    // script (comp::expressions): the same composite as a script gives the same bits.
+    const fs::path sout = work / "script.exr";
+    ASSERT_EQ(run(quote((build / "script").string()) + " 'FG over BG' " + quote(sout.string()) + " FG=" +
+                      quote(a.string()) + " BG=" + quote(b.string()),
+                  work / "script.log"),
+              0)
+        << slurp(work / "script.log");
+    EXPECT_TRUE(comp::test::same_bits(comp::read(sout.string()), o));
+    EXPECT_EQ(run(quote((build / "script").string()) + " 'FG ovre BG' " + quote(sout.string()) + " FG=" +
+                      quote(a.string()) + " BG=" + quote(b.string()),
+                  work / "script-error.log"),
+              2);
+    EXPECT_NE(slurp(work / "script-error.log").find("did you mean 'over'?"), std::string::npos)
+        << slurp(work / "script-error.log");
     // A usage error is exit status 2, a missing file 1.
     EXPECT_EQ(run(quote((build / "over").string()), work / "usage.log"), 2);
     EXPECT_EQ(run(quote((build / "over").string()) + " nope.exr " + quote(b.string()) + " " + quote(out.string()),
                   work / "missing.log"),
               1);
+}
+
+// The installed tree beside the CMake package: the pkg-config files (07's programs built and
+// run through them, relocated: the prefix is not the configured one), the version header,
+// the man page, the bash completion and the docs --help names.
+TEST(Examples, CppApiThroughPkgConfigAndTheInstalledFiles) {
+    const fs::path work = kBinary / "examples_test" / "pkg-config";
+    fs::remove_all(work);
+    fs::create_directories(work);
+    std::string cmake = cache_value("CMAKE_COMMAND");
+    if (cmake.empty()) cmake = "cmake";
+    std::string cxx = cache_value("CMAKE_CXX_COMPILER");
+    if (cxx.empty()) cxx = "c++";
+    std::string libdir = cache_value("CMAKE_INSTALL_LIBDIR");
+    if (libdir.empty()) libdir = "lib";
+    const fs::path prefix = work / "prefix";
+    ASSERT_EQ(run(quote(cmake) + " --install " + quote(kBinary.string()) + " --prefix " + quote(prefix.string()),
+                  work / "install.log"),
+              0)
+        << slurp(work / "install.log");
+    for (const fs::path& file : {prefix / libdir / "pkgconfig" / "comp.pc", prefix / libdir / "pkgconfig" / "comp-raster.pc",
+                                 prefix / libdir / "pkgconfig" / "comp-expressions.pc", prefix / "include" / "comp" / "version.h",
+                                 prefix / "share" / "man" / "man1" / "comp.1",
+                                 prefix / "share" / "bash-completion" / "completions" / "comp",
+                                 prefix / "share" / "doc" / "comp" / "cli.md", prefix / "share" / "doc" / "comp" / "language.md"})
+        EXPECT_TRUE(fs::exists(file)) << file << " is not installed";
+
+    const std::string env = "PKG_CONFIG_PATH=" + quote((prefix / libdir / "pkgconfig").string()) + " ";
+    const fs::path example = kSource / "examples" / "07-cpp-api";
+    for (const auto& [program, package] : std::vector<std::pair<std::string, std::string>>{
+             {"over", "comp"}, {"script", "comp-expressions"}}) {
+        ASSERT_EQ(run(env + "pkg-config --modversion " + package, work / (package + ".version")), 0)
+            << slurp(work / (package + ".version"));
+        EXPECT_EQ(slurp(work / (package + ".version")), std::string(comp::version()) + "\n");
+        const std::string compile = quote(cxx) + " -std=c++20 " + quote((example / (program + ".cpp")).string()) +
+                                    " -o " + quote((work / program).string()) + " $(" + env + "pkg-config --cflags --libs " +
+                                    package + ")";
+        ASSERT_EQ(run(compile, work / (program + ".build.log")), 0) << compile << "\n" << slurp(work / (program + ".build.log"));
+    }
+    comp::Image fg(2, 1), bg(2, 1);
+    fg.set(0, 0, {0.5f, 0, 0, 0.5f});
+    bg.set(0, 0, {0, 0, 1, 1});
+    bg.set(1, 0, {0, 0, 1, 1});
+    comp::write(fg, (work / "fg.exr").string());
+    comp::write(bg, (work / "bg.exr").string());
+    const std::string ld = "cd " + quote(work.string()) + " && LD_LIBRARY_PATH=" + quote((prefix / libdir).string()) + " ";
+    ASSERT_EQ(run(ld + quote((work / "over").string()) + " fg.exr bg.exr over.exr", work / "over.log"), 0)
+        << slurp(work / "over.log");
+    ASSERT_EQ(run(ld + quote((work / "script").string()) + " 'A over B' script.exr A=fg.exr B=bg.exr", work / "script.log"), 0)
+        << slurp(work / "script.log");
+    const comp::Image o = comp::read((work / "over.exr").string());
+    expect_pixel_near(o.at(0, 0), {0.5f, 0, 0.5f, 1}, 0, "red over blue");
+    EXPECT_TRUE(comp::test::same_bits(comp::read((work / "script.exr").string()), o));
 }

@@ -2,7 +2,7 @@
 #
 #   O = dissolve(S, t) plus dissolve(D, 1 - t),   t = (frame - 1) / 47
 #
-#   ./build/bin/comp examples/06-transition/transition.comp --frames 1-48 -o transition.####.png
+#   mkdir -p out && ./build/bin/comp examples/06-transition/transition.comp --frames 1-48 -o out/transition.####.png
 #
 # Frame 1 is D (t = 0), frame 48 is S (t = 1). The two shots are rendered once for the
 # whole sequence; each frame is one pass of the dissolve.

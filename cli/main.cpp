@@ -32,6 +32,7 @@
 #include "comp/limits.h"
 #include "comp/stream.h"
 #include "options.h"
+#include "std_streams.h"
 
 namespace {
 
@@ -376,9 +377,13 @@ void apply_memory_budget(const Options& o) {
     }
 }
 
-int run(const Options& o) {
+int run(const Options& given) {
+    Options o = given;
     apply_memory_budget(o);
     Job job = parse_job(o);
+    comp::cli::StdioFiles stdio;  // NAME=- and -o png:-, through temporaries
+    for (auto& b : job.bindings) b.file = stdio.input(b.file);
+    o.output = stdio.output(o.output, job.frames.size() > 1);
     expr::Script script = compile_script(o, job);
     expr::EvaluateOptions eo;
     apply_colorspaces(o, job, script, eo);
@@ -400,6 +405,7 @@ int run(const Options& o) {
     }
     Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
     write_frames(session);
+    stdio.send();
     return 0;
 }
 

@@ -120,6 +120,33 @@ TEST_F(CliOptions, EveryCauseHasTheExitStatusTheTableGives) {
     EXPECT_EQ(comp({"--check", "-e", "A", "A=a.exr", "--compression", "bogus", "-o", "out.exr"}).status, 2);
 }
 
+TEST_F(CliOptions, StandardInputAndOutputStandForFiles) {
+    comp::Image im(comp::Box{0, 0, 3, 1}, comp::Box{0, 0, 3, 1});
+    im.set(0, 0, {0.5f, 0.25f, 0.f, 0.5f});
+    im.set(2, 0, {0.f, 0.f, 1.f, 1.f});
+    comp::write(im, dir.file("in.png"));
+    const std::string exe = comp::test::quote(COMP_EXE);
+    // In a subshell, so the command's own redirections win over run()'s.
+    auto sh = [&](const std::string& cmd) {
+        return comp::test::run("(cd " + comp::test::quote(dir.path().string()) + " && " + cmd + ")", dir.path() / "sh.txt");
+    };
+    // PNG through both streams: the same bytes as the file itself would give.
+    ASSERT_EQ(sh(exe + " -e A A=- -o png:- < in.png > piped.png"), 0) << slurp(dir.path() / "sh.txt");
+    ASSERT_EQ(sh(exe + " -e A A=in.png -o direct.png"), 0) << slurp(dir.path() / "sh.txt");
+    EXPECT_EQ(slurp(dir.path() / "piped.png"), slurp(dir.path() / "direct.png"));
+    // EXR out to a pipe, and an EXR in from one (format from its magic number).
+    ASSERT_EQ(sh(exe + " -e A A=- -o exr:- --data-type float < in.png | " + exe + " -e 'A over A' A=- -o twice.exr"), 0)
+        << slurp(dir.path() / "sh.txt");
+    EXPECT_EQ(comp::read(dir.file("twice.exr")).at(2, 0), (comp::Pixel{0.f, 0.f, 1.f, 1.f}));
+    // No format for stdout, nothing on stdin, two inputs from stdin: said, and exit status.
+    EXPECT_EQ(sh(exe + " -e A A=in.png -o - 2> err.txt"), 2);
+    EXPECT_NE(slurp(dir.path() / "err.txt").find("-o png:- or -o exr:-"), std::string::npos);
+    EXPECT_EQ(sh(exe + " -e A A=- -o x.png < /dev/null 2> err.txt"), 1);
+    EXPECT_NE(slurp(dir.path() / "err.txt").find("standard input: is empty"), std::string::npos);
+    EXPECT_EQ(sh(exe + " -e 'A over B' A=- B=- -o x.png < in.png 2> err.txt"), 2);
+    EXPECT_NE(slurp(dir.path() / "err.txt").find("only one input"), std::string::npos);
+}
+
 TEST_F(CliOptions, TheManPageIsTheHelpAndIsBuilt) {
     const auto help = comp({"--help"}), man = comp({"--man"});
     ASSERT_EQ(man.status, 0);

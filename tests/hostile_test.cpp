@@ -712,8 +712,12 @@ TEST_F(HostileCli, ImageFilesThatLieOrBlockNameTheFile) {
     expect_refused({"-e", "A", "A=big.exr"}, "big.exr: the EXR header's data window");
     expect_refused({"-e", "A", "A=big.exr", "--save", "A=x.exr"}, "big.exr: ");
     comp::write(comp::Image(1, 1), path("one.exr"));
-    expect_refused({"-e", "A", "A=one.exr", "--compression", "zip:1e308"},
-                   "keep.exr: EXR compression 'zip:1e308': level '1e308' is not an integer from 0 to 9");
+    // A bad option value is a usage error (exit 2, docs/cli.md), found before anything is written.
+    comp::test::write_text(path("keep.exr"), "precious");
+    CliResult r = comp({"-e", "A", "A=one.exr", "--compression", "zip:1e308", "-o", "keep.exr"});
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_TRUE(has(r.err, "keep.exr: EXR compression 'zip:1e308': level '1e308' is not an integer from 0 to 9")) << r.err;
+    EXPECT_EQ(slurp(path("keep.exr")), "precious");
 }
 
 TEST_F(HostileCli, TwoFarApartLayersAreRefusedUpFrontWhenStreamed) {

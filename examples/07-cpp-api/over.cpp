@@ -3,7 +3,8 @@
 //     over FG BG OUT        OUT = FG over BG
 //
 // comp::read converts any file OpenImageIO reads to linear, premultiplied float RGBA (8- and
-// 16-bit files are taken as sRGB, float files as linear); comp::over computes only the
+// 16-bit files are taken as sRGB, float files as linear, with comp's built-in colour config;
+// a $OCIO config's roles and file rules otherwise); comp::over computes only the
 // union of the two data windows; comp::write converts back for OUT's format and replaces
 // OUT only when the whole file is written.
 #include <exception>

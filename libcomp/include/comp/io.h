@@ -15,8 +15,10 @@
 namespace comp {
 
 struct ReadOptions {
-    // The colour space the file's values are in; empty: by file kind (8/16-bit integer
-    // PNG, JPEG, TIFF, ... are "sRGB"; float and half files such as EXR are "linear").
+    // The colour space the file's values are in; empty: what the OpenColorIO config says
+    // (its file rules, then float files: the scene_linear role; integer files: matte_paint,
+    // color_picking, texture_paint; docs/numerical-policy.md). Built-in config: "sRGB"
+    // for 8/16-bit PNG, JPEG, TIFF, ...; "linear" for float and half files such as EXR.
     std::string colorspace;
 };
 
@@ -48,6 +50,11 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 // Writes to a temporary file beside `path` and renames it over `path` on success, so a
 // failure never leaves a half-written file or clobbers an existing one.
 void write(const Image& image, const std::string& path, const WriteOptions& options = {});
+
+// Checks, before anything is computed, what write() checks first about `path` and
+// `options`: the format, data type, compression and colour space (OptionError), and that
+// the folder exists (IoError). Writes nothing.
+void check_output(const std::string& path, const WriteOptions& options = {});
 
 // Installs handlers for SIGINT, SIGTERM and SIGHUP that remove every temporary output
 // comp has open (the files write() and the band sinks write before renaming them over

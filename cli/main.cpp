@@ -30,7 +30,9 @@
 #include "comp/expr/script.h"
 #include "comp/io.h"
 #include "comp/limits.h"
+#include "comp/pass_through.h"
 #include "comp/stream.h"
+#include "losses.h"
 
 namespace {
 
@@ -108,8 +110,9 @@ std::string check_threads(const std::string& value) {
 struct Options {
     std::string script_file, text, output, output_colorspace, data_type, compression, frames;
     std::optional<std::string> memory;  // --memory SIZE
-    std::vector<std::string> positional, saves, colorspaces;
+    std::vector<std::string> positional, saves, colorspaces, layers, parts;
     int threads = 0;
+    bool strict = false, rgba = false;
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
 };
 
@@ -125,6 +128,7 @@ struct Job {
     bool sequence = false;    // --frames: file names have frame patterns, `frame` is defined
     std::vector<int> frames;  // {0} without --frames
     std::map<std::string, std::string> read_colorspace;  // --colorspace of bound inputs
+    std::map<std::string, std::string> read_layer, read_part;  // --layer, --part of bound inputs
 
     std::string at_frame(const std::string& path, int f) const { return sequence ? expr::expand_frame(path, f) : path; }
 };
@@ -184,6 +188,28 @@ void apply_colorspaces(const Options& o, Job& job, expr::Script& script, expr::E
     }
 }
 
+// --layer NAME=LAYER and --part NAME=PART choose what a bound input's file means (a
+// load() says the same with layer= and part=); any other name is a script diagnostic.
+void apply_input_choices(const Options& o, Job& job, expr::Script& script) {
+    auto apply = [&](const std::vector<std::string>& args, const char* option, std::map<std::string, std::string>& to) {
+        for (const auto& c : args) {
+            Binding b = split_binding(c, (std::string(option) + " NAME=VALUE").c_str());
+            bool bound = std::any_of(job.bindings.begin(), job.bindings.end(),
+                                     [&](const Binding& x) { return x.name == b.name; });
+            if (bound) {
+                to[b.name] = b.file;
+                continue;
+            }
+            script.diagnostics.push_back(expr::make_command_line_diagnostic(
+                expr::Code::UnknownCommandLineName, std::string(option) + " " + c + ": '" + b.name +
+                                                        "' is not a bound input (for load(), write " +
+                                                        (option + 2) + "=\"...\")"));
+        }
+    };
+    apply(o.layers, "--layer", job.read_layer);
+    apply(o.parts, "--part", job.read_part);
+}
+
 // An input every frame will read: missing or unreadable gets the usual message; there but
 // not a regular file (a FIFO, a device, a folder) says what it is, by the rule every reader
 // applies (comp/files.h), before anything opens it.
@@ -212,6 +238,12 @@ void check_before_writing(const Job& job, const expr::Script& script, expr::Eval
     }
 }
 
+// A whole input kept across frames, with what reading it found.
+struct CachedInput {
+    comp::Image image;
+    comp::ReadReport report;
+};
+
 // What every frame shares while the frames are written.
 struct Session {
     const Options& options;
@@ -220,24 +252,50 @@ struct Session {
     expr::Evaluator& evaluator;
     comp::EvalOptions eval;
     comp::WriteOptions write;
-    std::map<std::string, comp::Image> images;  // whole inputs by path: unchanged paths are read once
+    std::map<std::string, CachedInput> images;  // whole inputs by path: unchanged paths are read once
 
-    // How a bound input is read: its --colorspace override, if any.
+    // How a bound input is read: its --colorspace, --layer and --part, if any.
     comp::ReadOptions read_options(const std::string& name) const {
         comp::ReadOptions ro;
-        if (auto cs = job.read_colorspace.find(name); cs != job.read_colorspace.end()) ro.colorspace = cs->second;
+        auto given = [&](const std::map<std::string, std::string>& m) {
+            auto it = m.find(name);
+            return it == m.end() ? std::string() : it->second;
+        };
+        ro.colorspace = given(job.read_colorspace);
+        ro.layer = given(job.read_layer);
+        ro.part = given(job.read_part);
         return ro;
+    }
+
+    // The options of an output whose frame read `read` (its defaults follow them) and whose
+    // value passes through `kept` (comp/pass_through.h): that input's metadata is written.
+    comp::WriteOptions write_options(const std::vector<comp::cli::ReadInput>& read, const comp::Image* kept) const {
+        std::vector<comp::ReadReport> reports;
+        comp::WriteOptions wo = write;
+        for (const auto& r : read) {
+            reports.push_back(r.report);
+            if (kept && r.image == kept) wo.metadata = r.report.metadata;
+        }
+        comp::follow_inputs(wo, reports);
+        return wo;
     }
 };
 
 // Reads a whole input once for as long as frames keep asking for the same file: `images`
 // holds the previous frame's reads, `next` collects this frame's (carried over unchanged).
-const comp::Image& read_cached(std::map<std::string, comp::Image>& images, std::map<std::string, comp::Image>& next,
+const CachedInput& read_cached(std::map<std::string, CachedInput>& images, std::map<std::string, CachedInput>& next,
                                const std::string& path, const comp::ReadOptions& ro) {
-    const std::string key = path + "\n" + ro.colorspace;
+    const std::string key = path + "\n" + ro.colorspace + "\n" + ro.layer + "\n" + ro.part;
     if (auto it = next.find(key); it != next.end()) return it->second;
     if (auto it = images.find(key); it != images.end()) return next.emplace(key, std::move(it->second)).first->second;
-    return next.emplace(key, comp::read(path, ro)).first->second;
+    CachedInput in;
+    in.image = comp::read(path, ro, in.report);
+    return next.emplace(key, std::move(in)).first->second;
+}
+
+// The reads of a frame that load() and render() did, named for messages.
+void add_script_reads(std::vector<comp::cli::ReadInput>& read, const std::vector<comp::ReadReport>& reports) {
+    for (const auto& r : reports) read.push_back({"load()/render()", "", r});
 }
 
 double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
@@ -250,18 +308,32 @@ void whole_frame(Session& s, int f, const std::string& out_path) {
     const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
     expr::Inputs inputs;
-    std::map<std::string, comp::Image> next;
+    std::vector<comp::cli::ReadInput> read;
+    std::map<std::string, CachedInput> next;
     for (std::size_t i = 0; i < job.bindings.size(); ++i)
-        if (s.used[i])
-            inputs[job.bindings[i].name] = &read_cached(s.images, next, job.at_frame(job.bindings[i].file, f),
-                                                        s.read_options(job.bindings[i].name));
+        if (s.used[i]) {
+            const std::string path = job.at_frame(job.bindings[i].file, f);
+            const CachedInput& in = read_cached(s.images, next, path, s.read_options(job.bindings[i].name));
+            inputs[job.bindings[i].name] = &in.image;
+            read.push_back({job.bindings[i].name, path, in.report, &in.image});
+        }
     s.images = std::move(next);
     auto read_done = std::chrono::steady_clock::now();
     expr::Evaluation result = s.evaluator.run(inputs, f);
     auto eval_done = std::chrono::steady_clock::now();
+    add_script_reads(read, result.reads);
+    std::cerr << comp::cli::input_notes(read, s.options.verbose);
+    if (s.options.strict) comp::cli::refuse_nonfinite(read);
     // Everything is evaluated: now write, saves first, the output last.
-    for (const auto& save : job.saves) comp::write(result.saved.at(save.name), job.at_frame(save.file, f), s.write);
-    comp::write(result.result, out_path, s.write);
+    for (const auto& save : job.saves) {
+        comp::WriteReport report;
+        const std::string path = job.at_frame(save.file, f);
+        comp::write(result.saved.at(save.name), path, s.write_options(read, result.kept_from[save.name]), report);
+        std::cerr << comp::cli::output_note(path, report);
+    }
+    comp::WriteReport report;
+    comp::write(result.result, out_path, s.write_options(read, result.kept_from[""]), report);
+    std::cerr << comp::cli::output_note(out_path, report);
     auto done = std::chrono::steady_clock::now();
     if (s.options.verbose) {
         if (job.sequence) std::cerr << "frame " << f << ":\n";
@@ -285,6 +357,16 @@ double peak_rss_mib() {
 struct StreamedInputs {
     std::vector<std::unique_ptr<comp::BandSource>> sources;
     std::vector<comp::Image> bands;  // parallel to sources; the Graph keeps pointers to these
+    std::vector<comp::cli::ReadInput> streamed;  // parallel to sources; reports filled by reads()
+    std::vector<comp::cli::ReadInput> whole;     // inputs read whole (kept across frames)
+
+    // Every input's report as it stands (a streamed input counts NaN/Inf band by band).
+    std::vector<comp::cli::ReadInput> reads() const {
+        std::vector<comp::cli::ReadInput> out = whole;
+        for (std::size_t j = 0; j < sources.size(); ++j)
+            out.push_back({streamed[j].name, streamed[j].path, sources[j]->report(), &bands[j]});
+        return out;
+    }
     expr::BandExtents extents;
     expr::Inputs inputs;
 };
@@ -293,16 +375,19 @@ StreamedInputs open_inputs(Session& s, int f) {
     const Job& job = s.job;
     StreamedInputs in;
     in.bands.reserve(job.bindings.size());
-    std::map<std::string, comp::Image> next;
+    std::map<std::string, CachedInput> next;
     for (std::size_t i = 0; i < job.bindings.size(); ++i) {
         if (!s.used[i]) continue;
         const Binding& b = job.bindings[i];
         const std::string path = job.at_frame(b.file, f);
         const comp::ReadOptions ro = s.read_options(b.name);
         if (job.sequence && job.frames.size() > 1 && !expr::has_frame_pattern(b.file)) {
-            in.inputs[b.name] = &read_cached(s.images, next, path, ro);
+            const CachedInput& cached = read_cached(s.images, next, path, ro);
+            in.inputs[b.name] = &cached.image;
+            in.whole.push_back({b.name, path, cached.report, &cached.image});
             continue;
         }
+        in.streamed.push_back({b.name, path, {}});
         in.sources.push_back(comp::open_band_source(path, ro));
         in.bands.emplace_back(in.sources.back()->display(), comp::Box{});
         in.extents[b.name] = in.sources.back()->data();
@@ -326,8 +411,20 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
     expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents);  // renders what the script needs
     auto lowered = std::chrono::steady_clock::now();
     const comp::Box data = low.graph.extent(low.result);
-    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, s.write);
+    std::vector<comp::cli::ReadInput> read = in.reads();
+    add_script_reads(read, low.reads);
+    std::unique_ptr<comp::BandSink> sink =
+        comp::open_band_sink(out_path, low.graph.display(), data,
+                             s.write_options(read, comp::pass_through_input(low.graph, low.result)));
+    // NaN/Inf in a streamed input is known only once its last band is read.
+    auto all_read = [&] {
+        read = in.reads();
+        add_script_reads(read, low.reads);
+        if (s.options.strict) comp::cli::refuse_nonfinite(read);
+    };
+    sink = comp::cli::checked_sink(std::move(sink), all_read);
     const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
+    std::cerr << comp::cli::input_notes(read, s.options.verbose) << comp::cli::output_note(out_path, sink->report());
     if (s.options.verbose) {
         if (s.job.sequence) std::cerr << "frame " << f << ":\n";
         std::cerr << low.description;
@@ -379,6 +476,7 @@ int run(const Options& o) {
     expr::Script script = compile_script(o, job);
     expr::EvaluateOptions eo;
     apply_colorspaces(o, job, script, eo);
+    apply_input_choices(o, job, script);
     std::cerr << script.format_diagnostics();
     if (!script.ok()) return exit_usage;
 
@@ -394,6 +492,8 @@ int run(const Options& o) {
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
+    wo.strict = o.strict;
+    wo.force_rgba = o.rgba;
     Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
     write_frames(session);
     return 0;
@@ -415,10 +515,17 @@ int main(int argc, char** argv) {
     app.add_option("--save", o.saves, "also write the named intermediate value (repeatable)")->type_name("NAME=FILE");
     app.add_option("--colorspace", o.colorspaces, "read input NAME as colour space CS (repeatable)")
         ->type_name("NAME=CS");
+    app.add_option("--layer", o.layers, "read input NAME's AOV layer LAYER of a multi-layer EXR (repeatable)")
+        ->type_name("NAME=LAYER");
+    app.add_option("--part", o.parts, "read part PART (a name or an index) of input NAME's multi-part EXR (repeatable)")
+        ->type_name("NAME=PART");
     app.add_option("--output-colorspace", o.output_colorspace, "colour space of the written files");
-    app.add_option("--data-type", o.data_type, "pixel type of the written files")
+    app.add_option("--data-type", o.data_type, "pixel type of the written files (default: the inputs', where the format stores it)")
         ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
     app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none)");
+    app.add_flag("--strict", o.strict,
+                 "refuse to write what would lose values (clamped, half overflow, NaN/Inf inputs) instead of warning");
+    app.add_flag("--rgba", o.rgba, "always write R, G, B, A (default: grey or RGB inputs give grey or RGB files)");
     app.add_option("--threads", o.threads, "threads to use, at most 1024; 0: all")
         ->check(CLI::Validator(check_threads, "0..1024"));
     app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")

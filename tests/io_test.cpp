@@ -418,7 +418,7 @@ TEST_F(IoTest, LuminanceChromaExrIsAnErrorNotGrey) {
         f.writePixels(8);
     }
     comp::ReadReport rep;
-    EXPECT_FALSE(comp::exr::read(file("yc.exr"), rep).has_value());
+    EXPECT_FALSE(comp::exr::read(file("yc.exr"), {}, rep).has_value());
     EXPECT_THROW(comp::read(file("yc.exr")), comp::IoError);
 }
 
@@ -458,7 +458,7 @@ TEST_F(IoTest, FastExrReaderEqualsOpenImageIO) {
                     SCOPED_TRACE(std::string(type.c_str()) + (tiled ? " tiled " : " scanline ") + compression +
                                  std::to_string(nch) + " channels");
                     comp::ReadReport rep;
-                    std::optional<Image> fast = comp::exr::read(path, rep);
+                    std::optional<Image> fast = comp::exr::read(path, {}, rep);
                     ASSERT_TRUE(fast.has_value());
                     EXPECT_EQ(fast->data(), (Box{-3, 4, -3 + w, 4 + h}));
                     EXPECT_EQ(fast->display(), (Box{0, 0, 30, 30}));

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "comp/expr/script.h"
+#include "comp/pass_through.h"
 #include "lower.h"
 #include "numbers.h"
 #include "resources.h"
@@ -54,8 +55,9 @@ struct Evaluator::Impl {
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();
-        Lowered out{l.release_graph(), l.result(), {}};
+        Lowered out{l.release_graph(), l.result(), {}, {}};
         resources.draw_needed(out.graph, {out.result});
+        out.reads = resources.frame_reads();
         out.description = number_lines(script, n.values) + "# result\n" + out.graph.describe(out.result);
         return out;
     }
@@ -75,6 +77,10 @@ struct Evaluator::Impl {
         std::vector<NodeId> wanted{root};
         for (std::size_t k = 0; k < script.options.saves.size(); ++k) wanted.push_back(l.saved(k));
         resources.draw_needed(l.graph(), wanted);
+        out.reads = resources.frame_reads();
+        out.kept_from[""] = pass_through_input(l.graph(), root);
+        for (std::size_t k = 0; k < script.options.saves.size(); ++k)
+            out.kept_from[script.options.saves[k]] = pass_through_input(l.graph(), l.saved(k));
         auto lowered = std::chrono::steady_clock::now();
         evaluate_saved_and_result(l, out);
         auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };

@@ -28,7 +28,9 @@ std::vector<std::string> function_names() {
 const std::vector<KeywordSpec>& keywords(FunctionKind kind) {
     using K = KeywordSpec::Kind;
     static const std::vector<KeywordSpec> none;
-    static const std::vector<KeywordSpec> load = {{"colorspace", K::String, &Arguments::colorspace}};
+    static const std::vector<KeywordSpec> load = {{"colorspace", K::String, &Arguments::colorspace},
+                                                  {"layer", K::String, &Arguments::layer},
+                                                  {"part", K::String, &Arguments::part}};
     static const std::vector<KeywordSpec> render = {{"pass", K::String, &Arguments::pass},
                                                     {"objects", K::StringList, &Arguments::objects},
                                                     {"lights", K::StringList, &Arguments::lights},

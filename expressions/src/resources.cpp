@@ -66,6 +66,7 @@ std::vector<std::string> Resources::strings(ExprId list) const {
 }
 
 void Resources::start_frame() {
+    reports_.clear();
     for (auto it = loads_.begin(); it != loads_.end();) it = it->second.per_frame ? loads_.erase(it) : std::next(it);
 }
 
@@ -78,14 +79,19 @@ const Image& Resources::load(ExprId call, int frame, const std::string& statemen
         cs = it->second;
     else if (args.colorspace >= 0)
         cs = text(args.colorspace);
-    auto key = std::make_pair(path, cs);
+    ReadOptions ro;
+    ro.colorspace = cs;
+    if (args.layer >= 0) ro.layer = text(args.layer);
+    if (args.part >= 0) ro.part = text(args.part);
+    auto key = std::make_pair(path, ro.colorspace + '\n' + ro.layer + '\n' + ro.part);
     auto it = loads_.find(key);
     if (it == loads_.end()) {
-        ReadOptions ro;
-        ro.colorspace = cs;
-        it = loads_.emplace(key, Loaded{read(path, ro), has_frame_pattern(pattern)}).first;
+        ReadReport report;
+        Image image = read(path, ro, report);
+        it = loads_.emplace(key, Loaded{std::move(image), has_frame_pattern(pattern), std::move(report)}).first;
         ++stats_.files_read;
     }
+    reports_.push_back(it->second.report);
     return it->second.image;
 }
 
@@ -132,6 +138,10 @@ void Resources::check_scenes() {
 }
 
 PlannedRender& Resources::plan_render(ExprId call) {
+    ReadReport rendered;
+    rendered.data_type = "float";
+    rendered.had_alpha = true;
+    reports_.push_back(rendered);
     const Arguments& args = script_.checked.at(call).args;
     std::string path = resolve(text(args.path));
     raster::RenderRequest request;

@@ -46,6 +46,9 @@ class Resources {
     std::vector<std::string> files(int frame) const;
 
     const Evaluator::Stats& stats() const { return stats_; }
+    // What this frame's load() and render() calls read: each load's report, and for a
+    // render a float RGBA one (renders count as float inputs, as oiiotool's rule has it).
+    const std::vector<ReadReport>& frame_reads() const { return reports_; }
 
   private:
     std::string resolve(const std::string& path) const;
@@ -62,8 +65,11 @@ class Resources {
     struct Loaded {
         Image image;
         bool per_frame;
+        ReadReport report;
     };
-    std::map<std::pair<std::string, std::string>, Loaded> loads_;  // (path, colour space)
+    // (path, colour space + layer + part)
+    std::map<std::pair<std::string, std::string>, Loaded> loads_;
+    std::vector<ReadReport> reports_;  // of this frame's load() calls, in lowering order
     Evaluator::Stats stats_;
 };
 

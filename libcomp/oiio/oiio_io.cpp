@@ -8,6 +8,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -19,6 +20,7 @@
 #include "comp/error.h"
 #include "comp/io.h"
 #include "exr_io.h"
+#include "exr_layers.h"
 #include "io_policy.h"
 #include "oiio_module.h"
 #include "output_plan.h"
@@ -31,20 +33,16 @@ struct ChannelMap {
     int r = -1, g = -1, b = -1, a = -1, z = -1;
 };
 
-ChannelMap map_channels(const std::string& path, const OIIO::ImageSpec& spec) {
-    // The first channel of each role (exr::channel_role), as the fast EXR path picks them.
-    int first[6] = {-1, -1, -1, -1, -1, -1};
-    for (int i = 0; i < spec.nchannels; ++i) {
-        exr::Role r = exr::channel_role(spec.channelnames[i]);
-        if (r != exr::Role::None && first[int(r)] < 0) first[int(r)] = i;
-    }
+ChannelMap map_channels(const std::string& path, const OIIO::ImageSpec& spec, const std::string& layer) {
+    // The first channel of each role in the layer (exr_layers.h), as the fast EXR path picks them.
+    exr::require_layer(path, spec.channelnames, layer);
+    const exr::RoleIndex first = exr::find_roles(spec.channelnames, layer);
     ChannelMap m;
-    m.a = first[int(exr::Role::A)];
-    if (m.a < 0 && spec.alpha_channel >= 0 && spec.alpha_channel < spec.nchannels) m.a = spec.alpha_channel;
-    m.z = first[int(exr::Role::Z)];
-    if (m.z < 0 && spec.z_channel >= 0 && spec.z_channel < spec.nchannels) m.z = spec.z_channel;
-    int r = first[int(exr::Role::R)], g = first[int(exr::Role::G)], b = first[int(exr::Role::B)],
-        y = first[int(exr::Role::Y)];
+    m.a = first[exr::Role::A];
+    if (m.a < 0 && layer.empty() && spec.alpha_channel >= 0 && spec.alpha_channel < spec.nchannels) m.a = spec.alpha_channel;
+    m.z = first[exr::Role::Z];
+    if (m.z < 0 && layer.empty() && spec.z_channel >= 0 && spec.z_channel < spec.nchannels) m.z = spec.z_channel;
+    int r = first[exr::Role::R], g = first[exr::Role::G], b = first[exr::Role::B], y = first[exr::Role::Y];
     if (r >= 0 && g >= 0 && b >= 0) {
         m.r = r, m.g = g, m.b = b;
         return m;
@@ -83,6 +81,35 @@ bool is_float_type(OIIO::TypeDesc t) {
            t.basetype == OIIO::TypeDesc::DOUBLE;
 }
 
+// The widest of the channels' types as an output data type (ReadReport::data_type):
+// integers wider than 16 bits, and doubles, count as float.
+std::string data_type_of(const OIIO::ImageSpec& spec, const ChannelMap& m) {
+    int widest = 0;  // 0 uint8, 1 uint16, 2 half, 3 float
+    for (int c : {m.r, m.g, m.b, m.a}) {
+        if (c < 0) continue;
+        const OIIO::TypeDesc t = spec.channelformat(c);
+        const int w = t.basetype == OIIO::TypeDesc::UINT8 || t.basetype == OIIO::TypeDesc::INT8     ? 0
+                      : t.basetype == OIIO::TypeDesc::UINT16 || t.basetype == OIIO::TypeDesc::INT16 ? 1
+                      : t.basetype == OIIO::TypeDesc::HALF                                          ? 2
+                                                                                                    : 3;
+        widest = std::max(widest, w);
+    }
+    static const char* const names[] = {"uint8", "uint16", "half", "float"};
+    return names[widest];
+}
+
+// Moves `in` to the part (subimage) `options` names, by the rule of exr_layers.h. Only
+// EXR parts are chosen among without a choice: a multi-page TIFF reads its first page.
+void seek_part(const std::string& path, OIIO::ImageInput& in, const ReadOptions& options, ReadReport& report) {
+    const bool exr_file = std::strcmp(in.format_name(), "openexr") == 0;
+    if (options.part.empty() && !exr_file) return;
+    std::vector<exr::PartInfo> parts;
+    for (int i = 0; in.seek_subimage(i, 0); ++i)
+        parts.push_back({in.spec().get_string_attribute("name"), in.spec().channelnames});
+    const int part = exr::choose_part(path, parts, options.part, report.part);
+    if (!in.seek_subimage(part, 0)) throw IoError(path, "cannot read part " + std::to_string(part) + ": " + in.geterror());
+}
+
 Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport& report) {
     // Ask for the file's values as stored: OpenImageIO would otherwise premultiply
     // unassociated alpha itself, before (and so without) linearizing.
@@ -90,13 +117,17 @@ Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport&
     config.attribute("oiio:UnassociatedAlpha", 1);
     auto in = OIIO::ImageInput::open(path, &config);
     if (!in) throw IoError(path, "cannot read: " + OIIO::geterror());
+    seek_part(path, *in, options, report);
+    report.part_index = in->current_subimage();
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.deep) throw IoError(path, "deep images are not supported (comp images are flat)");
     if (spec.depth > 1) throw IoError(path, "volume images are not supported");
     if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) throw IoError(path, "image has no pixels");
     report.channels.assign(spec.channelnames.begin(), spec.channelnames.end());
-    ChannelMap m = map_channels(path, spec);
+    ChannelMap m = map_channels(path, spec, options.layer);
     report.had_alpha = m.a >= 0;
+    report.colour_channels = m.r == m.g && m.g == m.b ? 1 : 3;
+    report.data_type = data_type_of(spec, m);
     report.unassociated = m.a >= 0 && spec.get_int_attribute("oiio:UnassociatedAlpha", 0) != 0;
     report.colorspace = colorspace_for(path, options.colorspace, is_float_type(spec.format));
 
@@ -110,7 +141,7 @@ Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport&
     if (n <= 4 && m.z < 0) {
         // Up to four channels are read straight into the image (channel k at float k of
         // each pixel) and then put in their places, with no second buffer to fill.
-        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, img.pixels(), 4 * sizeof(float),
+        if (!in->read_image(in->current_subimage(), 0, 0, n, OIIO::TypeDesc::FLOAT, img.pixels(), 4 * sizeof(float),
                             OIIO::stride_t(4 * sizeof(float)) * data.width()))
             throw IoError(path, "cannot read pixels: " + in->geterror());
         for_pixels(count, [&](std::size_t begin, std::size_t end) {
@@ -126,7 +157,7 @@ Image read_oiio(const std::string& path, const ReadOptions& options, ReadReport&
     } else {
         // Not zero-filled: read_image writes every value.
         std::unique_ptr<float[]> buf(new float[count * std::size_t(n)]);
-        if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, buf.get()))
+        if (!in->read_image(in->current_subimage(), 0, 0, n, OIIO::TypeDesc::FLOAT, buf.get()))
             throw IoError(path, "cannot read pixels: " + in->geterror());
         for_pixels(count, [&](std::size_t begin, std::size_t end) {
             float* out = img.pixels() + begin * 4;
@@ -236,7 +267,12 @@ OIIO::ImageSpec output_spec(const OutputPlan& plan, const Box& box, const Box& f
                             : plan.type == DataType::UInt16 ? OIIO::TypeDesc::UINT16
                             : plan.type == DataType::Half   ? OIIO::TypeDesc::HALF
                                                             : OIIO::TypeDesc::FLOAT;
-    OIIO::ImageSpec spec(box.width(), box.height(), plan.channels, format);
+    const int stored = plan.grey ? plan.channels - 2 : plan.channels;
+    OIIO::ImageSpec spec(box.width(), box.height(), stored, format);
+    if (plan.grey) {
+        spec.channelnames = stored == 2 ? std::vector<std::string>{"Y", "A"} : std::vector<std::string>{"Y"};
+        spec.alpha_channel = stored == 2 ? 1 : -1;
+    }
     spec.x = box.x0;
     spec.y = box.y0;
     spec.full_x = frame.x0;
@@ -250,7 +286,18 @@ OIIO::ImageSpec output_spec(const OutputPlan& plan, const Box& box, const Box& f
     return spec;
 }
 
-void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
+// Keeps R (and A) of each pixel: what a grey file stores of a grey image.
+void pack_grey(float* values, std::size_t pixels, int channels) {
+    for (std::size_t i = 0; i < pixels; ++i) {
+        const float* p = values + i * std::size_t(channels);
+        float* out = values + i * std::size_t(channels - 2);
+        const float r = p[0], a = channels == 4 ? p[3] : 0.f;
+        out[0] = r;
+        if (channels == 4) out[1] = a;
+    }
+}
+
+void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {
     const std::string& path = plan.path;
     const DataType type = plan.type;
     AtomicProxy proxy(file);  // declared before out, which may still write as it is destroyed
@@ -262,7 +309,11 @@ void write_oiio(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     const OIIO::ImageSpec spec = output_spec(plan, box, windows ? image.display() : box);
 
     std::unique_ptr<float[]> values = prepare(image, box, plan.channels, plan.associated, plan.colorspace);
-    const std::size_t n = std::size_t(box.area()) * plan.channels;
+    if (plan.grey) pack_grey(values.get(), std::size_t(box.area()), plan.channels);
+    const std::size_t n = std::size_t(box.area()) * std::size_t(spec.nchannels);
+    report.channels = spec.nchannels;
+    if (!is_float(type)) report.clamped = count_clamped(values.get(), n);
+    if (type == DataType::Half) report.half_overflow = count_half_overflow(values.get(), n);
     // With or without the proxy the name given is the temporary's, so nothing ever writes
     // the target directly.
     if (writes_through_proxy(*out)) out->set_ioproxy(&proxy);

@@ -19,27 +19,44 @@ using detail::AtomicFile;
 
 class ExrBandSource : public BandSource {
   public:
-    explicit ExrBandSource(std::unique_ptr<exr::Reader> reader) : reader_(std::move(reader)) {}
+    ExrBandSource(std::unique_ptr<exr::Reader> reader, ReadReport report)
+        : reader_(std::move(reader)), report_(std::move(report)) {}
     Box display() const override { return reader_->display(); }
     Box data() const override { return reader_->data(); }
     void read(Image& band) override { reader_->read_rows(band); }
+    ReadReport report() const override {
+        ReadReport r = report_;
+        r.nonfinite = reader_->nonfinite();
+        return r;
+    }
 
   private:
     std::unique_ptr<exr::Reader> reader_;
+    ReadReport report_;
 };
 
 // Writes each band into an AtomicFile, published on commit().
 class ExrBandSink : public BandSink {
   public:
     ExrBandSink(const detail::OutputPlan& plan, const Box& display, const Box& data)
-        : file_(plan.path), writer_(file_, display, data, plan.exr_pixel_type(), plan.compression, false) {}
-    void write(const Image& band) override { writer_.write_rows(band); }
+        : plan_(plan), file_(plan.path), writer_(file_, display, data, plan.exr_pixel_type(), plan.compression, false, &plan.metadata) {
+        report_.data_type = detail::data_type_name(plan.type);
+    }
+    void write(const Image& band) override {
+        if (plan_.type == detail::DataType::Half)
+            report_.half_overflow += detail::count_half_overflow(band.pixels(), band.pixel_count() * 4);
+        writer_.write_rows(band);
+    }
     void commit() override {
         writer_.finish();
+        detail::refuse_losses(plan_, report_);  // --strict: the temporary is removed
         file_.commit();
     }
+    WriteReport report() const override { return report_; }
 
   private:
+    detail::OutputPlan plan_;
+    WriteReport report_;
     AtomicFile file_;  // declared first: the writer is destroyed (and stops writing) first
     exr::Writer writer_;
 };
@@ -51,9 +68,11 @@ std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const 
     // An EXR holds associated values in the working space unless told otherwise.
     const std::string colorspace = detail::colorspace_for(path, options.colorspace, true);
     if (!color::is_identity(colorspace, detail::working_space())) return nullptr;
-    std::unique_ptr<exr::Reader> reader = exr::Reader::open(path);
+    ReadReport report;
+    std::unique_ptr<exr::Reader> reader = exr::Reader::open(path, options, &report);
     if (!reader) return nullptr;
-    return std::make_unique<ExrBandSource>(std::move(reader));
+    report.colorspace = colorspace;
+    return std::make_unique<ExrBandSource>(std::move(reader), std::move(report));
 }
 
 std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,

@@ -35,6 +35,9 @@
 
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "exr_fallback.h"
+#include "exr_layers.h"
+#include "metadata.h"
 
 namespace comp::exr {
 namespace {
@@ -186,6 +189,21 @@ void check_chunks(const std::string& path, const Box& data, std::int64_t chunks,
     }
 }
 
+// Every part's name and channels, for choose_part.
+std::vector<PartInfo> part_infos(exr_const_context_t ctx) {
+    int count = 0;
+    if (exr_get_count(ctx, &count) != EXR_ERR_SUCCESS) return {};
+    std::vector<PartInfo> parts(std::size_t(std::max(count, 0)));
+    for (int p = 0; p < count; ++p) {
+        const char* name = nullptr;
+        if (exr_get_name(ctx, p, &name) == EXR_ERR_SUCCESS && name) parts[p].name = name;
+        const exr_attr_chlist_t* chlist = nullptr;
+        if (exr_get_channels(ctx, p, &chlist) == EXR_ERR_SUCCESS && chlist)
+            for (int i = 0; i < chlist->num_channels; ++i) parts[p].channels.emplace_back(chlist->entries[i].name.str);
+    }
+    return parts;
+}
+
 }  // namespace
 
 Role channel_role(const std::string& name) {
@@ -216,6 +234,8 @@ bool is_exr(const std::string& path) {
 struct Reader::State {
     std::string path;
     Context c;
+    int part = 0;  // the part read (ReadOptions::part, exr_layers.h)
+    bool float_colour = false;  // some colour channel (R, G, B, A or Y) is float, not half
     exr_storage_t storage = EXR_STORAGE_SCANLINE;
     Layout layout;
     Box data, display;
@@ -227,6 +247,9 @@ struct Reader::State {
     tbb::enumerable_thread_specific<std::unique_ptr<Decoder>> decoders;
     // Chunks that straddle a band edge, decoded whole and kept until their last row is used.
     std::map<std::size_t, Image> partial;
+    // Set when OpenEXRCore cannot decode the part's compression (DWA in 3.1): OpenEXR's
+    // C++ reader decodes the same rows into the same slots.
+    std::unique_ptr<ImfRows> imf;
 
     bool list_chunks();
     // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
@@ -245,16 +268,16 @@ struct Reader::State {
 exr_result_t Reader::State::start_chunk(Decoder& d, const ChunkBox& cb) const {
     exr_chunk_info_t cinfo;
     exr_result_t rv = storage == EXR_STORAGE_SCANLINE
-                          ? exr_read_scanline_chunk_info(c.ctx, 0, cb.y, &cinfo)
-                          : exr_read_tile_chunk_info(c.ctx, 0, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h,
+                          ? exr_read_scanline_chunk_info(c.ctx, part, cb.y, &cinfo)
+                          : exr_read_tile_chunk_info(c.ctx, part, (cb.x - data.x0) / tile_w, (cb.y - data.y0) / tile_h,
                                                      0, 0, &cinfo);
     if (rv != EXR_ERR_SUCCESS) return rv;
     if (!d.initialized) {
-        rv = exr_decoding_initialize(c.ctx, 0, &cinfo, &d.pipe);
+        rv = exr_decoding_initialize(c.ctx, part, &cinfo, &d.pipe);
         d.initialized = rv == EXR_ERR_SUCCESS;
         return rv;
     }
-    return exr_decoding_update(c.ctx, 0, &cinfo, &d.pipe);
+    return exr_decoding_update(c.ctx, part, &cinfo, &d.pipe);
 }
 
 // Says where each channel of the chunk decodes to, then lets OpenEXRCore pick its routines.
@@ -306,7 +329,7 @@ exr_result_t Reader::State::bind_channels(Decoder& d, const ChunkBox& cb, Image&
             info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[p++].offset);
     }
     // The unpack routine is chosen from the pointer pattern, so choose per chunk.
-    return exr_decoding_choose_default_routines(c.ctx, 0, &d.pipe);
+    return exr_decoding_choose_default_routines(c.ctx, part, &d.pipe);
 }
 
 // Widens the chunk's half planes into the image (exactly: every half is a float).
@@ -356,7 +379,7 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
             Image& img = *targets[k];
             exr_result_t rv = start_chunk(d, cb);
             if (rv == EXR_ERR_SUCCESS) rv = bind_channels(d, cb, img);
-            if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(c.ctx, 0, &d.pipe);
+            if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(c.ctx, part, &d.pipe);
             if (rv != EXR_ERR_SUCCESS) {
                 std::lock_guard lock(error_mutex);
                 if (error.empty())
@@ -378,15 +401,15 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
 bool Reader::State::list_chunks() {
     if (storage == EXR_STORAGE_SCANLINE) {
         int32_t n = 0;
-        if (exr_get_scanlines_per_chunk(c.ctx, 0, &n) != EXR_ERR_SUCCESS || n < 1) return false;
+        if (exr_get_scanlines_per_chunk(c.ctx, part, &n) != EXR_ERR_SUCCESS || n < 1) return false;
         lines = n;
         check_chunks(path, data, (std::int64_t(data.height()) + n - 1) / n, std::int64_t(data.width()) * n);
         for (int y = data.y0; y < data.y1; y += n) chunks.push_back({data.x0, y, data.width(), std::min(n, data.y1 - y)});
         return true;
     }
     int32_t tw = 0, th = 0, lw = 0, lh = 0;
-    if (exr_get_tile_sizes(c.ctx, 0, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
-        exr_get_level_sizes(c.ctx, 0, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
+    if (exr_get_tile_sizes(c.ctx, part, 0, 0, &tw, &th) != EXR_ERR_SUCCESS ||
+        exr_get_level_sizes(c.ctx, part, 0, 0, &lw, &lh) != EXR_ERR_SUCCESS || tw < 1 || th < 1)
         return false;
     if (lw != data.width() || lh != data.height()) return false;
     tile_w = tw;
@@ -406,7 +429,7 @@ const Box& Reader::display() const { return s_->display; }
 bool Reader::has_depth() const { return s_->layout.has_depth; }
 std::int64_t Reader::nonfinite() const { return s_->nonfinite; }
 
-std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report) {
+std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions& options, ReadReport* report) {
     auto s = std::make_unique<State>();
     s->path = path;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
@@ -415,35 +438,39 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report
     check_attribute_sizes(path);
     if (exr_start_read(&s->c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return nullptr;
     exr_context_t ctx = s->c.ctx;
+    std::string part_note;
+    s->part = choose_part(path, part_infos(ctx), options.part, part_note);
 
-    if (exr_get_storage(ctx, 0, &s->storage) != EXR_ERR_SUCCESS) return nullptr;
+    if (exr_get_storage(ctx, s->part, &s->storage) != EXR_ERR_SUCCESS) return nullptr;
     if (s->storage != EXR_STORAGE_SCANLINE && s->storage != EXR_STORAGE_TILED) return nullptr;
 
     const exr_attr_chlist_t* chlist = nullptr;
-    if (exr_get_channels(ctx, 0, &chlist) != EXR_ERR_SUCCESS || !chlist) return nullptr;
-    // The first channel of each role, as the general path picks them.
-    Layout& layout = s->layout;
-    int first[6] = {-1, -1, -1, -1, -1, -1};  // by Role
+    if (exr_get_channels(ctx, s->part, &chlist) != EXR_ERR_SUCCESS || !chlist) return nullptr;
+    std::vector<std::string> names;
     for (int i = 0; i < chlist->num_channels; ++i) {
-        const char* name = chlist->entries[i].name.str;
         // Luminance/chroma files (Y with subsampled RY, BY) are not grey: leave them to
         // the general path rather than drop their chroma.
-        if (!std::strcmp(name, "RY") || !std::strcmp(name, "BY")) return nullptr;
-        Role r = channel_role(name);
-        if (r != Role::None && first[int(r)] < 0) first[int(r)] = i;
+        if (!std::strcmp(chlist->entries[i].name.str, "RY") || !std::strcmp(chlist->entries[i].name.str, "BY"))
+            return nullptr;
+        names.emplace_back(chlist->entries[i].name.str);
     }
-    const bool rgb = first[int(Role::R)] >= 0 && first[int(Role::G)] >= 0 && first[int(Role::B)] >= 0;
-    if (!rgb && first[int(Role::Y)] < 0) return nullptr;
+    require_layer(path, names, options.layer);
+    // The first channel of each role in the chosen layer, as the general path picks them.
+    const RoleIndex first = find_roles(names, options.layer);
+    Layout& layout = s->layout;
+    const bool rgb = first[Role::R] >= 0 && first[Role::G] >= 0 && first[Role::B] >= 0;
+    if (!rgb && first[Role::Y] < 0) return nullptr;
     layout.grey = !rgb;
-    layout.has_alpha = first[int(Role::A)] >= 0;
-    layout.has_depth = first[int(Role::Z)] >= 0;
+    layout.has_alpha = first[Role::A] >= 0;
+    layout.has_depth = first[Role::Z] >= 0;
     auto use = [&](Role role, Slot slot) -> bool {
-        int i = first[int(role)];
+        int i = first[role];
         if (i < 0) return true;
         const exr_attr_chlist_entry_t& e = chlist->entries[i];
         if (e.pixel_type != EXR_PIXEL_HALF && e.pixel_type != EXR_PIXEL_FLOAT) return false;
         if (e.x_sampling != 1 || e.y_sampling != 1) return false;
         layout.slots.emplace_back(e.name.str, slot);
+        if (slot != Z) s->float_colour = s->float_colour || e.pixel_type == EXR_PIXEL_FLOAT;
         return true;
     };
     bool ok = rgb ? use(Role::R, R) && use(Role::G, G) && use(Role::B, B) : use(Role::Y, R);
@@ -451,16 +478,28 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, ReadReport* report
     if (!ok) return nullptr;  // uint or subsampled channels: the general path converts them
 
     exr_attr_box2i_t dw, disp;
-    if (exr_get_data_window(ctx, 0, &dw) != EXR_ERR_SUCCESS || exr_get_display_window(ctx, 0, &disp) != EXR_ERR_SUCCESS)
+    if (exr_get_data_window(ctx, s->part, &dw) != EXR_ERR_SUCCESS || exr_get_display_window(ctx, s->part, &disp) != EXR_ERR_SUCCESS)
         return nullptr;
     // EXR windows are inclusive; comp's boxes are half-open.
     s->data = window_box(path, "data", dw);
     s->display = window_box(path, "display", disp);
     if (!s->list_chunks()) return nullptr;
+    exr_compression_t compression = EXR_COMPRESSION_NONE;
+    if (exr_get_compression(ctx, s->part, &compression) != EXR_ERR_SUCCESS) return nullptr;
+    bool wide = false;
+    for (int i = 0; i < chlist->num_channels; ++i) wide = wide || chlist->entries[i].pixel_type != EXR_PIXEL_HALF;
+    if (!core_decodes(compression, wide)) {
+        std::vector<std::pair<std::string, int>> slots(layout.slots.begin(), layout.slots.end());
+        s->imf = std::make_unique<ImfRows>(path, s->part, std::move(slots));
+    }
     if (report) {
-        report->channels.clear();
-        for (int i = 0; i < chlist->num_channels; ++i) report->channels.emplace_back(chlist->entries[i].name.str);
+        report->channels = names;
         report->had_alpha = layout.has_alpha;
+        report->colour_channels = layout.grey ? 1 : 3;
+        report->data_type = s->float_colour ? "float" : "half";
+        report->part = part_note;
+        report->part_index = s->part;
+        report->metadata = detail::read_exr_metadata(path, s->part);
     }
     return std::unique_ptr<Reader>(new Reader(std::move(s)));
 }
@@ -471,6 +510,11 @@ void Reader::read_rows(Image& band) {
     if (b.empty()) return;
     if (b.x0 != s.data.x0 || b.x1 != s.data.x1 || !s.data.contains(b))
         throw Error("EXR reader: band " + to_string(b) + " is not a run of whole rows of " + to_string(s.data));
+    if (s.imf) {
+        s.imf->read_rows(band);
+        s.nonfinite += s.complete_pixels(ChunkBox{b.x0, b.y0, b.width(), b.height()}, band);
+        return;
+    }
     std::vector<std::size_t> ids;
     std::vector<Image*> targets;
     std::vector<std::size_t> straddling;
@@ -505,8 +549,8 @@ void Reader::read_rows(Image& band) {
     }
 }
 
-std::optional<Image> read(const std::string& path, ReadReport& report) {
-    std::unique_ptr<Reader> reader = Reader::open(path, &report);
+std::optional<Image> read(const std::string& path, const ReadOptions& options, ReadReport& report) {
+    std::unique_ptr<Reader> reader = Reader::open(path, options, &report);
     if (!reader) return std::nullopt;
     // Every pixel of the data window is decoded into, so no zero-fill first.
     Image img(reader->display(), reader->data(), Init::Uninitialized, reader->has_depth());
@@ -642,7 +686,7 @@ struct Writer::State {
 };
 
 Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data, PixelType type,
-               const std::string& compression, bool depth)
+               const std::string& compression, bool depth, const Metadata* metadata)
     : s_(std::make_unique<State>()) {
     State& s = *s_;
     const std::string& path = file.target();
@@ -669,6 +713,7 @@ Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data,
         else if (comp.value == Imf::DWAA_COMPRESSION || comp.value == Imf::DWAB_COMPRESSION)
             header.dwaCompressionLevel() = float(*comp.level);
     }
+    if (metadata) detail::add_metadata(header, *metadata);
     Imf::PixelType pt = type == PixelType::Half ? Imf::HALF : Imf::FLOAT;
     for (const char* n : {"R", "G", "B", "A"}) header.channels().insert(n, Imf::Channel(pt));
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
@@ -766,7 +811,8 @@ void Writer::finish() {
     }
 }
 
-void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression) {
+void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression,
+           const Metadata* metadata) {
     // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
     // origin is the same picture, since everything outside a data window is (0,0,0,0).
     const Image* src = &image;
@@ -777,7 +823,7 @@ void write(const Image& image, detail::AtomicFile& file, PixelType type, const s
                       image.has_depth());
         src = &blank;
     }
-    Writer writer(file, src->display(), src->data(), type, compression, src->has_depth());
+    Writer writer(file, src->display(), src->data(), type, compression, src->has_depth(), metadata);
     writer.write_rows(*src);
     writer.finish();
 }

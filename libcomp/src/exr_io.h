@@ -31,10 +31,14 @@ bool is_exr(const std::string& path);
 // An open EXR file that the fast path can decode, band by band or whole.
 class Reader {
   public:
-    // Opens part 0 of a flat EXR whose colour is R,G,B or Y in half or float (optional A, Z);
-    // nullptr when the file needs the general OpenImageIO path. Fills report's channels
-    // and had_alpha when given.
-    static std::unique_ptr<Reader> open(const std::string& path, ReadReport* report = nullptr);
+    // Opens the part and layer `options` name (exr_layers.h) of a flat EXR whose colour is
+    // R,G,B or Y in half or float (optional A, Z); nullptr when the file needs the general
+    // OpenImageIO path. Parts OpenEXRCore cannot decode (DWA before 3.2) are decoded by
+    // OpenEXR's C++ reader instead (exr_fallback.h), still band by band. Fills report's
+    // channels, had_alpha, colour_channels, data_type and part when given; throws IoError
+    // for a part or layer the file does not have.
+    static std::unique_ptr<Reader> open(const std::string& path, const ReadOptions& options = {},
+                                        ReadReport* report = nullptr);
     ~Reader();
     const Box& data() const;
     const Box& display() const;
@@ -52,12 +56,12 @@ class Reader {
     std::unique_ptr<State> s_;
 };
 
-// Reads part 0 of a flat (not deep) EXR whose colour is R,G,B or Y in half or float, with
+// Reads the part and layer `options` name of a flat (not deep) EXR whose colour is R,G,B or Y in half or float, with
 // optional A and Z; other channels are ignored. Tiled files give their level 0. Returns
 // nullopt when the file needs the general OpenImageIO path (deep data, subsampled or uint
 // channels, no R,G,B/Y). Throws IoError when the file is an EXR that fails to decode.
 // Fills report.channels, had_alpha and nonfinite (NaN/Inf among the RGBA floats read).
-std::optional<Image> read(const std::string& path, ReadReport& report);
+std::optional<Image> read(const std::string& path, const ReadOptions& options, ReadReport& report);
 
 enum class PixelType { Half, Float };
 
@@ -67,8 +71,9 @@ enum class PixelType { Half, Float };
 // a truncated temporary, which `file` removes unless committed.
 class Writer {
   public:
+    // `metadata`, when given, goes into the header (comp/metadata.h).
     Writer(detail::AtomicFile& file, const Box& display, const Box& data, PixelType type,
-           const std::string& compression, bool depth);
+           const std::string& compression, bool depth, const Metadata* metadata = nullptr);
     ~Writer();
     // Writes band.data(), which must be whole rows of data() continuing where the last
     // band ended. A band without depth writes +inf depth when the file has Z.
@@ -86,7 +91,8 @@ class Writer {
 // OpenImageIO/OpenEXR name: none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab,
 // optionally with a level ("zip:6", "dwaa:45"); empty means zip. Throws IoError naming the
 // file's target.
-void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression);
+void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression,
+           const Metadata* metadata = nullptr);
 
 // Throws comp::Error listing the known names when `compression` is not one of them.
 void check_compression(const std::string& compression);

@@ -18,6 +18,7 @@
 #include "comp/limits.h"
 #include "exr_io.h"
 #include "io_policy.h"
+#include "metadata.h"
 #include "oiio_module.h"
 #include "output_plan.h"
 
@@ -36,26 +37,31 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
     // would be read without end.
     require_regular_file(path, "image");
     if (exr::is_exr(path)) {
-        if (std::optional<Image> img = exr::read(path, report)) {
+        if (std::optional<Image> img = exr::read(path, options, report)) {
             // An EXR holds associated values: as they are, unless told they are not linear.
             report.colorspace = colorspace_for(path, options.colorspace, true);
             convert_associated(img->pixels(), img->pixel_count(), report.colorspace, working_space());
             return std::move(*img);
         }
     }
-    return oiio().read(path, options, report);
+    Image img = oiio().read(path, options, report);
+    // The general path reads EXRs the fast path declines (uint channels, ...): their
+    // header's picture attributes are read here, where OpenEXR is at hand.
+    if (exr::is_exr(path)) report.metadata = read_exr_metadata(path, report.part_index);
+    return img;
 }
 
 // An EXR holds associated values, so only a colour space other than the working space
 // costs a converted copy.
-void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file) {
+void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {
+    if (plan.type == DataType::Half) report.half_overflow = count_half_overflow(image.pixels(), image.pixel_count() * 4);
     if (!plan.converts_colour()) {
-        exr::write(image, file, plan.exr_pixel_type(), plan.compression);
+        exr::write(image, file, plan.exr_pixel_type(), plan.compression, &plan.metadata);
         return;
     }
     Image converted = image;
     convert_associated(converted.pixels(), converted.pixel_count(), working_space(), plan.colorspace);
-    exr::write(converted, file, plan.exr_pixel_type(), plan.compression);
+    exr::write(converted, file, plan.exr_pixel_type(), plan.compression, &plan.metadata);
 }
 
 }  // namespace
@@ -77,12 +83,25 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 }
 
 void write(const Image& image, const std::string& path, const WriteOptions& options) {
-    const OutputPlan plan = plan_output(path, options);
+    WriteReport report;
+    write(image, path, options, report);
+}
+
+void write(const Image& image, const std::string& path, const WriteOptions& options, WriteReport& report) {
+    report = WriteReport{};
+    OutputPlan plan = plan_output(path, options);
+    // comp's EXR writer stores R, G, B, A (docs/numerical-policy.md); other formats drop
+    // what the result adds nothing to.
+    if (!plan.exr) fit_channels(plan, image, options);
+    report.data_type = data_type_name(plan.type);
+    report.type_note = plan.type_note;
+    report.channels = plan.grey ? plan.channels - 2 : plan.channels;
     // Nothing lost: everything goes to a temporary that replaces the target only on success.
     AtomicFile file(path);
     try {
-        if (plan.exr) write_exr(image, plan, file);
-        else oiio().write(image, plan, file);
+        if (plan.exr) write_exr(image, plan, file, report);
+        else oiio().write(image, plan, file, report);
+        refuse_losses(plan, report);  // --strict: the temporary is removed, nothing published
         file.commit();
     } catch (const IoError&) {
         throw;

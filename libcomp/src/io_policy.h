@@ -65,6 +65,21 @@ std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
     return q;
 }
 
+// Values an integer format cannot hold: outside [0, 1], or NaN (WriteReport::clamped).
+inline std::int64_t count_clamped(const float* v, std::size_t n) {
+    std::int64_t bad = 0;
+    for (std::size_t i = 0; i < n; ++i) bad += !(v[i] >= 0.f && v[i] <= 1.f);
+    return bad;
+}
+
+// Finite values that half rounds to +-inf: magnitudes of 65520 and more (65504 is half's
+// largest; round to nearest even takes [65504, 65520) down to it). WriteReport::half_overflow.
+inline std::int64_t count_half_overflow(const float* v, std::size_t n) {
+    std::int64_t bad = 0;
+    for (std::size_t i = 0; i < n; ++i) bad += std::isfinite(v[i]) && std::fabs(v[i]) >= 65520.f;
+    return bad;
+}
+
 // NaN/Inf values among the R,G,B,A floats of img (ReadReport::nonfinite).
 std::int64_t count_nonfinite(const Image& img);
 

@@ -23,9 +23,9 @@ struct OiioPlugin {
     // The channels OpenImageIO's writer for `ext` stores: 4 when the format has alpha, else
     // 3. Throws IoError naming `path` when no writer takes the extension.
     int (*writer_channels)(const std::string& path, const std::string& ext);
-    // Writes `image` into `file` (whose target is plan.path) as the plan says; the caller
-    // commits the file.
-    void (*write)(const Image& image, const OutputPlan& plan, AtomicFile& file);
+    // Writes `image` into `file` (whose target is plan.path) as the plan says, counting in
+    // `report` what the type loses; the caller commits the file.
+    void (*write)(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report);
 };
 
 // Loads the module on first use (from the folder libcomp itself was loaded from); throws

@@ -27,8 +27,23 @@ std::string extension_of(const std::string& path) {
 
 bool is_exr_extension(const std::string& ext) { return ext == "exr" || ext == "sxr" || ext == "mxr"; }
 
-DataType parse_data_type(const std::string& path, const std::string& name, const std::string& ext) {
-    if (name.empty()) return is_exr_extension(ext) ? DataType::Half : ext == "hdr" ? DataType::Float : DataType::UInt8;
+// The type an output takes without --data-type: the inputs' widest type where the format
+// stores it (oiiotool's rule), else the format's natural type (EXR half, HDR float, uint8).
+DataType default_data_type(const std::string& ext, const std::string& inputs) {
+    if (is_exr_extension(ext)) return inputs == "float" ? DataType::Float : DataType::Half;
+    if (ext == "hdr") return DataType::Float;
+    if (ext == "tif" || ext == "tiff")
+        return inputs == "float"    ? DataType::Float
+               : inputs == "half"   ? DataType::Half
+               : inputs == "uint16" ? DataType::UInt16
+                                    : DataType::UInt8;
+    if (ext == "png" && inputs == "uint16") return DataType::UInt16;
+    return DataType::UInt8;
+}
+
+DataType parse_data_type(const std::string& path, const std::string& name, const std::string& ext,
+                         const std::string& inputs) {
+    if (name.empty()) return default_data_type(ext, inputs);
     if (name == "uint8") return DataType::UInt8;
     if (name == "uint16") return DataType::UInt16;
     if (name == "half") return DataType::Half;
@@ -51,7 +66,7 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     std::error_code ec;
     if (!parent.empty() && !fs::is_directory(parent, ec))
         throw IoError(path, "folder '" + parent.string() + "' does not exist");
-    plan.type = parse_data_type(path, options.data_type, plan.ext);
+    plan.type = parse_data_type(path, options.data_type, plan.ext, options.input_data_type);
     plan.exr = is_exr_extension(plan.ext);
     if (plan.exr) {
         if (!is_float(plan.type)) throw IoError(path, "EXR stores half or float, not '" + options.data_type + "'");
@@ -65,11 +80,59 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
         if ((plan.ext == "png" || plan.ext == "jpg" || plan.ext == "jpeg") && is_float(plan.type))
             throw IoError(path, "." + plan.ext + " files store integers; use data type uint8 or uint16");
         plan.associated = is_float(plan.type);
+        if ((plan.ext == "jpg" || plan.ext == "jpeg") && plan.type == DataType::UInt16) {
+            // libjpeg stores 8 bits a channel: OpenImageIO writes uint8 whatever it is asked.
+            plan.type = DataType::UInt8;
+            plan.type_note = "JPEG stores 8 bits per channel: wrote uint8, not the uint16 asked for";
+        }
     }
     plan.colorspace = colorspace_for(path, options.colorspace, is_float(plan.type));
     plan.compression = options.compression;
     plan.quality = options.quality;
+    plan.strict = options.strict;
+    plan.metadata = options.metadata;
+    if (plan.strict && !plan.type_note.empty()) throw IoError(path, plan.type_note + " (--strict)");
     return plan;
+}
+
+const char* data_type_name(DataType t) {
+    switch (t) {
+        case DataType::UInt8: return "uint8";
+        case DataType::UInt16: return "uint16";
+        case DataType::Half: return "half";
+        case DataType::Float: return "float";
+    }
+    return "";
+}
+
+namespace {
+
+// True when alpha is exactly 1 over the whole display window (so dropping it loses nothing).
+bool opaque_over_frame(const Image& image) {
+    if (!image.data().contains(image.display()) || image.display().empty()) return false;
+    const Box& f = image.display();
+    for (int y = f.y0; y < f.y1; ++y) {
+        const float* p = image.pixel(f.x0, y);
+        for (int x = 0; x < f.width(); ++x)
+            if (p[std::size_t(x) * 4 + 3] != 1.f) return false;
+    }
+    return true;
+}
+
+// True when R = G = B at every pixel of the data window (the stored region outside it is 0).
+bool grey_everywhere(const Image& image) {
+    const float* p = image.pixels();
+    for (std::size_t i = 0, n = image.pixel_count(); i < n; ++i, p += 4)
+        if (!(p[0] == p[1] && p[1] == p[2])) return false;
+    return true;
+}
+
+}  // namespace
+
+void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& options) {
+    if (options.force_rgba) return;
+    if (plan.channels == 4 && !options.inputs_alpha && opaque_over_frame(image)) plan.channels = 3;
+    plan.grey = options.inputs_grey && grey_everywhere(image);
 }
 
 }  // namespace comp::detail

@@ -22,13 +22,19 @@ struct OutputPlan {
     bool exr = false;
     DataType type = DataType::Half;
     std::string colorspace;  // the config's name for the space the stored values are in
-    // 4: RGBA; 3: RGB, for formats without alpha, which store the colour over black.
+    // 4: RGBA; 3: RGB, for formats without alpha, which store the colour over black, and
+    // for results with no alpha to add (fit_channels).
     int channels = 4;
+    // Stored as grey (Y, or Y + A): channels 3 and 4 become 1 and 2 (fit_channels).
+    bool grey = false;
     // The file holds premultiplied colour: EXR and other float files do; integer files hold
     // unassociated alpha (their alpha stops at 1).
     bool associated = true;
     std::string compression;  // checked here for EXR; passed on to OpenImageIO otherwise
     int quality = 95;         // JPEG
+    std::string type_note;    // a data type asked for that the format cannot store (WriteReport)
+    bool strict = false;      // WriteOptions::strict
+    Metadata metadata;        // WriteOptions::metadata, written by the EXR writer
 
     // The stored values are in another colour space than the working space.
     bool converts_colour() const;
@@ -43,5 +49,17 @@ bool is_exr_output(const std::string& path);
 // compression, an extension no writer takes, an unknown colour space). Loads the
 // OpenImageIO module for formats other than EXR.
 OutputPlan plan_output(const std::string& path, const WriteOptions& options);
+
+// Drops what the image adds nothing to, as WriteOptions says (inputs_alpha, inputs_grey,
+// force_rgba): alpha that is 1 over the whole frame when no input had alpha; colour that
+// is grey everywhere when every input was grey. For whole images (write()); band sinks keep
+// the planned channels, since their header is written before the pixels are seen.
+void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& options);
+
+const char* data_type_name(DataType t);
+
+// With plan.strict, throws IoError naming the output when `report` says values were lost
+// (before the file is committed, so nothing is published).
+void refuse_losses(const OutputPlan& plan, const WriteReport& report);
 
 }  // namespace comp::detail

@@ -26,13 +26,15 @@ class ImageSink : public BandSink {
         for (int y = band.data().y0; y < band.data().y1; ++y)
             std::memcpy(image_.pixel(band.data().x0, y), band.row(y), std::size_t(band.data().width()) * 16);
     }
-    void commit() override { comp::write(image_, path_, options_); }
+    void commit() override { comp::write(image_, path_, options_, report_); }
     std::size_t resident_bytes() const override { return image_.pixel_count() * 16; }
+    WriteReport report() const override { return report_; }
 
   private:
     std::string path_;
     Image image_;
     WriteOptions options_;
+    WriteReport report_;
 };
 
 // Throws LimitError when an output's data window has more pixels than max_output_pixels():
@@ -81,7 +83,9 @@ std::unique_ptr<BandSource> open_band_source(const std::string& path, const Read
     } catch (const LimitError& e) {
         throw IoError(path, e.what());
     }
-    return std::make_unique<ImageSource>(comp::read(path, options));
+    ReadReport report;
+    Image image = comp::read(path, options, report);
+    return std::make_unique<ImageSource>(std::move(image), std::move(report));
 }
 
 std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& display, const Box& data,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "comp/image.h"
+#include "comp/metadata.h"
 
 namespace comp {
 
@@ -18,6 +19,12 @@ struct ReadOptions {
     // The colour space the file's values are in; empty: by file kind (8/16-bit integer
     // PNG, JPEG, TIFF, ... are "sRGB"; float and half files such as EXR are "linear").
     std::string colorspace;
+    // The AOV layer of a multi-layer EXR: "diffuse" reads diffuse.R, diffuse.G, diffuse.B
+    // (and diffuse.A, else the main A). Empty: the main layer (R, G, B, A without a dot).
+    std::string layer;
+    // The part of a multi-part EXR, by name or index ("0", "1", ...). Empty: the only part,
+    // or the one part holding the main layer's R,G,B; several such parts are an error.
+    std::string part;
 };
 
 // What read() found, for callers that want to warn (the CLI does).
@@ -27,17 +34,58 @@ struct ReadReport {
     bool had_alpha = false;       // false: alpha was set to 1
     std::int64_t nonfinite = 0;   // NaN/Inf values among the R,G,B,A floats read (kept as they are)
     std::vector<std::string> channels;  // the file's channel names, in file order
+    int colour_channels = 3;      // 1: grey (Y) in the file, 3: R, G, B
+    // The widest type of the colour and alpha channels read: "uint8", "uint16", "half" or
+    // "float" (what an output's default data type follows, WriteOptions::input_data_type).
+    std::string data_type;
+    std::string part;             // of a multi-part file read without a choice: which part was taken
+    int part_index = 0;           // the part (or subimage) read
+    Metadata metadata;            // the EXR header's picture attributes (comp/metadata.h); empty for other formats
 };
 
 struct WriteOptions {
     std::string colorspace;   // empty: by file kind, as for reading
-    // "half", "float", "uint8", "uint16"; empty: the format's natural type (EXR: half,
-    // HDR: float, anything else: uint8).
+    // "half", "float", "uint8", "uint16"; empty: the type follows the inputs (below), else
+    // the format's natural type (EXR: half, HDR: float, anything else: uint8).
     std::string data_type;
+    // The widest data type of the inputs the result comes from (ReadReport::data_type; a
+    // render counts as "float"; follow_inputs() sets it). With data_type empty the output
+    // takes it where the format stores it, as oiiotool does: EXR float or half (integer
+    // inputs: half), TIFF any, PNG uint16 (else uint8); other formats their natural type.
+    std::string input_data_type;
+    // Channels: with every input grey (Y, or grey PNGs) a result whose R = G = B everywhere
+    // is written grey, and with no input holding alpha a result whose alpha is 1 over the
+    // whole frame is written without alpha, where the format allows both (follow_inputs()
+    // sets these). force_rgba writes R, G, B, A whatever the inputs were.
+    bool inputs_grey = false;
+    bool inputs_alpha = true;
+    bool force_rgba = false;
+    // What the format cannot hold (values clamped to [0, 1] by an integer type, finite
+    // values beyond half's range, a data type the format does not store) is an IoError and
+    // nothing is written, instead of a WriteReport to warn with.
+    bool strict = false;
+    // Attributes to write into an EXR output's header (an input's ReadReport::metadata: the
+    // command passes the one pass_through_input() names). Other formats do not store them.
+    Metadata metadata;
     // OpenImageIO compression name, e.g. "zip", "piz", "none"; empty: the format's default.
     std::string compression;
     int quality = 95;         // JPEG
 };
+
+// What write() had to give up, for callers that warn (the CLI does, once per output).
+struct WriteReport {
+    std::string data_type;          // the type written
+    int channels = 4;               // 1 grey, 2 grey + alpha, 3 RGB, 4 RGBA
+    std::int64_t clamped = 0;       // values outside [0, 1] (or NaN) stored by an integer type as 0 or 1
+    std::int64_t half_overflow = 0; // finite values beyond half's range, stored as +-inf
+    std::string type_note;          // a data type the format cannot store, and what was written instead
+    // "" when nothing was lost; else one line saying what, for a warning.
+    std::string losses() const;
+};
+
+// Sets options' input_data_type, inputs_grey and inputs_alpha from the reports of the
+// inputs the result comes from (bound files, load()s, renders).
+void follow_inputs(WriteOptions& options, const std::vector<ReadReport>& inputs);
 
 // Reads any file OpenImageIO reads into premultiplied linear RGBA (alpha 1 if absent).
 // Throws comp::IoError naming the file.
@@ -48,6 +96,8 @@ Image read(const std::string& path, const ReadOptions& options, ReadReport& repo
 // Writes to a temporary file beside `path` and renames it over `path` on success, so a
 // failure never leaves a half-written file or clobbers an existing one.
 void write(const Image& image, const std::string& path, const WriteOptions& options = {});
+// The same, also saying what was lost (or, with options.strict, throwing IoError instead).
+void write(const Image& image, const std::string& path, const WriteOptions& options, WriteReport& report);
 
 // Installs handlers for SIGINT, SIGTERM and SIGHUP that remove every temporary output
 // comp has open (the files write() and the band sinks write before renaming them over

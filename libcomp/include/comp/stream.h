@@ -34,6 +34,8 @@ class BandSource {
     virtual void read(Image& band) = 0;
     // Bytes this source holds besides the band (decode buffers, or a whole decoded image).
     virtual std::size_t resident_bytes() const { return 0; }
+    // What was found in the file (comp/io.h); nonfinite counts the values read so far.
+    virtual ReadReport report() const { return {}; }
 };
 
 // Receives the output band by band (increasing y) and publishes it on commit(); destroyed
@@ -44,25 +46,32 @@ class BandSink {
     virtual void write(const Image& band) = 0;
     virtual void commit() = 0;
     virtual std::size_t resident_bytes() const { return 0; }
+    // What the output lost (comp/io.h), complete after commit(); with WriteOptions::strict,
+    // commit() throws IoError instead and publishes nothing.
+    virtual WriteReport report() const { return {}; }
 };
 
 // An image already in memory, served band by band (for tests, and formats read whole).
 class ImageSource : public BandSource {
   public:
-    explicit ImageSource(Image image) : image_(std::move(image)) {}
+    explicit ImageSource(Image image, ReadReport report = {})
+        : image_(std::move(image)), report_(std::move(report)) {}
     Box display() const override { return image_.display(); }
     Box data() const override { return image_.data(); }
     void read(Image& band) override;
     std::size_t resident_bytes() const override { return image_.pixel_count() * 16; }
+    ReadReport report() const override { return report_; }
 
   private:
     Image image_;
+    ReadReport report_;
 };
 
 // Band-by-band EXR, under the same policy as read() and write() (comp/io.h). The source
 // decodes only the chunks a band needs (OpenEXRCore, threads across chunks); it is nullptr
 // when the file is not one the fast EXR path decodes, or when options ask for a colour
-// conversion (read the file whole with read() then). Depth is not served.
+// conversion (read the file whole with read() then). Depth is not served. ReadOptions'
+// layer and part apply as for read().
 std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options = {});
 // The sink writes each band as it comes to a temporary beside `path`, renamed over `path`
 // on commit(); destroyed without commit() it removes the temporary. nullptr when `path` is

@@ -42,6 +42,8 @@ struct Arguments {
     ExprId x = -1, parameter = -1;  // Unary: the image and the number
     ExprId path = -1;               // Load, Render: the file name (a string)
     ExprId colorspace = -1;         // Load: colorspace= (a string)
+    ExprId layer = -1;              // Load: layer= (a string: an EXR's AOV layer, ReadOptions::layer)
+    ExprId part = -1;               // Load: part= (a string: a part's name or index, ReadOptions::part)
     ExprId pass = -1;               // Render: pass= (a string)
     ExprId objects = -1;            // Render: objects= (a list of strings)
     ExprId lights = -1;             // Render: lights= (a list of strings)

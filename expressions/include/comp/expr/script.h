@@ -26,6 +26,7 @@
 #include "comp/expr/diagnostic.h"
 #include "comp/graph.h"
 #include "comp/image.h"
+#include "comp/io.h"
 
 namespace comp::expr {
 
@@ -106,6 +107,12 @@ struct Evaluation {
     std::string program;
     double prepare_ms = 0;               // building the graph: load() reads and render()s
     double composite_ms = 0;             // the fused evaluation of the saved values and result
+    // What the frame's load() and render() calls read (a render counts as float RGBA), for
+    // the output's defaults (WriteOptions::follow_inputs); bound inputs are the caller's.
+    std::vector<ReadReport> reads;
+    // The input each value passes through (comp/pass_through.h: whose metadata its file
+    // keeps), by save name, "" for the result; nullptr for a render or clear.
+    std::map<std::string, const Image*> kept_from;
 };
 
 // For streaming (the CLI's band-by-band path): bound inputs whose Image is a band buffer
@@ -119,6 +126,7 @@ struct Lowered {
     Graph graph;
     NodeId result = -1;
     std::string description;  // Graph::describe of the result
+    std::vector<ReadReport> reads;  // as Evaluation::reads
 };
 
 // Evaluates a compiled script frame after frame. It keeps what does not change between

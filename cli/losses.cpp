@@ -26,7 +26,7 @@ class CheckedSink : public BandSink {
 };
 
 std::string nonfinite_text(const ReadInput& in) {
-    return in.name + " (" + in.path + "): " + std::to_string(in.report.nonfinite) +
+    return in.name + (in.path.empty() ? "" : " (" + in.path + ")") + ": " + std::to_string(in.report.nonfinite) +
            " NaN/Inf values among R, G, B, A";
 }
 
@@ -36,7 +36,9 @@ std::string input_notes(const std::vector<ReadInput>& inputs, bool verbose) {
     std::string out;
     for (const ReadInput& in : inputs) {
         if (in.report.nonfinite > 0) out += "comp: warning: input " + nonfinite_text(in) + " (kept as they are)\n";
-        if (verbose && !in.report.part.empty()) out += "comp: input " + in.name + " (" + in.path + "): read " + in.report.part + "\n";
+        if (verbose && !in.report.part.empty())
+            out += "comp: input " + in.name + (in.path.empty() ? "" : " (" + in.path + ")") + ": read " +
+                   in.report.part + "\n";
     }
     return out;
 }

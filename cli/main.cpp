@@ -295,7 +295,7 @@ const CachedInput& read_cached(std::map<std::string, CachedInput>& images, std::
 
 // The reads of a frame that load() and render() did, named for messages.
 void add_script_reads(std::vector<comp::cli::ReadInput>& read, const std::vector<comp::ReadReport>& reports) {
-    for (const auto& r : reports) read.push_back({"load()/render()", "", r});
+    for (const auto& r : reports) read.push_back({"a load() or render()", "", r, nullptr});
 }
 
 double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {

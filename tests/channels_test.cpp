@@ -420,6 +420,9 @@ TEST_F(Channels, CommandWarnsOfNanAndInfReadAndStrictRefuses) {
         EXPECT_EQ(r.status, 1) << r.err;
         EXPECT_FALSE(std::filesystem::exists(file("out.exr")));
     }
+    auto r = comp({"-e", "load(\"nan.exr\")", "-o", "loaded.exr"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("input a load() or render(): 2 NaN/Inf values"), std::string::npos) << r.err;
 }
 
 TEST_F(Channels, CommandWritesRgbPngForRgbPngAndRgbaOnRequest) {
@@ -441,6 +444,18 @@ TEST_F(Channels, CommandWritesRgbPngForRgbPngAndRgbaOnRequest) {
     r = comp({"-e", "A", "A=rgb.png", "--rgba", "-o", "rgba.png"});
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(channels_of("rgba.png"), 4u);
+    // A 16-bit grey PNG stays a 16-bit grey PNG.
+    comp::WriteOptions grey;
+    grey.inputs_grey = true;
+    grey.inputs_alpha = false;
+    grey.data_type = "uint16";
+    comp::write(comp::test::solid_image(4, 4, {0.5f, 0.5f, 0.5f, 1.f}), file("grey16.png"), grey);
+    r = comp({"-e", "darken(A, 0.5)", "A=grey16.png", "-o", "grey-out.png"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    comp::ReadReport report;
+    comp::read(file("grey-out.png"), {}, report);
+    EXPECT_EQ(report.channels.size(), 1u);
+    EXPECT_EQ(report.data_type, "uint16");
 }
 
 }  // namespace

@@ -132,7 +132,10 @@ bool grey_everywhere(const Image& image) {
 void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& options) {
     if (options.force_rgba) return;
     if (plan.channels == 4 && !options.inputs_alpha && opaque_over_frame(image)) plan.channels = 3;
-    plan.grey = options.inputs_grey && grey_everywhere(image);
+    // Grey (and grey + alpha) only where the writer is known to store it as such.
+    const bool grey_format = plan.ext == "png" || plan.ext == "tif" || plan.ext == "tiff" ||
+                             ((plan.ext == "jpg" || plan.ext == "jpeg") && plan.channels == 3);
+    plan.grey = grey_format && options.inputs_grey && grey_everywhere(image);
 }
 
 }  // namespace comp::detail

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -68,7 +69,8 @@ std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
 // Values an integer format cannot hold: outside [0, 1], or NaN (WriteReport::clamped).
 inline std::int64_t count_clamped(const float* v, std::size_t n) {
     std::int64_t bad = 0;
-    for (std::size_t i = 0; i < n; ++i) bad += !(v[i] >= 0.f && v[i] <= 1.f);
+    // Branch-free, so the loop vectorizes (NaN fails every comparison but v != v).
+    for (std::size_t i = 0; i < n; ++i) bad += int(v[i] < 0.f) | int(v[i] > 1.f) | int(v[i] != v[i]);
     return bad;
 }
 
@@ -76,7 +78,10 @@ inline std::int64_t count_clamped(const float* v, std::size_t n) {
 // largest; round to nearest even takes [65504, 65520) down to it). WriteReport::half_overflow.
 inline std::int64_t count_half_overflow(const float* v, std::size_t n) {
     std::int64_t bad = 0;
-    for (std::size_t i = 0; i < n; ++i) bad += std::isfinite(v[i]) && std::fabs(v[i]) >= 65520.f;
+    for (std::size_t i = 0; i < n; ++i) {  // branch-free, so the loop vectorizes; NaN is neither
+        const float m = std::fabs(v[i]);
+        bad += int(m >= 65520.f) & int(m < std::numeric_limits<float>::infinity());
+    }
     return bad;
 }
 

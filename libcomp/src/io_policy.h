@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -63,6 +64,25 @@ std::unique_ptr<T[]> quantize_all(const float* v, std::size_t n, double max) {
         for (std::size_t i = b; i < e; ++i) q[i] = quantize<T>(v[i], max);
     });
     return q;
+}
+
+// Values an integer format cannot hold: outside [0, 1], or NaN (WriteReport::clamped).
+inline std::int64_t count_clamped(const float* v, std::size_t n) {
+    std::int64_t bad = 0;
+    // Branch-free, so the loop vectorizes (NaN fails every comparison but v != v).
+    for (std::size_t i = 0; i < n; ++i) bad += int(v[i] < 0.f) | int(v[i] > 1.f) | int(v[i] != v[i]);
+    return bad;
+}
+
+// Finite values that half rounds to +-inf: magnitudes of 65520 and more (65504 is half's
+// largest; round to nearest even takes [65504, 65520) down to it). WriteReport::half_overflow.
+inline std::int64_t count_half_overflow(const float* v, std::size_t n) {
+    std::int64_t bad = 0;
+    for (std::size_t i = 0; i < n; ++i) {  // branch-free, so the loop vectorizes; NaN is neither
+        const float m = std::fabs(v[i]);
+        bad += int(m >= 65520.f) & int(m < std::numeric_limits<float>::infinity());
+    }
+    return bad;
 }
 
 // NaN/Inf values among the R,G,B,A floats of img (ReadReport::nonfinite).

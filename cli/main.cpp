@@ -221,6 +221,7 @@ struct Session {
     comp::EvalOptions eval;
     comp::WriteOptions write;
     std::map<std::string, comp::Image> images;  // whole inputs by path: unchanged paths are read once
+    bool whole = false;  // read inputs whole, not band by band: a reformat() scales (Script::scales)
 
     // How a bound input is read: its --colorspace override, if any.
     comp::ReadOptions read_options(const std::string& name) const {
@@ -245,7 +246,8 @@ double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
 }
 
 // A frame evaluated whole: every input read into memory, then the saves and the result
-// written (the path for --save, which needs intermediates as images).
+// written (the path for --save, which needs intermediates as images, and for a scaling
+// reformat(), which filters its operand's neighbouring pixels).
 void whole_frame(Session& s, int f, const std::string& out_path) {
     const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
@@ -326,7 +328,8 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
     expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents);  // renders what the script needs
     auto lowered = std::chrono::steady_clock::now();
     const comp::Box data = low.graph.extent(low.result);
-    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, s.write);
+    const comp::Box frame = low.graph.display(low.result);
+    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, frame, data, s.write);
     const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
     if (s.options.verbose) {
         if (s.job.sequence) std::cerr << "frame " << f << ":\n";
@@ -334,7 +337,7 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
         // The program each band ran (the last, shorter band compiles the same steps).
         const comp::Box band{data.x0, data.y0, data.x1, std::min(data.y1, data.y0 + st.band_rows)};
         if (st.bands > 0) std::cerr << low.graph.describe_program(low.result, band, s.eval);
-        std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
+        std::cerr << "result: display " << comp::to_string(frame) << ", data " << comp::to_string(data)
                   << "\n";
         std::fprintf(stderr,
                      "streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
@@ -352,7 +355,7 @@ void write_frames(Session& s) {
     for (std::size_t k = 0; k < frames.size(); ++k) {
         int f = frames[k];
         std::string out_path = s.job.at_frame(s.options.output, f);
-        if (s.job.saves.empty())
+        if (s.job.saves.empty() && !s.whole)
             stream_frame(s, f, out_path);
         else
             whole_frame(s, f, out_path);
@@ -395,6 +398,7 @@ int run(const Options& o) {
     wo.data_type = o.data_type;
     wo.compression = o.compression;
     Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
+    session.whole = script.scales();
     write_frames(session);
     return 0;
 }

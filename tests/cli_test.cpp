@@ -181,12 +181,13 @@ TEST_F(Cli, FailuresLeaveAnExistingOutputUntouched) {
     write("a.exr", make(1));
     comp::write(comp::Image(4, 4), path("small.exr"));
     std::ofstream(path("keep.exr")) << "precious";
-    // Script error, runtime error (missing file), runtime error (mismatched display windows).
+    // Script error, runtime error (missing file), runtime error (a layer moved out of range).
     EXPECT_EQ(comp({"-e", "A over", "A=a.exr", "-o", "keep.exr"}).status, 2);
     EXPECT_EQ(comp({"-e", "A over B", "A=a.exr", "B=missing.exr", "-o", "keep.exr"}).status, 1);
-    Result r = comp({"-e", "A over S", "A=a.exr", "S=small.exr", "-o", "keep.exr", "--save", "A=saved.exr"});
+    Result r = comp({"-e", "translate(A, 2147483647, 0) over S", "A=a.exr", "S=small.exr", "-o", "keep.exr", "--save",
+                     "A=saved.exr"});
     EXPECT_EQ(r.status, 1);
-    EXPECT_NE(r.err.find("display windows differ"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("32-bit range"), std::string::npos) << r.err;
     EXPECT_EQ(slurp(path("keep.exr")), "precious");
     EXPECT_FALSE(fs::exists(path("saved.exr")));
 }

@@ -261,15 +261,13 @@ TEST(Extents, FollowTheFactors) {
     EXPECT_TRUE(comp::extent(BinaryOp::In, a, Box{50, 50, 60, 60}).empty());
 }
 
-TEST(Extents, MismatchedDisplayWindowsAreAnError) {
+TEST(Extents, MismatchedDisplayWindowsTakeBsFrame) {
+    // Nuke's Merge rule (graph.h): the result has B's frame; its data follows the extent rule.
     const Image A(Box{0, 0, 10, 10}, Box{0, 0, 10, 10}), B(Box{0, 0, 20, 10}, Box{0, 0, 5, 5});
-    try {
-        comp::over(A, B);
-        FAIL() << "expected comp::Error";
-    } catch (const comp::Error& e) {
-        EXPECT_NE(std::string(e.what()).find("display windows differ"), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("[0,20)x[0,10)"), std::string::npos) << e.what();
-    }
+    const Image out = comp::over(A, B);
+    EXPECT_EQ(out.display(), (Box{0, 0, 20, 10}));
+    EXPECT_EQ(out.data(), (Box{0, 0, 10, 10}));
+    EXPECT_EQ(comp::over(B, A).display(), (Box{0, 0, 10, 10}));
 }
 
 }  // namespace

@@ -42,6 +42,16 @@ int Script::find(std::string_view name) const {
     return it == names.end() ? -1 : it->second;
 }
 
+bool Script::scales() const {
+    for (ExprId call : checked.live_calls) {
+        const CheckedExpr& c = checked.at(call);
+        if (c.function && c.function->kind == FunctionKind::Reformat &&
+            (c.args.resize < 0 || ast.at(c.args.resize).text != "none"))
+            return true;
+    }
+    return false;
+}
+
 bool Script::is_load_statement(std::string_view name) const {
     int i = find(name);
     if (i < 0) return false;
@@ -276,7 +286,9 @@ class Checker {
         checked(id).function = fn;
         if (!fn) {
             for (ExprId c : e.children) expr(c);
-            std::string note = capped() ? std::string() : did_you_mean(e.text, detail::function_names());
+            // Call syntax: a function is meant first, an infix-only spelling only if none is close.
+            std::string note = capped() ? std::string() : did_you_mean(e.text, detail::callable_names());
+            if (note.empty() && !capped()) note = did_you_mean(e.text, detail::function_names());
             if (defined_.count(e.text) || inputs_.count(e.text))
                 error(Code::UnknownFunction, e.op_range, "'" + e.text + "' is a value, not a function", note);
             else
@@ -325,8 +337,64 @@ class Checker {
             case FunctionKind::Unary: return unary_call(e, args, fn->unary, slots);
             case FunctionKind::Load:
             case FunctionKind::Render: return file_call(e, args, fn->kind, slots);
+            case FunctionKind::Translate:
+            case FunctionKind::Crop:
+            case FunctionKind::Reformat: return place_call(e, args, fn->kind, slots);
         }
         return {};
+    }
+
+    // translate(X, dx, dy), crop(X, x0, y0, x1, y1), reformat(X, width, height, filter=, resize=).
+    Value place_call(const Expr& e, const detail::WrittenArguments& args, FunctionKind kind, Arguments& slots) {
+        const detail::PlaceSpec& spec = detail::place_spec(kind);
+        if (!count(e, args, spec.numbers.size() + 1, std::string(spec.signature))) return {};
+        slots.x = args.positional[0];
+        const std::string what = e.text + "()";
+        bool ok = image_operand(args.positional[0], what, " as its first argument").type == Type::Image;
+        std::vector<double> constants;
+        for (std::size_t i = 0; i < spec.numbers.size(); ++i) {
+            const ExprId id = args.positional[i + 1];
+            slots.numbers.at(i) = id;
+            Value v = number_operand(id, what, " as argument " + std::to_string(i + 2) + " (" +
+                                                   std::string(spec.numbers[i]) + ")");
+            ok = ok && v.type == Type::Number;
+            if (v.type != Type::Number || v.per_frame) continue;
+            constants.push_back(v.constant);
+            if (std::string problem = detail::place_problem(kind, i, v.constant); !problem.empty()) {
+                error(Code::OutOfRange, s_.ast.at(id).range, problem);
+                ok = false;
+            }
+        }
+        if (ok && kind == FunctionKind::Crop && constants.size() == 4 &&
+            (constants[2] < constants[0] || constants[3] < constants[1])) {
+            error(Code::OutOfRange, e.range, "crop's box is inverted: x1 must be >= x0 and y1 >= y0",
+                  "the box is [x0, x1) x [y0, y1), y downward from the top of the frame");
+            ok = false;
+        }
+        for (const auto& kw : args.keyword) ok = place_keyword(e, kw.first, kw.second, slots) && ok;
+        return ok ? Value{Type::Image} : Value{};
+    }
+
+    // reformat's filter= and resize=: strings from a fixed set, a typo suggested.
+    bool place_keyword(const Expr& call, const std::string& k, ExprId id, Arguments& slots) {
+        const Expr& v = s_.ast.at(id);
+        (k == "filter" ? slots.filter : slots.resize) = id;
+        if (v.kind != ExprKind::String) {
+            error(Code::TypeMismatch, v.range, k + "= of " + call.text + "() needs a string in quotes");
+            return false;
+        }
+        const std::vector<std::string> names = k == "filter" ? detail::filter_names() : detail::resize_names();
+        if (std::find(names.begin(), names.end(), v.text) != names.end()) {
+            expr(id);
+            return true;
+        }
+        std::string note = did_you_mean(v.text, names);
+        if (note.empty()) {
+            note = k + ":";
+            for (const auto& n : names) note += " " + n;
+        }
+        error(Code::BadArgumentValue, v.range, "unknown " + k + " \"" + v.text + "\"", note);
+        return false;
     }
 
     bool count(const Expr& e, const detail::WrittenArguments& args, std::size_t n, const std::string& signature) {

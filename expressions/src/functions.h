@@ -3,6 +3,7 @@
 // same range policy per frame, so each rule is written once.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -18,6 +19,25 @@ namespace comp::expr::detail {
 std::optional<Function> find_function(std::string_view name);
 // Every callable name, for suggestions.
 std::vector<std::string> function_names();
+// The names a call can use (no infix-only spellings): a misspelt call is matched among these
+// first, so crp(...) suggests crop, not an operator.
+std::vector<std::string> callable_names();
+
+// Placement and framing (translate, crop, reformat): their whole-number arguments, the range
+// each must be in, and the values of reformat's filter= and resize=.
+struct PlaceSpec {
+    std::string_view signature;               // "translate(X, dx, dy)"
+    std::vector<std::string_view> numbers;    // "dx", "dy"
+};
+const PlaceSpec& place_spec(FunctionKind kind);
+bool is_place(FunctionKind kind);
+// "" when `value` is acceptable as argument `index` of `kind` (a whole number of pixels within
+// 32 bits; a reformat's sides 1 to 65536), else what is wrong.
+std::string place_problem(FunctionKind kind, std::size_t index, double value);
+// reformat's keywords: resize="scale" (the default: filtered to the new size) or "none" (the
+// frame only); filter= one of resample_filter_name's.
+std::vector<std::string> resize_names();
+std::vector<std::string> filter_names();
 
 // Keyword arguments of load() and render(), what each must be, and the argument slot of the
 // checked form it fills.

@@ -95,8 +95,30 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
             std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
             return graph_.input_pending(r.image, r.plan.extent(), std::move(name));
         }
+        case FunctionKind::Translate:
+        case FunctionKind::Crop:
+        case FunctionKind::Reformat: return place(c.function->kind, args);
     }
     throw Error("comp::expr: cannot lower " + to_string(script_.ast, id));
+}
+
+// The whole numbers were range-checked (place_problem) for this frame before lowering.
+NodeId Lowering::place(FunctionKind kind, const Arguments& args) {
+    int n[4] = {0, 0, 0, 0};
+    for (std::size_t i = 0; i < args.numbers.size() && args.numbers[i] >= 0; ++i)
+        n[i] = int(fold(script_, args.numbers[i], numbers_.frame, numbers_.values));
+    const NodeId x = lower(args.x, {});
+    if (kind == FunctionKind::Translate) return graph_.translate(x, n[0], n[1]);
+    if (kind == FunctionKind::Crop) {
+        if (n[2] < n[0] || n[3] < n[1])
+            throw Error("crop's box [" + std::to_string(n[0]) + "," + std::to_string(n[2]) + ")x[" +
+                        std::to_string(n[1]) + "," + std::to_string(n[3]) + ") is inverted at frame " +
+                        std::to_string(numbers_.frame));
+        return graph_.crop(x, Box{n[0], n[1], n[2], n[3]});
+    }
+    auto keyword = [&](ExprId id, const char* fallback) { return id >= 0 ? script_.ast.at(id).text : fallback; };
+    if (keyword(args.resize, "scale") == "none") return graph_.reframe(x, Box{0, 0, n[0], n[1]});
+    return graph_.resample(x, n[0], n[1], *find_resample_filter(keyword(args.filter, "lanczos3")));
 }
 
 }  // namespace comp::expr::detail

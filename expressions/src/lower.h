@@ -43,6 +43,7 @@ class Lowering {
   private:
     NodeId lower(ExprId id, const std::string& label);
     NodeId call(ExprId id, const std::string& label);
+    NodeId place(FunctionKind kind, const Arguments& args);  // translate, crop, reformat
     // The node of input `index`, added on first use. Throws if the caller bound no image to
     // it (with `bind_hint`, the message says how to bind one).
     NodeId input(int index, bool bind_hint);

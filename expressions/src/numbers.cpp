@@ -46,6 +46,16 @@ void check_ranges(const Script& script, int frame, const std::vector<double>& st
     std::vector<Diagnostic> problems;
     for (ExprId call : script.checked.live_calls) {
         const CheckedExpr& c = script.checked.at(call);
+        if (c.function && is_place(c.function->kind)) {
+            for (std::size_t i = 0; i < c.args.numbers.size() && c.args.numbers[i] >= 0; ++i) {
+                const ExprId n = c.args.numbers[i];
+                std::string problem = place_problem(c.function->kind, i, fold(script, n, frame, statement_values));
+                if (!problem.empty())
+                    problems.push_back(make_diagnostic(script.source, Code::OutOfRange, script.ast.at(n).range,
+                                                       problem + " at frame " + std::to_string(frame)));
+            }
+            continue;
+        }
         if (!c.function || c.function->kind != FunctionKind::Unary) continue;
         ExprId p = c.args.parameter;
         std::string problem = range_problem(c.function->unary, fold(script, p, frame, statement_values));

@@ -15,4 +15,24 @@ Image apply(UnaryOp op, const Image& a, float parameter, const EvalOptions& opti
     return g.evaluate(g.unary(op, g.input(a, "A"), parameter), options);
 }
 
+Image translate(const Image& a, int dx, int dy, const EvalOptions& options) {
+    Graph g;
+    return g.evaluate(g.translate(g.input(a, "A"), dx, dy), options);
+}
+
+Image crop(const Image& a, const Box& box, const EvalOptions& options) {
+    Graph g;
+    return g.evaluate(g.crop(g.input(a, "A"), box), options);
+}
+
+Image reframe(const Image& a, const Box& frame, const EvalOptions& options) {
+    Graph g;
+    return g.evaluate(g.reframe(g.input(a, "A"), frame), options);
+}
+
+Image resize(const Image& a, int width, int height, ResampleFilter filter, const EvalOptions& options) {
+    Graph g;
+    return g.evaluate(g.resample(g.input(a, "A"), width, height, filter), options);
+}
+
 }  // namespace comp

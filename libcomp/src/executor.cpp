@@ -133,9 +133,10 @@ void run_step(const SpanRun<T>& r, std::size_t i, std::vector<Value<T>>& values)
     else
         dst = nullptr;
     switch (s.kind) {
-        case NodeKind::Clear: break;
+        case NodeKind::Clear:
+        case NodeKind::Resample: break;  // compiled as an input (program.cpp)
         case NodeKind::Input: {
-            const float* src = s.image->pixel(v.at.x0, r.y);
+            const float* src = s.image->pixel(v.at.x0 - s.dx, r.y - s.dy);
             if constexpr (std::is_same_v<T, float>) {
                 v.ptr = src;
             } else {

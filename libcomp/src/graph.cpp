@@ -3,6 +3,7 @@
 #include "comp/graph.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -19,13 +20,17 @@ using detail::NodeKind;
 
 namespace {
 
-// The key under which identical nodes are shared.
-using ShareKey = std::tuple<int, int, int, std::uint32_t, int, int, const Image*>;
+// The key under which identical nodes are shared: what a node computes, its frame, and for
+// leaves (inputs, resamples) the extent and offset they are read at.
+using ShareKey = std::tuple<int, int, int, std::uint32_t, int, int, const Image*, std::array<int, 13>>;
 
 ShareKey key_of(const detail::GraphNode& n) {
     std::uint32_t bits;
     std::memcpy(&bits, &n.parameter, sizeof bits);
-    return {int(n.kind), int(n.binary), int(n.unary), bits, n.a, n.b, n.image};
+    const Box& f = n.frame;
+    const Box& e = n.extent;
+    return {int(n.kind), int(n.binary), int(n.unary), bits, n.a, n.b, n.image,
+            {f.x0, f.y0, f.x1, f.y1, e.x0, e.y0, e.x1, e.y1, n.dx, n.dy, n.width, n.height, int(n.filter)}};
 }
 
 }  // namespace
@@ -43,6 +48,7 @@ std::size_t Graph::size() const { return nodes_.size(); }
 const Box& Graph::extent(NodeId id) const { return nodes_.at(std::size_t(id)).extent; }
 bool Graph::is_clear(NodeId id) const { return nodes_.at(std::size_t(id)).kind == NodeKind::Clear; }
 bool Graph::is_input(NodeId id) const { return nodes_.at(std::size_t(id)).kind == NodeKind::Input; }
+const Box& Graph::display(NodeId id) const { return nodes_.at(std::size_t(id)).frame; }
 
 NodeId Graph::find_shared(const Node& n) const {
     auto it = shared_.find(key_of(n));
@@ -59,16 +65,32 @@ NodeId Graph::add(Node n) {
     return id;
 }
 
-NodeId Graph::clear() {
+NodeId Graph::clear() { return clear_framed(Box{}); }
+
+// A clear node keeps the frame of the expression it stands for (`A in B` of disjoint layers is
+// nothing, in B's frame).
+NodeId Graph::clear_framed(const Box& frame) {
     Node n;
     n.kind = NodeKind::Clear;
+    n.frame = frame;
+    return add(std::move(n));
+}
+
+// The same value in another frame: a simplification that returns an operand must not give
+// the result that operand's frame (`X over clear` is X's pixels in the clear's frame).
+NodeId Graph::with_frame(NodeId id, const Box& frame) {
+    if (nodes_[std::size_t(id)].frame == frame) return id;
+    Node n = nodes_[std::size_t(id)];
+    n.frame = frame;
     return add(std::move(n));
 }
 
 NodeId Graph::input(const Image& image, std::string name) { return add_input(image, image.data(), std::move(name)); }
 
 NodeId Graph::input_band(const Image& band, const Box& data, std::string name) {
-    return add_input(band, data, std::move(name));
+    const NodeId id = add_input(band, data, std::move(name));
+    if (is_input(id)) nodes_[std::size_t(id)].band = true;  // not in the key: one image is one kind
+    return id;
 }
 
 NodeId Graph::input_pending(const Image& image, const Box& extent, std::string name) {
@@ -76,28 +98,23 @@ NodeId Graph::input_pending(const Image& image, const Box& extent, std::string n
 }
 
 // Every kind of input is a pointer to the image that holds (or will hold) its pixels and the
-// extent those pixels cover; image.display() is checked against the other inputs' now.
+// extent those pixels cover; its frame is image.display().
 NodeId Graph::add_input(const Image& image, const Box& extent, std::string name) {
-    const std::string label = name.empty() ? std::string("input ") + std::to_string(nodes_.size()) : "'" + name + "'";
-    check_display(image.display(), label);
-    if (options_.simplify && extent.empty()) return clear();
+    note_display(image.display());
+    if (options_.simplify && extent.empty()) return clear_framed(image.display());
     Node n;
     n.kind = NodeKind::Input;
     n.image = &image;
     n.name = std::move(name);
     n.extent = extent;
+    n.frame = image.display();
     return add(std::move(n));
 }
 
-void Graph::check_display(const Box& display, const std::string& label) {
-    if (!have_display_) {
-        display_ = display;
-        have_display_ = true;
-        first_input_ = label;
-    } else if (!(display == display_)) {
-        throw Error("display windows differ: " + label + " has " + to_string(display) + " but " + first_input_ +
-                    " has " + to_string(display_) + " (inputs to one composite must share a frame)");
-    }
+void Graph::note_display(const Box& display) {
+    if (have_display_) return;
+    display_ = display;
+    have_display_ = true;
 }
 
 void Graph::check_id(NodeId id) const {
@@ -109,16 +126,19 @@ NodeId Graph::binary(BinaryOp op, NodeId a, NodeId b) {
     check_id(b);
     const BinaryOpInfo& row = info(op);
     const Box e = comp::extent(op, extent(a), extent(b));
+    // The frame rule (graph.h): B's, as Nuke's Merge; A's when B has none (a bare clear()).
+    const Box frame = display(b).empty() ? display(a) : display(b);
     if (options_.simplify) {
         // Exact rewrites, all read off the table: an operand that is absent everywhere
         // leaves the other passing alone or nothing; src and dst are their operand.
-        if (e.empty()) return clear();
-        if (is_clear(a)) return passes_alone(row.fb) ? b : clear();
-        if (is_clear(b)) return passes_alone(row.fa) ? a : clear();
-        if (row.fa == Factor::One && row.fb == Factor::Zero) return a;
+        if (e.empty()) return clear_framed(frame);
+        if (is_clear(a)) return passes_alone(row.fb) ? with_frame(b, frame) : clear_framed(frame);
+        if (is_clear(b)) return passes_alone(row.fa) ? with_frame(a, frame) : clear_framed(frame);
+        if (row.fa == Factor::One && row.fb == Factor::Zero) return with_frame(a, frame);
         if (row.fa == Factor::Zero && row.fb == Factor::One) return b;
     }
     Node n;
+    n.frame = frame;
     n.kind = NodeKind::Binary;
     n.binary = op;
     n.a = a;
@@ -134,9 +154,10 @@ NodeId Graph::unary(UnaryOp op, NodeId a, float parameter) {
     if (options_.simplify) {
         if (is_clear(a)) return a;            // every unary op maps (0,0) to (0,0)
         if (parameter == 1.f) return a;       // 1*x is exact
-        if (op == UnaryOp::Dissolve && parameter == 0.f) return clear();
+        if (op == UnaryOp::Dissolve && parameter == 0.f) return clear_framed(display(a));
     }
     Node n;
+    n.frame = display(a);
     n.kind = NodeKind::Unary;
     n.unary = op;
     n.parameter = parameter;
@@ -145,7 +166,11 @@ NodeId Graph::unary(UnaryOp op, NodeId a, float parameter) {
     return add(std::move(n));
 }
 
-std::vector<NodeId> Graph::schedule(NodeId root) const {
+std::vector<NodeId> Graph::schedule(NodeId root) const { return schedule(root, true); }
+
+// into_resamples: false for the fused program, which reads a resample's materialized image
+// and never its operand.
+std::vector<NodeId> Graph::schedule(NodeId root, bool into_resamples) const {
     check_id(root);
     std::vector<NodeId> order;
     std::vector<char> state(nodes_.size(), 0);  // 0 new, 1 on stack, 2 done
@@ -155,6 +180,7 @@ std::vector<NodeId> Graph::schedule(NodeId root) const {
         const Node& n = nodes_[std::size_t(id)];
         if (state[std::size_t(id)] == 0) {
             state[std::size_t(id)] = 1;
+            if (n.kind == NodeKind::Resample && !into_resamples) continue;
             for (NodeId o : {n.b, n.a})
                 if (o >= 0 && state[std::size_t(o)] == 0) stack.push_back(o);
         } else {
@@ -183,16 +209,26 @@ NodeId Graph::substitute(NodeId root, const std::map<NodeId, const Image*>& valu
     std::map<NodeId, NodeId> copied;
     for (NodeId id : schedule(root)) {
         const Node& n = nodes_[std::size_t(id)];
-        NodeId m;
+        NodeId m = -1;
         if (auto v = values.find(id); v != values.end() && n.kind != NodeKind::Input) {
             m = into.input(*v->second, "saved %" + std::to_string(id));
         } else {
             switch (n.kind) {
-                case NodeKind::Clear: m = into.clear(); break;
-                case NodeKind::Input: m = into.add_input(*n.image, n.extent, n.name); break;
+                case NodeKind::Clear: m = into.clear_framed(n.frame); break;
+                case NodeKind::Input: {
+                    into.note_display(n.frame);
+                    m = into.add(n);
+                    break;
+                }
                 case NodeKind::Binary: m = into.binary(n.binary, copied.at(n.a), copied.at(n.b)); break;
                 case NodeKind::Unary: m = into.unary(n.unary, copied.at(n.a), n.parameter); break;
-                default: m = into.clear(); break;
+                case NodeKind::Resample: {
+                    Node r = n;
+                    r.a = copied.at(n.a);
+                    into.ensure_materialized();
+                    m = into.add(std::move(r));
+                    break;
+                }
             }
         }
         copied[id] = m;
@@ -207,7 +243,15 @@ std::string Graph::node_text(NodeId id) const {
     s << "%" << id << " = ";
     switch (n.kind) {
         case NodeKind::Clear: s << "clear"; break;
-        case NodeKind::Input: s << "input " << (n.name.empty() ? "(unnamed)" : n.name); break;
+        case NodeKind::Input:
+            s << "input " << (n.name.empty() ? "(unnamed)" : n.name);
+            if (n.dx != 0 || n.dy != 0) s << " moved by (" << n.dx << ", " << n.dy << ")";
+            break;
+        case NodeKind::Resample:
+            s << "resample(%" << n.a << ", " << n.width << "x" << n.height << ", " << resample_filter_name(n.filter)
+              << ")";
+            if (n.dx != 0 || n.dy != 0) s << " moved by (" << n.dx << ", " << n.dy << ")";
+            break;
         case NodeKind::Binary: s << info(n.binary).name << "(%" << n.a << ", %" << n.b << ")"; break;
         case NodeKind::Unary: s << info(n.unary).name << "(%" << n.a << ", " << n.parameter << ")"; break;
     }
@@ -216,13 +260,17 @@ std::string Graph::node_text(NodeId id) const {
 
 std::string Graph::describe(NodeId root) const {
     std::ostringstream s;
-    for (NodeId id : schedule(root)) s << node_text(id) << "  extent " << to_string(extent(id)) << "\n";
+    for (NodeId id : schedule(root)) {
+        s << node_text(id) << "  extent " << to_string(extent(id));
+        if (!(display(id) == display_)) s << "  frame " << to_string(display(id));
+        s << "\n";
+    }
     return s.str();
 }
 
 Image Graph::evaluate(NodeId root, const EvalOptions& options) const {
     check_id(root);
-    Image out(display_, extent(root), Init::Uninitialized);
+    Image out(display(root), extent(root), Init::Uninitialized);
     evaluate_into(root, out, options);
     return out;
 }
@@ -230,6 +278,7 @@ Image Graph::evaluate(NodeId root, const EvalOptions& options) const {
 void Graph::evaluate_into(NodeId root, Image& out, const EvalOptions& options) const {
     check_id(root);
     if (out.empty()) return;
+    materialize(root);
     detail::execute(detail::compile(*this, root, out.pixel_count(), options), options, out);
 }
 
@@ -237,7 +286,7 @@ std::string Graph::describe_program(NodeId root, const Box& region, const EvalOp
     check_id(root);
     const detail::Program p = detail::compile(*this, root, std::size_t(region.area()), options);
     std::vector<std::string> labels;
-    for (NodeId id : schedule(root)) labels.push_back(node_text(id));
+    for (NodeId id : schedule(root, false)) labels.push_back(node_text(id));
     return "program for " + to_string(region) + ": " + detail::describe(p, labels);
 }
 

@@ -20,8 +20,15 @@ std::vector<Step> steps_of(const Graph& g, const std::vector<NodeId>& order) {
     for (NodeId id : order) {
         const GraphNode& n = node(g, id);
         Step s{n.kind, n.binary, n.unary, n.parameter, -1, -1, n.image, n.extent, -1};
-        if (n.a >= 0) s.a = index.at(n.a);
-        if (n.b >= 0) s.b = index.at(n.b);
+        s.dx = n.dx;
+        s.dy = n.dy;
+        if (n.kind == NodeKind::Resample) {  // read like an input: its pixels are materialized
+            s.kind = NodeKind::Input;
+            s.image = materialized(g, id);
+        } else {
+            if (n.a >= 0) s.a = index.at(n.a);
+            if (n.b >= 0) s.b = index.at(n.b);
+        }
         index[id] = int(steps.size());
         steps.push_back(s);
     }
@@ -117,7 +124,7 @@ Program compile(const Graph& g, NodeId root, std::size_t output_pixels, const Ev
     // whoever reads it next (the EXR writer), so there the root works in place in it.
     const bool stream_output = !wide && output_pixels * sizeof(float) * 4 >= (std::size_t(32) << 20);
     const bool output_chain = !wide && !stream_output;
-    p.steps = steps_of(g, g.schedule(root));
+    p.steps = steps_of(g, g.schedule(root, false));
     const std::vector<int> last_reader = assign_slots(p, wide, output_chain);
     if (output_chain) chain_into_output(p, last_reader);
     p.span = span_length(p, options);

@@ -27,6 +27,7 @@ struct Step {
     Box extent;
     int slot = -1;               // scratch slot, -1: none (float input read in place, or root)
     bool in_output = false;      // writes straight into the output row (see compile)
+    int dx = 0, dy = 0;          // Input: the value at (x, y) is image pixel (x - dx, y - dy)
 };
 
 // How the root's value reaches the output row at the end of each span.

@@ -46,14 +46,30 @@ void check_output_pixels(const Box& data) {
                      " output pixels (raise it with COMP_MAX_OUTPUT_PIXELS)");
 }
 
-// The band buffers stream() will hold at once (one band per input, and the output band),
+// The rows of `in` that the band [y0, y1) of root reads: what the Graph's input nodes
+// reading its band buffer need, moved back by their offsets (translate), at the source's full
+// width. Empty when the band reads none of it.
+Box band_rows_read(const Graph& graph, NodeId root, const StreamInput& in, const Box& extent, int y0, int y1) {
+    const Box d = in.source->data();
+    const Box r = graph.read_region(root, *in.band, Box{extent.x0, y0, extent.x1, y1});
+    return intersect(d, Box{d.x0, r.y0, d.x1, r.y1});
+}
+
+// The band buffers stream() will hold at once (one band per input, as tall as its tallest
+// band: an input read at several vertical offsets needs them all, and the output band),
 // held to the memory budget before the first is allocated.
-void reserve_band_buffers(const Box& extent, const std::vector<StreamInput>& inputs, int band_rows) {
+void reserve_band_buffers(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, int band_rows) {
+    const Box extent = graph.extent(root);
     const std::string what = "bands of " + std::to_string(band_rows) + " rows for a result " +
                              std::to_string(extent.width()) + " pixels wide";
-    std::size_t columns = std::size_t(extent.width());
-    for (const StreamInput& in : inputs) columns = checked_add(columns, std::size_t(in.source->data().width()), what);
-    const std::size_t pixels = checked_mul(columns, std::size_t(band_rows), what);
+    std::size_t pixels = checked_mul(std::size_t(extent.width()), std::size_t(band_rows), what);
+    for (const StreamInput& in : inputs) {
+        std::size_t rows = 0;
+        for (int y0 = extent.y0; y0 < extent.y1; y0 += band_rows)
+            rows = std::max(rows, std::size_t(band_rows_read(graph, root, in, extent, y0,
+                                                             std::min(y0 + band_rows, extent.y1)).height()));
+        pixels = checked_add(pixels, checked_mul(std::size_t(in.source->data().width()), rows, what), what);
+    }
     reserve_memory(checked_mul(pixels, std::size_t(16), what), what);
 }
 
@@ -107,18 +123,18 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
     }
     stats.band_rows = band_rows;
     check_output_pixels(e);
-    reserve_band_buffers(e, inputs, band_rows);
-    Image out(graph.display(), Box{}, Init::Uninitialized);
+    reserve_band_buffers(graph, root, inputs, band_rows);
+    Image out(graph.display(root), Box{}, Init::Uninitialized);
     std::size_t peak_bands = 0;
     for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {
         const int y1 = std::min(y0 + band_rows, e.y1);
         auto t0 = std::chrono::steady_clock::now();
         std::size_t band_bytes = 0;
         for (const StreamInput& in : inputs) {
-            const Box rows = intersect(in.source->data(), Box{in.source->data().x0, y0, in.source->data().x1, y1});
+            const Box rows = band_rows_read(graph, root, in, e, y0, y1);
             in.band->reset_data_window(rows);
             in.source->read(*in.band);
-            band_bytes += std::size_t(in.source->data().width()) * std::size_t(band_rows) * 16;
+            band_bytes += std::size_t(rows.width()) * std::size_t(rows.height()) * 16;
         }
         stats.read_seconds += seconds_since(t0);
 

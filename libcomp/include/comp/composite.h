@@ -4,7 +4,8 @@
 //     comp::write(comp::over(a, b), "out.exr");
 //
 // Each call is a one-node Graph (graph.h) evaluated at once, computing only the result's
-// extent. Inputs must share a display window; otherwise comp::Error says which differ.
+// extent. Operands may have different display windows: a binary operator's result has B's
+// (`over(logo, plate)` is plate-sized) and holds the data the extent rule gives.
 #pragma once
 
 #include "comp/graph.h"
@@ -36,5 +37,14 @@ inline Image plus(const Image& a, const Image& b) { return composite(BinaryOp::P
 inline Image darken(const Image& a, float phi) { return apply(UnaryOp::Darken, a, phi); }
 inline Image dissolve(const Image& a, float sigma) { return apply(UnaryOp::Dissolve, a, sigma); }
 inline Image opaque(const Image& a, float omega) { return apply(UnaryOp::Opaque, a, omega); }
+
+// Placement and framing (Graph::translate, crop, reframe, resample): translate moves the data
+// by whole pixels and keeps the frame; crop keeps the pixels inside `box` and the frame;
+// reframe sets the frame and moves no pixel; resize scales the frame onto [0,w)x[0,h).
+Image translate(const Image& a, int dx, int dy, const EvalOptions& options = {});
+Image crop(const Image& a, const Box& box, const EvalOptions& options = {});
+Image reframe(const Image& a, const Box& frame, const EvalOptions& options = {});
+Image resize(const Image& a, int width, int height, ResampleFilter filter = ResampleFilter::Lanczos3,
+             const EvalOptions& options = {});
 
 }  // namespace comp

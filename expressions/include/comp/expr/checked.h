@@ -9,6 +9,7 @@
 // only for a script that compiled without errors; evaluation requires that.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -29,7 +30,9 @@ enum class Lifetime {
 };
 
 // What a call (or an infix operator) names.
-enum class FunctionKind { Binary, Unary, Load, Render };
+// Translate, Crop, Reformat: placement and framing (translate(X, dx, dy), crop(X, x0, y0, x1,
+// y1), reformat(X, width, height, filter=, resize=)), with their whole-number arguments.
+enum class FunctionKind { Binary, Unary, Load, Render, Translate, Crop, Reformat };
 struct Function {
     FunctionKind kind;
     BinaryOp binary = BinaryOp::Over;  // kind == Binary
@@ -46,6 +49,11 @@ struct Arguments {
     ExprId objects = -1;            // Render: objects= (a list of strings)
     ExprId lights = -1;             // Render: lights= (a list of strings)
     ExprId samples = -1;            // Render: samples= (a constant number)
+    // Translate, Crop, Reformat: the image is `x`; these are its whole-number arguments in order
+    // (dx dy; x0 y0 x1 y1; width height), -1 past the last.
+    std::array<ExprId, 4> numbers{-1, -1, -1, -1};
+    ExprId filter = -1;             // Reformat: filter= (a string)
+    ExprId resize = -1;             // Reformat: resize= (a string)
 };
 
 // What a name refers to.

@@ -63,6 +63,10 @@ struct Script {
     // Whether `name` is defined by a statement whose value is a load() call (`P = load(...)`),
     // which is what --colorspace NAME=CS can apply to. Answered even for a script with errors.
     bool is_load_statement(std::string_view name) const;
+    // Whether a live reformat() scales (resize="scale", the default): a scaled image is
+    // filtered from its operand's neighbouring pixels, so the operand is evaluated whole and
+    // the command reads every input whole instead of band by band.
+    bool scales() const;
 };
 
 // Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder

@@ -203,11 +203,13 @@ TEST(ExprEval, LoadReadsRelativeToTheScriptFolder) {
     EXPECT_TRUE(same_bits(got, comp::over(read_back, b)));
 }
 
-TEST(ExprEval, MismatchedDisplayWindowsAreARuntimeErrorNamingTheStatement) {
+TEST(ExprEval, ARuntimeGraphErrorNamesTheStatement) {
+    // Display windows that differ are no error (the result has B's frame): a layer moved past
+    // the 32-bit range of a box is one the checker cannot see.
     comp::Image a(8, 8), b(4, 4);
     expr::CompileOptions co;
     co.inputs = {"A", "B"};
-    expr::Script s = expr::compile("X = A over B", "t.comp", co);
+    expr::Script s = expr::compile("X = translate(A, 2147483647, 0) over B", "t.comp", co);
     ASSERT_TRUE(s.ok());
     try {
         expr::evaluate(s, {{"A", &a}, {"B", &b}});

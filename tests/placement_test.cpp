@@ -424,6 +424,12 @@ TEST_F(PlacementCli, ALogoPlacedOverAPlateOfAnotherSize) {
     EXPECT_EQ(streamed.at(1000, 700), in_plate.at(1000, 700));
 }
 
+TEST_F(PlacementCli, HelpListsThePlacementFunctions) {
+    const auto r = comp({"--help"});
+    for (const char* f : {"translate(X, dx, dy)", "crop(X, x0, y0, x1, y1)", "reformat(X, w, h)", "B's frame"})
+        EXPECT_NE(r.out.find(f), std::string::npos) << f << " in:\n" << r.out;
+}
+
 TEST_F(PlacementCli, ReformatScalesAndAnExrKeepsDataOutsideTheFrame) {
     comp::write(comp::test::solid_image(Box{0, 0, 192, 108}, Box{0, 0, 192, 108}, {0.5f, 0.25f, 0.125f, 1.f}),
                 dir.file("plate.exr"));

@@ -38,8 +38,8 @@ std::string language_summary() {
            "expression. The last statement is the result; '#' starts a comment. Images come from\n"
            "NAME=FILE bindings, load(\"file.exr\"), render(\"scene.json\", pass=\"color\") and earlier\n"
            "statements. All compositing operators share one precedence and associate to the left;\n"
-           "parentheses group. Numbers (+ - * /, `frame` with --frames) parameterize darken, dissolve\n"
-           "and opaque. Example:\n\n"
+           "parentheses group. Numbers (+ - * /, `frame` with --frames) parameterize darken, dissolve,\n"
+           "opaque, translate, crop and reformat. Example:\n\n"
            "    comp -e 'Image2 = (FFire plus (BFire out Planet)) over darken(Planet, .8) over Stars' \\\n"
            "         FFire=ffire.exr BFire=bfire.exr Planet=planet.exr Stars=stars.exr -o image2.exr\n";
 }
@@ -79,7 +79,18 @@ std::string operator_reference(bool markdown) {
           << std::string(formula.size() < 44 ? 44 - formula.size() : 1, ' ') << row.parameter << " "
           << detail::range_text(row.op) << "\n";
     }
+    s << placement_reference();
     return s.str();
+}
+
+std::string placement_reference() {
+    return "Placement and framing (whole pixels; a box is [x0,x1)x[y0,y1), y down from the top):\n"
+           "  translate(X, dx, dy)      moves X's data, keeps its frame (oiiotool --paste, --origin)\n"
+           "  crop(X, x0, y0, x1, y1)   keeps X inside the box, and its frame (oiiotool --crop)\n"
+           "  reformat(X, w, h)         scales X's frame onto [0,w)x[0,h): filter=\"lanczos3\" (default) or\n"
+           "                            \"mitchell\"; resize=\"none\" sets the frame only (oiiotool --resize)\n"
+           "Operands whose frames differ composite in B's frame (Nuke's Merge); the data is the\n"
+           "extent rule's (for over, the union of both).\n";
 }
 
 }  // namespace comp::expr

@@ -1,29 +1,30 @@
 // comp — expression DAGs and their fused, tiled evaluation.
 //
 // A Graph is a DAG of operators over input images. Building it does the checking
-// (parameters finite, boxes within 32 bits), the sharing (the same operator on the same operands is one
-// node: a name used twice is evaluated once) and the exact simplifications (X over clear
-// -> X, dissolve(X, 1) -> X, ...), so evaluating it cannot fail. Evaluation cuts the
-// result's extent into row spans of a few hundred pixels and runs the whole DAG over each
-// span with intermediates in small per-thread buffers: one read of each input pixel, one
-// write of each output pixel, no whole-image temporaries. The eager API (composite.h) is
-// a one-node Graph, so fused and eager results agree bit for bit by construction.
+// (parameters finite, moved boxes within 32 bits), the sharing (the same operator on the
+// same operands is one node: a name used twice is evaluated once) and the exact
+// simplifications (X over clear -> X, dissolve(X, 1) -> X, ...), so evaluating it cannot
+// fail. Evaluation cuts the result's extent into row spans of a few hundred pixels and runs
+// the whole DAG over each span with intermediates in small per-thread buffers: one read of
+// each input pixel, one write of each output pixel, no whole-image temporaries. The eager
+// API (composite.h) is a one-node Graph, so fused and eager results agree bit for bit.
 //
 // Every node has a frame (display window) besides its extent: an input's is its image's,
 // a binary operator's is its right operand's, B's (Nuke's Merge: the result takes B's
 // format, and its data is what the extent rule says, the union of bounding boxes for
-// `over`), and translate and crop keep their operand's. Operands whose frames differ
-// composite without complaint: `logo over plate` is a plate-sized image.
+// `over`); translate and crop keep their operand's, reframe and resample set one. Operands
+// whose frames differ composite without complaint: `logo over plate` is a plate-sized image.
+//
 // The builder is graph.cpp; how a root is evaluated (the compiled program of steps and
 // slots, and the tile loop) is the executor's, libcomp/src/program.h, which
 // describe_program prints.
 #pragma once
 
-#include <cstddef>
 #include <array>
+#include <cstddef>
 #include <cstdint>
-#include <memory>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -177,7 +178,9 @@ class Graph {
     std::map<std::tuple<int, int, int, std::uint32_t, int, int, const Image*, std::array<int, 13>>, NodeId> shared_;
     Box display_{};
     bool have_display_ = false;
-    struct Materialized;  // resampled images, made on first evaluation (placement.cpp)
+    // Resampled images, made on first evaluation (placement.cpp); a copy of the Graph shares
+    // them, since its node ids mean the same nodes.
+    struct Materialized;
     std::shared_ptr<Materialized> materialized_;
 };
 

@@ -11,5 +11,8 @@ std::string language_summary();
 // Every binary and unary operator with its formula and extent rule: plain text, or the
 // Markdown tables that docs/language.md contains verbatim.
 std::string operator_reference(bool markdown);
+// translate, crop and reformat, and the frame rule, in a few lines (the end of the plain-text
+// operator_reference).
+std::string placement_reference();
 
 }  // namespace comp::expr

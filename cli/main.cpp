@@ -250,6 +250,7 @@ struct Session {
     comp::EvalOptions eval;
     comp::WriteOptions write;
     std::map<std::string, CachedInput> images;  // whole inputs by path: unchanged paths are read once
+    bool whole = false;  // read inputs whole, not band by band: a reformat() scales (Script::scales)
 
     // How a bound input is read: its --colorspace, --layer and --part, if any.
     comp::ReadOptions read_options(const std::string& name) const {
@@ -300,7 +301,8 @@ double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
 }
 
 // A frame evaluated whole: every input read into memory, then the saves and the result
-// written (the path for --save, which needs intermediates as images).
+// written (the path for --save, which needs intermediates as images, and for a scaling
+// reformat(), which filters its operand's neighbouring pixels).
 void whole_frame(Session& s, int f, const std::string& out_path) {
     const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
@@ -408,10 +410,11 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
     expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents);  // renders what the script needs
     auto lowered = std::chrono::steady_clock::now();
     const comp::Box data = low.graph.extent(low.result);
+    const comp::Box frame = low.graph.display(low.result);
     std::vector<comp::cli::ReadInput> read = in.reads();
     add_script_reads(read, low.reads);
     std::unique_ptr<comp::BandSink> sink =
-        comp::open_band_sink(out_path, low.graph.display(), data,
+        comp::open_band_sink(out_path, frame, data,
                              s.write_options(read, comp::pass_through_input(low.graph, low.result)));
     // NaN/Inf in a streamed input is known only once its last band is read.
     auto all_read = [&] {
@@ -428,7 +431,7 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
         // The program each band ran (the last, shorter band compiles the same steps).
         const comp::Box band{data.x0, data.y0, data.x1, std::min(data.y1, data.y0 + st.band_rows)};
         if (st.bands > 0) std::cerr << low.graph.describe_program(low.result, band, s.eval);
-        std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
+        std::cerr << "result: display " << comp::to_string(frame) << ", data " << comp::to_string(data)
                   << "\n";
         std::fprintf(stderr,
                      "streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
@@ -446,7 +449,7 @@ void write_frames(Session& s) {
     for (std::size_t k = 0; k < frames.size(); ++k) {
         int f = frames[k];
         std::string out_path = s.job.at_frame(s.options.output, f);
-        if (s.job.saves.empty())
+        if (s.job.saves.empty() && !s.whole)
             stream_frame(s, f, out_path);
         else
             whole_frame(s, f, out_path);
@@ -504,6 +507,7 @@ int run(const Options& given) {
         return 0;
     }
     Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
+    session.whole = script.scales();
     write_frames(session);
     stdio.send();
     return 0;

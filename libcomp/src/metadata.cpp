@@ -33,8 +33,10 @@ const Image* pass_through_input(const Graph& graph, NodeId root) {
         switch (n.kind) {
             case detail::NodeKind::Clear: return nullptr;
             case detail::NodeKind::Input: return n.image;
-            case detail::NodeKind::Unary: id = n.a; break;
+            case detail::NodeKind::Unary:
+            case detail::NodeKind::Resample: id = n.a; break;  // scaled, still its operand's picture
             case detail::NodeKind::Binary: id = info(n.binary).fb == Factor::Zero ? n.a : n.b; break;
+            default: return nullptr;  // a kind added later keeps no input's metadata rather than loop
         }
     }
     return nullptr;

@@ -21,6 +21,8 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -31,18 +33,17 @@
 #include "comp/io.h"
 #include "comp/limits.h"
 #include "comp/stream.h"
+#include "frames.h"
+#include "sequence.h"
+#include "usage.h"
 
 namespace {
 
 namespace expr = comp::expr;
 
-constexpr int exit_runtime = 1;
-constexpr int exit_usage = 2;
-
-// A usage error (bad option value, malformed binding): exit 2 with the message.
-struct UsageError {
-    std::string message;
-};
+using comp::cli::exit_runtime;
+using comp::cli::exit_usage;
+using comp::cli::UsageError;
 
 struct Binding {
     std::string name, file;
@@ -53,41 +54,6 @@ Binding split_binding(const std::string& text, const char* what) {
     if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
         throw UsageError{std::string("expected ") + what + ", got '" + text + "'"};
     return {text.substr(0, eq), text.substr(eq + 1)};
-}
-
-// Frame numbers are 0 to 999,999,999 (nine digits: a film at 24 fps for a day runs two
-// million frames), and one run processes at most 1,000,000 frames: every frame is checked
-// before the first is written, so a typo like 1-1000000000 must fail now, not after
-// checking a billion frames. A longer sequence is split into several runs.
-constexpr int max_frame_number = 999'999'999;
-constexpr int max_frames_per_run = 1'000'000;
-
-struct FrameRange {
-    int first = 0, last = 0;
-};
-
-int parse_frame_number(const std::string& s, const std::string& text) {
-    const bool digits = !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
-    if (!digits) throw UsageError{"--frames: expected A-B (e.g. 1-48), got '" + text + "'"};
-    long long v = 0;
-    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || v > max_frame_number)
-        throw UsageError{"--frames " + text + ": frame " + s + " is past the last frame number, " +
-                         std::to_string(max_frame_number)};
-    return int(v);
-}
-
-FrameRange parse_frames(const std::string& text) {
-    // "A-B" or "N"; frame numbers are non-negative, so the '-' is unambiguous.
-    auto dash = text.find('-', 1);
-    FrameRange r;
-    r.first = parse_frame_number(text.substr(0, dash), text);
-    r.last = dash == std::string::npos ? r.first : parse_frame_number(text.substr(dash + 1), text);
-    if (r.last < r.first) throw UsageError{"--frames: the range " + text + " runs backwards"};
-    if (r.last - r.first >= max_frames_per_run)
-        throw UsageError{"--frames " + text + ": " + std::to_string(r.last - r.first + 1) + " frames, more than " +
-                         std::to_string(max_frames_per_run) + " in one run (split the range into several runs)"};
-    return r;
 }
 
 // More threads than any machine comp runs on has; TBB's global_control hangs or crashes
@@ -111,6 +77,11 @@ struct Options {
     std::vector<std::string> positional, saves, colorspaces;
     int threads = 0;
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
+    // Sequences (cli/frames.h, cli/sequence.h, docs/farm.md)
+    std::string task;         // --task I/N
+    int chunk = 0;            // --chunk K
+    int parallel_frames = 0;  // --parallel-frames N
+    bool skip_missing = false, resume = false;
 };
 
 std::string help_footer() {
@@ -129,6 +100,33 @@ struct Job {
     std::string at_frame(const std::string& path, int f) const { return sequence ? expr::expand_frame(path, f) : path; }
 };
 
+// Without --frames a file name is used as written, #### and all; say so, since the user
+// most likely meant a sequence (oiiotool treats such a name the same way).
+void hint_frame_patterns(const Job& job, const std::vector<std::string>& outputs) {
+    std::vector<std::string> paths = outputs;
+    for (const auto& b : job.bindings) paths.push_back(b.file);
+    for (const auto& path : paths)
+        if (!path.empty() && expr::has_frame_pattern(path))
+            std::cerr << "comp: hint: '" << path << "' has a frame pattern (#### or %04d) but no --frames was given, "
+                      << "so it is the file's name as written; give --frames (e.g. --frames 1-48) for a sequence\n";
+}
+
+// --task I/N [--chunk K]: this task's share of the frames (cli/frames.h).
+void take_task_share(const Options& o, Job& job) {
+    if (o.task.empty()) {
+        if (o.chunk > 0) throw UsageError{"--chunk: only with --task I/N (the frames a task takes at a time)"};
+        return;
+    }
+    if (!job.sequence) throw UsageError{"--task " + o.task + ": only with --frames (the frames the tasks share)"};
+    comp::cli::Task task = comp::cli::parse_task(o.task);
+    task.chunk = o.chunk;
+    const std::size_t all = job.frames.size();
+    job.frames = comp::cli::task_frames(job.frames, task);
+    if (job.frames.empty())
+        std::cerr << "comp: --task " << o.task << ": no frames for this task (the " << all
+                  << " frames make fewer chunks than tasks)\n";
+}
+
 Job parse_job(const Options& o) {
     Job job;
     std::vector<std::string> binding_args = o.positional;
@@ -145,16 +143,18 @@ Job parse_job(const Options& o) {
     }
     for (const auto& s : o.saves) job.saves.push_back(split_binding(s, "--save NAME=FILE"));
     job.sequence = !o.frames.empty();
-    FrameRange range = job.sequence ? parse_frames(o.frames) : FrameRange{};
-    for (int f = range.first; f <= range.last; ++f) job.frames.push_back(f);
+    job.frames = job.sequence ? comp::cli::parse_frame_list(o.frames) : std::vector<int>{0};
     if (!o.check && o.output.empty()) throw UsageError{"no output: give -o FILE (or --check)"};
-    if (job.sequence && range.last > range.first) {
-        std::vector<std::string> outs{o.output};
-        for (const auto& s : job.saves) outs.push_back(s.file);
+    std::vector<std::string> outs{o.output};
+    for (const auto& s : job.saves) outs.push_back(s.file);
+    // Checked on the whole list, before --task takes its share: tasks of one array that
+    // each wrote one frame to the same name would overwrite each other.
+    if (job.sequence && job.frames.size() > 1)
         for (const auto& path : outs)
             if (!path.empty() && !expr::has_frame_pattern(path))
                 throw UsageError{"'" + path + "' has no #### or %04d: every frame would overwrite it"};
-    }
+    if (!job.sequence) hint_frame_patterns(job, outs);
+    take_task_share(o, job);
     return job;
 }
 
@@ -195,21 +195,60 @@ void check_readable(const std::string& path) {
         throw comp::IoError(path, "no such readable file");
 }
 
-// Nothing is written before every frame is known to be able to run.
-void check_before_writing(const Job& job, const expr::Script& script, expr::Evaluator& evaluator) {
+// The files frame f reads: the bound inputs the script uses, its load() and render() files.
+std::vector<std::string> frame_inputs(const Job& job, const expr::Script& script, const expr::Evaluator& evaluator,
+                                      int f) {
+    std::vector<std::string> files;
+    for (std::size_t i = 0; i < job.bindings.size(); ++i)
+        if (script.input_used[i]) files.push_back(job.at_frame(job.bindings[i].file, f));
+    for (const auto& p : evaluator.files(f)) files.push_back(p);
+    return files;
+}
+
+// Nothing is written before every frame is known to be able to run. Returns the frames
+// that --skip-missing leaves out (and takes out of job.frames); without it, a missing
+// input fails the run, every missing file listed.
+std::vector<int> check_before_writing(const Options& o, Job& job, const expr::Script& script,
+                                      expr::Evaluator& evaluator) {
     // Every frame's parameters are checked before the first is rendered: a transition whose
     // dissolve leaves [0, 1] at frame 40 fails now, not after 39 frames were written.
     for (int f : job.frames) evaluator.check_frame(f);
     evaluator.check_scenes();
     // Every file any frame will read must be there before the first frame is written: a
     // sequence missing frame 50 of a plate fails now, not half-way.
-    for (int f : job.frames) {
-        std::vector<std::string> files;
-        for (std::size_t i = 0; i < job.bindings.size(); ++i)
-            if (script.input_used[i]) files.push_back(job.at_frame(job.bindings[i].file, f));
-        for (const auto& p : evaluator.files(f)) files.push_back(p);
-        for (const auto& p : files) check_readable(p);
+    std::vector<int> missing = comp::cli::frames_missing_inputs(
+        job.frames, [&](int f) { return frame_inputs(job, script, evaluator, f); }, check_readable);
+    if (missing.empty()) return missing;
+    if (!job.sequence) throw comp::cli::Reported{exit_runtime};
+    const std::string which = "frames " + comp::cli::format_frame_list(missing) + " (" +
+                              std::to_string(missing.size()) + " of " + std::to_string(job.frames.size()) + ")";
+    if (!o.skip_missing) {
+        std::cerr << "comp: " << which << " miss inputs; nothing was written (--skip-missing writes the others)\n";
+        throw comp::cli::Reported{exit_runtime};
     }
+    std::cerr << "comp: --skip-missing: " << which << " miss inputs and are not written\n";
+    const std::set<int> skip(missing.begin(), missing.end());
+    job.frames.erase(std::remove_if(job.frames.begin(), job.frames.end(), [&](int f) { return skip.count(f) > 0; }),
+                     job.frames.end());
+    return missing;
+}
+
+// --resume: frames whose outputs are all there, complete and newer than their inputs and
+// the script are not written again (a failed farm job resubmitted as is redoes the rest).
+void skip_written_frames(const Options& o, Job& job, const expr::Script& script, const expr::Evaluator& evaluator) {
+    if (!o.resume) return;
+    std::vector<int> todo, done;
+    for (int f : job.frames) {
+        std::vector<std::string> outputs{job.at_frame(o.output, f)};
+        for (const auto& save : job.saves) outputs.push_back(job.at_frame(save.file, f));
+        std::vector<std::string> inputs = frame_inputs(job, script, evaluator, f);
+        if (!job.script_path.empty()) inputs.push_back(job.script_path);
+        (comp::cli::outputs_up_to_date(outputs, inputs) ? done : todo).push_back(f);
+    }
+    if (!done.empty())
+        std::cerr << "comp: --resume: frames " << comp::cli::format_frame_list(done) << " (" << done.size() << " of "
+                  << job.frames.size() << ") are written and up to date, and are skipped\n";
+    job.frames = todo;
 }
 
 // What every frame shares while the frames are written.
@@ -240,13 +279,23 @@ const comp::Image& read_cached(std::map<std::string, comp::Image>& images, std::
     return next.emplace(key, comp::read(path, ro)).first->second;
 }
 
+// printf into a string (the -v lines of a frame are written in one piece).
+template <class... Args>
+std::string printed(const char* format, Args... args) {
+    char line[1024];
+    std::snprintf(line, sizeof line, format, args...);
+    return line;
+}
+
+std::size_t image_bytes(const comp::Image& im) { return im.pixel_count() * (16 + (im.has_depth() ? 4 : 0)); }
+
 double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
 // A frame evaluated whole: every input read into memory, then the saves and the result
 // written (the path for --save, which needs intermediates as images).
-void whole_frame(Session& s, int f, const std::string& out_path) {
+std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
     const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
     expr::Inputs inputs;
@@ -264,13 +313,22 @@ void whole_frame(Session& s, int f, const std::string& out_path) {
     comp::write(result.result, out_path, s.write);
     auto done = std::chrono::steady_clock::now();
     if (s.options.verbose) {
-        if (job.sequence) std::cerr << "frame " << f << ":\n";
-        std::cerr << result.description << result.program;
-        std::cerr << "result: display " << comp::to_string(result.result.display()) << ", data "
-                  << comp::to_string(result.result.data()) << "\n";
-        std::fprintf(stderr, "time: read %.1f ms, render/load %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
-                     ms(start, read_done), result.prepare_ms, result.composite_ms, ms(eval_done, done), out_path.c_str());
+        std::ostringstream log;
+        if (job.sequence) log << "frame " << f << ":\n";
+        log << result.description << result.program;
+        log << "result: display " << comp::to_string(result.result.display()) << ", data "
+            << comp::to_string(result.result.data()) << "\n";
+        log << printed("time: read %.1f ms, render/load %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
+                       ms(start, read_done), result.prepare_ms, result.composite_ms, ms(eval_done, done),
+                       out_path.c_str());
+        comp::cli::write_log(log.str());
     }
+    // What the frame held: its inputs, the result and the saved values (the renders and
+    // loads of this path are not counted).
+    std::size_t bytes = image_bytes(result.result);
+    for (const auto& [name, image] : result.saved) bytes += image_bytes(image);
+    for (const auto& [name, image] : inputs) bytes += image_bytes(*image);
+    return bytes;
 }
 
 // Peak resident memory of this process so far, in MiB.
@@ -312,11 +370,23 @@ StreamedInputs open_inputs(Session& s, int f) {
     return in;
 }
 
+// What a streamed frame held at its peak, as its plan says: the band buffers, decoders and
+// sink (StreamStats::peak_bytes), and every whole image the Graph read (renders, load()
+// images, inputs read whole).
+std::size_t streamed_frame_bytes(const expr::Lowered& low, const StreamedInputs& in, const comp::StreamStats& st) {
+    std::size_t bytes = st.peak_bytes;
+    for (const comp::Image* im : low.graph.inputs_read({low.result})) {
+        const bool band = std::any_of(in.bands.begin(), in.bands.end(), [&](const comp::Image& b) { return &b == im; });
+        if (!band) bytes += image_bytes(*im);
+    }
+    return bytes;
+}
+
 // A frame evaluated band by band (comp::stream): inputs are read a band of rows at a time
 // (EXR; other formats are decoded whole by their source) and the output written a band at a
 // time, so peak memory is a few bands per input, not whole images. In a sequence, inputs
 // without a frame pattern stay the same and are read once, whole.
-void stream_frame(Session& s, int f, const std::string& out_path) {
+std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     auto start = std::chrono::steady_clock::now();
     StreamedInputs in = open_inputs(s, f);
     std::vector<comp::StreamInput> streamed;
@@ -329,38 +399,60 @@ void stream_frame(Session& s, int f, const std::string& out_path) {
     std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out_path, low.graph.display(), data, s.write);
     const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
     if (s.options.verbose) {
-        if (s.job.sequence) std::cerr << "frame " << f << ":\n";
-        std::cerr << low.description;
+        std::ostringstream log;
+        if (s.job.sequence) log << "frame " << f << ":\n";
+        log << low.description;
         // The program each band ran (the last, shorter band compiles the same steps).
         const comp::Box band{data.x0, data.y0, data.x1, std::min(data.y1, data.y0 + st.band_rows)};
-        if (st.bands > 0) std::cerr << low.graph.describe_program(low.result, band, s.eval);
-        std::cerr << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
-                  << "\n";
-        std::fprintf(stderr,
-                     "streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
-                     st.bands, st.band_rows, double(st.peak_bytes) / (1 << 20), peak_rss_mib());
-        std::fprintf(stderr,
-                     "time: open %.1f ms, render/load %.1f ms, read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
-                     ms(start, opened), ms(opened, lowered), st.read_seconds * 1e3, st.eval_seconds * 1e3,
-                     st.write_seconds * 1e3, out_path.c_str());
+        if (st.bands > 0) log << low.graph.describe_program(low.result, band, s.eval);
+        log << "result: display " << comp::to_string(low.graph.display()) << ", data " << comp::to_string(data)
+            << "\n";
+        log << printed("streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
+                       st.bands, st.band_rows, double(st.peak_bytes) / (1 << 20), peak_rss_mib());
+        log << printed("time: open %.1f ms, render/load %.1f ms, read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
+                       ms(start, opened), ms(opened, lowered), st.read_seconds * 1e3, st.eval_seconds * 1e3,
+                       st.write_seconds * 1e3, out_path.c_str());
+        comp::cli::write_log(log.str());
     }
+    return streamed_frame_bytes(low, in, st);
 }
 
-void write_frames(Session& s) {
-    const std::vector<int>& frames = s.job.frames;
-    bool progress = s.job.sequence && frames.size() > 1 && isatty(2) && !s.options.verbose;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-        int f = frames[k];
-        std::string out_path = s.job.at_frame(s.options.output, f);
-        if (s.job.saves.empty())
-            stream_frame(s, f, out_path);
-        else
-            whole_frame(s, f, out_path);
-        if (progress) {
-            std::fprintf(stderr, "\rcomp: frame %d (%zu/%zu)", f, k + 1, frames.size());
-            if (k + 1 == frames.size()) std::fputc('\n', stderr);
-        }
+// Writes frames with an Evaluator and a Session of its own: frames in flight share nothing
+// they change (cli/sequence.h).
+class FrameWriter : public comp::cli::FrameWorker {
+  public:
+    FrameWriter(const Options& o, const Job& job, const expr::Script& script, std::unique_ptr<expr::Evaluator> e,
+                const comp::EvalOptions& eval, const comp::WriteOptions& wo)
+        : evaluator_(std::move(e)), session_{o, job, script.input_used, *evaluator_, eval, wo, {}} {}
+    std::size_t write_frame(int f) override {
+        const std::string out_path = session_.job.at_frame(session_.options.output, f);
+        return session_.job.saves.empty() ? stream_frame(session_, f, out_path) : whole_frame(session_, f, out_path);
     }
+
+  private:
+    std::unique_ptr<expr::Evaluator> evaluator_;
+    Session session_;
+};
+
+// The frames of the job, k at once where that is faster (cli/sequence.h). The first worker
+// takes over the Evaluator that checked the frames (its scenes are loaded already).
+void write_frames(const Options& o, const Job& job, const expr::Script& script, const expr::EvaluateOptions& eo,
+                  std::unique_ptr<expr::Evaluator> checked, const comp::WriteOptions& wo) {
+    comp::cli::SequenceOptions so;
+    so.threads = o.threads;
+    so.parallel_frames = o.parallel_frames;
+    so.memory_budget = comp::memory_budget();
+    so.progress = job.sequence && job.frames.size() > 1 && isatty(2) && !o.verbose;
+    so.verbose = o.verbose;
+    auto make_worker = [&](int threads) -> std::unique_ptr<comp::cli::FrameWorker> {
+        expr::EvaluateOptions mine = eo;
+        mine.eval.threads = threads;
+        mine.render_threads = threads;
+        std::unique_ptr<expr::Evaluator> e =
+            checked && threads == o.threads ? std::move(checked) : std::make_unique<expr::Evaluator>(script, mine);
+        return std::make_unique<FrameWriter>(o, job, script, std::move(e), mine.eval, wo);
+    };
+    comp::cli::run_sequence(job.frames, so, make_worker);
 }
 
 // --memory SIZE replaces COMP_MEMORY and the default budget (comp/limits.h) for the run.
@@ -384,19 +476,22 @@ int run(const Options& o) {
 
     eo.eval.threads = o.threads;
     eo.render_threads = o.threads;
-    expr::Evaluator evaluator(script, eo);
-    check_before_writing(job, script, evaluator);
+    auto evaluator = std::make_unique<expr::Evaluator>(script, eo);
+    const std::vector<int> skipped = check_before_writing(o, job, script, *evaluator);
     if (o.check) {
-        if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
-        return 0;
+        if (o.verbose && skipped.empty())
+            std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
+        return skipped.empty() ? 0 : exit_runtime;
     }
+    skip_written_frames(o, job, script, *evaluator);
     comp::WriteOptions wo;
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
-    Session session{o, job, script.input_used, evaluator, eo.eval, wo, {}};
-    write_frames(session);
-    return 0;
+    write_frames(o, job, script, eo, std::move(evaluator), wo);
+    if (skipped.empty()) return 0;
+    std::cerr << "comp: frames " << comp::cli::format_frame_list(skipped) << " were not written (inputs missing)\n";
+    return exit_runtime;
 }
 
 }  // namespace
@@ -423,8 +518,22 @@ int main(int argc, char** argv) {
         ->check(CLI::Validator(check_threads, "0..1024"));
     app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")
         ->type_name("SIZE");
-    app.add_option("--frames", o.frames, "process frames A to B: #### or %04d in file names, `frame` in scripts")
-        ->type_name("A-B");
+    app.add_option("--frames", o.frames,
+                   "process these frames: A-B, A-BxSTEP, lists (1,5,10-20); #### or %04d in file names, `frame` in "
+                   "scripts")
+        ->type_name("LIST");
+    app.add_option("--parallel-frames", o.parallel_frames,
+                   "frames at once (0: chosen from --threads and the memory budget; 1: one after another)")
+        ->type_name("N")
+        ->check(CLI::Range(0, 1024));
+    app.add_flag("--skip-missing", o.skip_missing,
+                 "write the frames whose inputs are there, list the others, exit 1 (default: write nothing)");
+    app.add_flag("--resume", o.resume, "skip frames whose outputs are complete and newer than their inputs");
+    app.add_option("--task", o.task, "take task I's share of N tasks' frames (e.g. $SLURM_ARRAY_TASK_ID/4)")
+        ->type_name("I/N");
+    app.add_option("--chunk", o.chunk, "with --task: frames a task takes at a time (default: one chunk a task)")
+        ->type_name("K")
+        ->check(CLI::Range(1, 1000000));
     app.add_flag("-v,--verbose", o.verbose, "print the DAG, the compiled program, extents and times on stderr");
     app.add_flag("--check", o.check, "parse and validate (inputs exist and are readable) without rendering");
     app.add_flag("--list-operators", o.list_operators, "print every operator with its formula and extent");
@@ -453,6 +562,8 @@ int main(int argc, char** argv) {
     } catch (const UsageError& e) {
         std::cerr << "comp: " << e.message << "\n";
         return exit_usage;
+    } catch (const comp::cli::Reported& e) {
+        return e.status;
     } catch (const comp::expr::ScriptError& e) {
         std::cerr << e.what();
         return exit_usage;

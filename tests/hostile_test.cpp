@@ -552,7 +552,7 @@ TEST_F(HostileCommandLine, FrameRangesBeyondTheLimitsAreUsageErrorsAtOnce) {
     expect_status(2, {"--frames", "1-1000001", "-e", script},
                   "--frames 1-1000001: 1000001 frames, more than 1000000 in one run");
     expect_status(2, {"--frames", "0-999999999", "--check", "-e", script}, "1000000000 frames, more than 1000000");
-    expect_status(2, {"--frames", "-5", "-e", script}, "--frames: expected A-B (e.g. 1-48), got '-5'");
+    expect_status(2, {"--frames", "-5", "-e", script}, "--frames: expected A-B (e.g. 1-48, 1-48x2, 1,5,10-20), got '-5'");
     expect_status(2, {"--frames", "9-3", "-e", script}, "--frames: the range 9-3 runs backwards");
     // The last frame number itself is fine.
     EXPECT_EQ(comp({"--frames", "999999999", "-e", script, "-o", "ok.#########.exr"}).status, 0);

@@ -40,7 +40,13 @@ foreach(src ${COMP_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE
     COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COMP_BINARY_DIR="${PROJECT_BINARY_DIR}"
     COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=")
+  # The Slurm test starts a cluster and waits on it: bounded here too, besides its own
+  # timeouts on every command, so that it can never hang CI.
+  set(test_timeout 1500)
+  if(name STREQUAL "slurm_test")
+    set(test_timeout 300)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=" TIMEOUT ${test_timeout})
 endforeach()
 
 if(COMP_BUILD_BENCH)

@@ -1,0 +1,132 @@
+// A sequence as a Slurm job array on a real single-node cluster (tests/slurm/cluster.sh
+// starts munge, slurmctld and slurmd as root): scripts/comp-farm submits a 48-frame dissolve
+// as 4 tasks; one task is killed mid-way and requeued; every frame must then equal the
+// single-process run bit for bit, with no temporary left. Skipped, saying why, where Slurm
+// is not installed or the test is not root. Every command runs under `timeout`, and the
+// cluster stops at the end, on failure, and (by its watchdog) if this process is killed.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "comp/expr/script.h"
+#include "comp/io.h"
+#include "support/files.h"
+#include "support/images.h"
+
+namespace fs = std::filesystem;
+using comp::test::quote;
+
+namespace {
+
+const std::string cluster_script = std::string(COMP_SOURCE_DIR) + "/tests/slurm/cluster.sh";
+const std::string farm_script = std::string(COMP_SOURCE_DIR) + "/scripts/comp-farm";
+constexpr int frames = 48, tasks = 4;
+
+class Slurm : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        folder_.emplace("comp_slurm");
+        dir_ = folder_->path();
+        const int status = sh("timeout 60 " + quote(cluster_script) + " start " + quote(file("cluster")) + " " +
+                              std::to_string(getpid()));
+        if (status == 77) GTEST_SKIP() << "no Slurm cluster here: " << comp::test::slurp(dir_ / "sh.log");
+        ASSERT_EQ(status, 0) << "the cluster did not start:\n" << comp::test::slurp(dir_ / "sh.log");
+        started_ = true;
+    }
+    void TearDown() override {
+        if (started_) sh("timeout 60 " + quote(cluster_script) + " stop " + quote(file("cluster")));
+        if (HasFailure()) folder_->keep();
+    }
+
+    std::string file(const std::string& name) const { return (dir_ / name).string(); }
+    // A command line with the cluster's SLURM_CONF, its output in sh.log; the exit status.
+    int sh(const std::string& command) {
+        return comp::test::run("cd " + quote(dir_.string()) + " && export SLURM_CONF=" + quote(file("cluster/slurm.conf")) +
+                                   " PATH=\"$PATH:/usr/sbin\" && " + command,
+                               dir_ / "sh.log");
+    }
+    std::string out() const { return comp::test::slurp(dir_ / "sh.log"); }
+    // What `command` prints, trailing newline removed ("" when it fails).
+    std::string ask(const std::string& command) {
+        if (sh("timeout 20 " + command) != 0) return "";
+        std::string s = out();
+        while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+        return s;
+    }
+    // Polls `done` every 0.1 s for at most `seconds`.
+    template <class F>
+    bool wait_for(F done, double seconds) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+        while (std::chrono::steady_clock::now() < end) {
+            if (done()) return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        return false;
+    }
+    std::string frame_file(const std::string& pattern, int f) const { return file(comp::expr::expand_frame(pattern, f)); }
+
+    std::optional<comp::test::TempDir> folder_;
+    fs::path dir_;
+    bool started_ = false;
+};
+
+TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForBit) {
+    // A dissolve between two 480 x 270 shots of noise: each frame is a PNG of noise, slow
+    // enough to write that a task of 12 frames is still running when it is killed.
+    std::mt19937 rng{14};
+    for (const char* shot : {"s.png", "d.png"})
+        comp::write(comp::test::random_image(rng, {0, 0, 480, 270}, {0, 0, 480, 270}), file(shot));
+    const std::string script = "t = (frame - 1) / 47; dissolve(S, t) plus dissolve(D, 1 - t)";
+    const std::string args = "-e " + quote(script) + " S=s.png D=d.png --frames 1-48";
+    ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " " + args + " --threads 2 -o one.####.png"), 0) << out();
+
+    // Chunks of 3 round the tasks: task 2 writes frames 4-6, 16-18, 28-30 and 40-42.
+    ASSERT_EQ(sh("timeout 30 " + quote(farm_script) + " --tasks 4 --chunk 3 --cpus 1 --logs logs --comp " +
+                 quote(COMP_EXE) + " -- " + args + " -o farm.####.png"),
+              0)
+        << out();
+    std::string job = out();  // sbatch --parsable: the job id
+    while (!job.empty() && job.back() == '\n') job.pop_back();
+    job = job.substr(job.rfind('\n') + 1);
+    ASSERT_FALSE(job.empty());
+    const std::string task2 = job + "_2";
+    auto state = [&](const std::string& id) { return ask("squeue -h -j " + id + " -o %T"); };
+    ASSERT_TRUE(wait_for([&] { return state(task2) == "RUNNING" && fs::exists(frame_file("farm.####.png", 4)); }, 60))
+        << "task 2 did not start writing: " << state(task2);
+    ASSERT_EQ(sh("timeout 20 scancel --signal=KILL --full " + task2), 0) << out();
+    // Killed, the task leaves the queue (once Slurm has finished killing it: COMPLETING).
+    ASSERT_TRUE(wait_for([&] { return state(task2).empty() && sh("timeout 20 squeue -h >/dev/null") == 0; }, 30))
+        << state(task2);
+    int written_before_requeue = 0;
+    for (int f : {4, 5, 6, 16, 17, 18, 28, 29, 30, 40, 41, 42}) written_before_requeue += fs::exists(frame_file("farm.####.png", f));
+    EXPECT_LT(written_before_requeue, 12) << "task 2 finished before it was killed: the kill was not mid-way";
+    // A killed or preempted task comes back: requeued, and started now rather than after
+    // Slurm's requeue delay.
+    ASSERT_TRUE(wait_for([&] { return sh("timeout 20 scontrol requeue " + task2) == 0; }, 20)) << out();
+    ASSERT_EQ(sh("timeout 20 scontrol update JobId=" + task2 + " StartTime=now"), 0) << out();
+    ASSERT_TRUE(wait_for([&] { return sh("timeout 20 squeue -h -j " + job + " -o %i") == 0 && out().empty(); }, 120))
+        << "the array did not finish: " << ask("squeue -j " + job);
+
+    const std::string details = ask("scontrol show job " + job);
+    EXPECT_EQ(details.find("JobState=FAILED"), std::string::npos) << details;
+    EXPECT_NE(details.find("Restarts=1"), std::string::npos) << "task 2 was not requeued:\n" << details;
+    const std::string log2 = comp::test::slurp(file("logs/comp-" + job + "_2.out"));
+    if (written_before_requeue > 0)
+        EXPECT_NE(log2.find("--resume: frames"), std::string::npos) << "the requeued task redid written frames:\n" << log2;
+    for (int f = 1; f <= frames; ++f) {
+        const std::string a = comp::test::slurp(frame_file("farm.####.png", f));
+        EXPECT_FALSE(a.empty()) << "frame " << f << " is missing";
+        EXPECT_TRUE(a == comp::test::slurp(frame_file("one.####.png", f))) << "frame " << f << " differs";
+    }
+    for (const auto& entry : fs::directory_iterator(dir_))
+        EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+}  // namespace

@@ -72,6 +72,32 @@ class Slurm : public ::testing::Test {
     }
     std::string frame_file(const std::string& pattern, int f) const { return file(comp::expr::expand_frame(pattern, f)); }
 
+    // Submits `comp args -o out` through scripts/comp-farm as 4 tasks (more arguments for
+    // comp-farm in `farm`); the job id, "" (with a failure) when it could not.
+    std::string submit(const std::string& farm, const std::string& args, const std::string& out) {
+        EXPECT_EQ(sh("timeout 30 " + quote(farm_script) + " --tasks " + std::to_string(tasks) + " " + farm +
+                     " --logs logs --comp " + quote(COMP_EXE) + " -- " + args + " -o " + out),
+                  0)
+            << this->out();
+        std::string job = this->out();  // sbatch --parsable: the job id
+        while (!job.empty() && job.back() == '\n') job.pop_back();
+        return job.substr(job.rfind('\n') + 1);
+    }
+    // Whether every task of `job` left the queue within `seconds`.
+    bool finished(const std::string& job, double seconds) {
+        return wait_for([&] { return sh("timeout 20 squeue -h -j " + job + " -o %i") == 0 && out().empty(); }, seconds);
+    }
+    // Frames first..last of pattern a have the bytes of those of b, and no temporary is left.
+    void expect_same_frames(const std::string& a, const std::string& b, int first, int last) {
+        for (int f = first; f <= last; ++f) {
+            const std::string x = comp::test::slurp(frame_file(a, f));
+            EXPECT_FALSE(x.empty()) << "frame " << f << " is missing";
+            EXPECT_TRUE(x == comp::test::slurp(frame_file(b, f))) << "frame " << f << " differs";
+        }
+        for (const auto& entry : fs::directory_iterator(dir_))
+            EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    }
+
     std::optional<comp::test::TempDir> folder_;
     fs::path dir_;
     bool started_ = false;
@@ -88,13 +114,7 @@ TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForB
     ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " " + args + " --threads 2 -o one.####.png"), 0) << out();
 
     // Chunks of 3 round the tasks: task 2 writes frames 4-6, 16-18, 28-30 and 40-42.
-    ASSERT_EQ(sh("timeout 30 " + quote(farm_script) + " --tasks 4 --chunk 3 --cpus 1 --logs logs --comp " +
-                 quote(COMP_EXE) + " -- " + args + " -o farm.####.png"),
-              0)
-        << out();
-    std::string job = out();  // sbatch --parsable: the job id
-    while (!job.empty() && job.back() == '\n') job.pop_back();
-    job = job.substr(job.rfind('\n') + 1);
+    const std::string job = submit("--chunk 3 --cpus 1", args, "farm.####.png");
     ASSERT_FALSE(job.empty());
     const std::string task2 = job + "_2";
     auto state = [&](const std::string& id) { return ask("squeue -h -j " + id + " -o %T"); };
@@ -111,7 +131,7 @@ TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForB
     // Slurm's requeue delay.
     ASSERT_TRUE(wait_for([&] { return sh("timeout 20 scontrol requeue " + task2) == 0; }, 20)) << out();
     ASSERT_EQ(sh("timeout 20 scontrol update JobId=" + task2 + " StartTime=now"), 0) << out();
-    ASSERT_TRUE(wait_for([&] { return sh("timeout 20 squeue -h -j " + job + " -o %i") == 0 && out().empty(); }, 120))
+    ASSERT_TRUE(finished(job, 120))
         << "the array did not finish: " << ask("squeue -j " + job);
 
     const std::string details = ask("scontrol show job " + job);
@@ -120,13 +140,29 @@ TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForB
     const std::string log2 = comp::test::slurp(file("logs/comp-" + job + "_2.out"));
     if (written_before_requeue > 0)
         EXPECT_NE(log2.find("--resume: frames"), std::string::npos) << "the requeued task redid written frames:\n" << log2;
-    for (int f = 1; f <= frames; ++f) {
-        const std::string a = comp::test::slurp(frame_file("farm.####.png", f));
-        EXPECT_FALSE(a.empty()) << "frame " << f << " is missing";
-        EXPECT_TRUE(a == comp::test::slurp(frame_file("one.####.png", f))) << "frame " << f << " differs";
-    }
-    for (const auto& entry : fs::directory_iterator(dir_))
-        EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    expect_same_frames("farm.####.png", "one.####.png", 1, frames);
+}
+
+TEST_F(Slurm, ARenderAndCompositeSequenceAsAnArrayMatchesOneProcessAndParallelFrames) {
+    const std::string scene = std::string(COMP_SOURCE_DIR) + "/examples/06-transition/transition.json";
+    fs::copy_file(scene, file("shot.json"));
+    ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " -e " +
+                 quote("dissolve(render(\"shot.json\", objects=[\"BackdropD\", \"Cone\"]), frame / 24)") +
+                 " --frames 1-24 -o plate.####.png"),
+              0)
+        << out();
+    const std::string args = "-e " + quote("L = render(\"shot.json\", objects=[\"Sphere\"]); dissolve(L, (frame - 1) / 23) over P") +
+                             " P=plate.####.png --frames 1-24";
+    ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " " + args + " --parallel-frames 1 -o one.####.png"), 0) << out();
+    ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " " + args + " --threads 2 --parallel-frames 2 -o par.####.png"), 0)
+        << out();
+    const std::string job = submit("--cpus 1", args, "farm.####.png");
+    ASSERT_FALSE(job.empty());
+    ASSERT_TRUE(finished(job, 120)) << "the array did not finish";
+    const std::string details = ask("scontrol show job " + job);
+    EXPECT_EQ(details.find("JobState=FAILED"), std::string::npos) << details;
+    expect_same_frames("farm.####.png", "one.####.png", 1, 24);
+    expect_same_frames("par.####.png", "one.####.png", 1, 24);
 }
 
 }  // namespace

@@ -17,7 +17,35 @@ cmd=${1:-}
 dir=${2:-}
 [ -n "$cmd" ] && [ -n "$dir" ] || { echo "usage: $0 start|stop DIR" >&2; exit 2; }
 
+# The slurmstepd processes of this cluster (their environment names its slurm.conf) and
+# everything they started, children before parents.
+step_processes() {
+    for env in /proc/[0-9]*/environ; do
+        pid=${env#/proc/}
+        pid=${pid%/environ}
+        [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = slurmstepd ] || continue
+        tr '\0' '\n' <"$env" 2>/dev/null | grep -qx "SLURM_CONF=$dir/slurm.conf" || continue
+        descendants "$pid"
+        echo "$pid"
+    done
+    return 0
+}
+descendants() {
+    for child in $(ps -o pid= --ppid "$1" 2>/dev/null); do
+        descendants "$child"
+        echo "$child"
+    done
+}
+
 stop() {
+    # Jobs first, so that no slurmstepd is left waiting for a slurmd that is gone.
+    if [ -s "$dir/run/slurmctld.pid" ]; then
+        SLURM_CONF="$dir/slurm.conf" timeout 10 scancel --full --quiet --user=root 2>/dev/null || true
+        for _ in $(seq 30); do
+            [ -z "$(SLURM_CONF="$dir/slurm.conf" timeout 2 squeue -h 2>/dev/null)" ] && break
+            sleep 0.1
+        done
+    fi
     # The daemons were started by start and wrote their pids here; nothing else is touched.
     for name in watchdog slurmd slurmctld munged; do
         pidfile="$dir/run/$name.pid"
@@ -29,6 +57,7 @@ stop() {
         kill -9 "$pid" 2>/dev/null || true
         rm -f "$pidfile"
     done
+    for pid in $(step_processes); do kill -9 "$pid" 2>/dev/null || true; done
 }
 
 if [ "$cmd" = stop ]; then

@@ -114,7 +114,10 @@ std::string format_frame_list(const std::vector<int>& frames) {
             ++i;
             continue;
         }
-        out += std::to_string(frames[i]) + "-" + std::to_string(frames[j]) + (step > 1 ? "x" + std::to_string(step) : "");
+        out += std::to_string(frames[i]);
+        out += '-';
+        out += std::to_string(frames[j]);
+        if (step > 1) out += 'x' + std::to_string(step);
         i = j + 1;
     }
     return out;

@@ -16,6 +16,27 @@ option(COMP_BUILD_BENCH "Build the benchmark harness (tests/bench)" ON)
 option(COMP_NATIVE "Compile for this machine's CPU (-march=native); off for portable builds" OFF)
 option(COMP_FUZZ "Build the libFuzzer parser target (needs clang)" OFF)
 
+# The Python module (`import comp`, libcomp/python): on by default when Python 3's headers
+# and pybind11 are found. Debian's interpreter unless told otherwise, so that another
+# python3 first on PATH (pyenv, a venv) does not pick headers the module cannot load into.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
+endif()
+find_package(Python3 3.8 QUIET COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 2.10 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(COMP_PYTHON_FOUND ON)
+else()
+  set(COMP_PYTHON_FOUND OFF)
+endif()
+option(COMP_PYTHON "Build the Python module (needs python3-dev and pybind11-dev)" ${COMP_PYTHON_FOUND})
+if(COMP_PYTHON AND NOT COMP_PYTHON_FOUND)
+  message(FATAL_ERROR "COMP_PYTHON is ON but Python 3 development files or pybind11 were not found "
+                      "(Debian: python3-dev pybind11-dev; scripts/deps.sh installs them)")
+endif()
+
 include(GNUInstallDirs)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
@@ -40,6 +61,9 @@ endif()
 add_subdirectory(libcomp)
 add_subdirectory(expressions)
 add_subdirectory(cli)
+if(COMP_PYTHON)
+  add_subdirectory(libcomp/python)
+endif()
 
 if(COMP_BUILD_TESTS)
   enable_testing()

@@ -8,9 +8,10 @@ packages=(
   libopenimageio-dev libopencolorio-dev libopenexr-dev libimath-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
+  python3-dev pybind11-dev python3-numpy
 )
 # Extra packages for a caller who wants them, e.g. the benchmark's peers:
-#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox
+#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox python3-openimageio
 packages+=("$@")
 
 missing=()

@@ -43,6 +43,10 @@ foreach(src ${COMP_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=")
 endforeach()
 
+if(TARGET comp_python)
+  add_subdirectory(python)
+endif()
+
 if(COMP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -4,12 +4,14 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <new>
 #include <sstream>
 
+#include "comp/error.h"
 #include "comp/limits.h"
 
 namespace comp {
@@ -56,7 +58,9 @@ std::size_t checked_buffer_bytes(const Box& box, std::size_t floats_per_pixel) {
 
 }  // namespace
 
-void Image::FreeDeleter::operator()(float* p) const { std::free(p); }
+void Image::FreeDeleter::operator()(float* p) const {
+    if (owned) std::free(p);
+}
 
 // 64-byte aligned (a cache line, an AVX-512 vector). Large buffers are advised as huge
 // pages: first-touching fresh memory costs a page fault per 4 KiB otherwise.
@@ -87,6 +91,20 @@ Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
 Image::Image(int width, int height, Init init, bool with_depth)
     : Image(Box{0, 0, width, height}, Box{0, 0, width, height}, init, with_depth) {}
 
+Image Image::borrow(const Box& display, const Box& data, float* rgba, std::shared_ptr<void> owner) {
+    Image im;
+    im.display_ = display;
+    im.data_ = data.empty() ? Box{} : data;
+    checked_buffer_bytes(im.data_, channels);
+    if (im.pixel_count() == 0) return im;
+    if (!rgba || reinterpret_cast<std::uintptr_t>(rgba) % 16 != 0)
+        throw Error("Image::borrow: the pixels must be 16-byte aligned");
+    im.rgba_ = Buffer(rgba, FreeDeleter{false});
+    im.capacity_ = im.pixel_count();
+    im.owner_ = std::move(owner);
+    return im;
+}
+
 Image::Image(const Image& other) : display_(other.display_), data_(other.data_) {
     rgba_ = allocate(pixel_count() * channels);
     capacity_ = pixel_count();
@@ -107,6 +125,7 @@ void Image::reset_data_window(const Box& data) {
     if (std::size_t(d.area()) > capacity_) {
         checked_buffer_bytes(d, channels + (depth_ ? 1 : 0));
         rgba_ = allocate(std::size_t(d.area()) * channels);
+        owner_.reset();
         capacity_ = std::size_t(d.area());
         if (depth_) depth_ = allocate(capacity_);
     }

@@ -61,6 +61,11 @@ class Image {
     Image(const Box& display, const Box& data, Init init = Init::Zero, bool with_depth = false);
     // A full-frame image of w x h at the origin.
     Image(int width, int height, Init init = Init::Zero, bool with_depth = false);
+    // An image over pixels it does not own (no depth): `rgba` holds data.area() pixels, rows
+    // contiguous, 16-byte aligned; `owner` is released once the image stops using them (it is
+    // destroyed, or reset_data_window needs more room). For bindings: the Python module wraps
+    // a numpy array this way instead of copying it. A copy of the image owns its pixels.
+    static Image borrow(const Box& display, const Box& data, float* rgba, std::shared_ptr<void> owner);
 
     Image(const Image& other);
     Image& operator=(const Image& other);
@@ -105,6 +110,9 @@ class Image {
         return std::size_t(y - data_.y0) * std::size_t(data_.width()) * channels;
     }
     struct FreeDeleter {
+        FreeDeleter() noexcept : owned(true) {}
+        explicit FreeDeleter(bool owns) noexcept : owned(owns) {}
+        bool owned;  // false for borrowed pixels
         void operator()(float* p) const;
     };
     using Buffer = std::unique_ptr<float[], FreeDeleter>;
@@ -114,6 +122,7 @@ class Image {
     std::size_t capacity_ = 0;  // pixels allocated in rgba_
     Buffer rgba_{};
     Buffer depth_{};
+    std::shared_ptr<void> owner_{};  // keeps borrowed pixels alive; null when rgba_ is owned
 };
 
 }  // namespace comp

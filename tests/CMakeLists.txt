@@ -40,6 +40,12 @@ foreach(src ${COMP_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE
     COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COMP_BINARY_DIR="${PROJECT_BINARY_DIR}"
     COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
+  # examples/08-python runs under the interpreter the module was built for.
+  if(name STREQUAL "examples_test" AND TARGET comp_python)
+    target_compile_definitions(${name} PRIVATE COMP_PYTHON_EXE="${Python3_EXECUTABLE}"
+      COMP_PYTHON_PATH="${PROJECT_BINARY_DIR}/python")
+    add_dependencies(${name} comp_python)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=")
 endforeach()
 

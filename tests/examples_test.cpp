@@ -281,6 +281,27 @@ TEST(Examples, Transition) {
     EXPECT_LE(max_abs_error(comp::read((work / "transition.0024.exr").string()), want), 1e-6f);
 }
 
+// 08: the Python example, run by the interpreter the module was built for with the module
+// from the build tree; and its claim: the sky made in numpy shows unchanged where no
+// rendered layer covers it (the top and bottom rows at the left edge).
+TEST(Examples, Python) {
+#ifndef COMP_PYTHON_EXE
+    GTEST_SKIP() << "the Python module is not built (COMP_PYTHON is OFF)";
+#else
+    const fs::path work = stage("08-python", 128);
+    const fs::path out = work / "python.exr";
+    const int status = run("PYTHONPATH=" + quote(COMP_PYTHON_PATH) + " " + quote(COMP_PYTHON_EXE) + " " +
+                               quote((work / "composite.py").string()) + " --data-type float -o " + quote(out.string()),
+                           work / "python.log");
+    ASSERT_EQ(status, 0) << slurp(work / "python.log");
+    expect_matches_reference(out, "08-python.exr");
+    const comp::Image image = comp::read(out.string());
+    const int bottom = image.display().y1 - 1;
+    expect_pixel_near(image.at(0, 0), {0.02f, 0.05f, 0.25f, 1}, 1e-6f, "the sky at the top");
+    expect_pixel_near(image.at(0, bottom), {0.9f, 0.45f, 0.15f, 1}, 1e-6f, "the sky at the horizon");
+#endif
+}
+
 // 07: install comp, build examples/07-cpp-api against it with find_package(comp), and run
 // it on two small files written here.
 namespace {

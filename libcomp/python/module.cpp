@@ -96,6 +96,11 @@ PYBIND11_MODULE(_comp, m) {
     namespace cp = comp::python;
     m.doc() = "comp: Porter-Duff compositing of premultiplied linear float RGBA images (docs/python.md).";
     m.attr("__version__") = COMP_VERSION;
+    // While binding, the module calls itself "comp": pybind11 takes the classes' __module__
+    // and the type names in every generated signature from it, so help() shows comp.Image,
+    // the name users import, rather than comp._comp.Image.
+    const pybind11::object own_name = m.attr("__name__");
+    m.attr("__name__") = "comp";
     cp::bind_errors(m);
     cp::bind_image(m);
     cp::bind_io(m);
@@ -103,4 +108,5 @@ PYBIND11_MODULE(_comp, m) {
     cp::bind_graph(m);
     cp::bind_script(m);
     cp::bind_render(m);
+    m.attr("__name__") = own_name;
 }

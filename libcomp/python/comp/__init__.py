@@ -26,10 +26,6 @@ from ._comp import Scene
 
 __version__ = _comp.__version__
 
-# The classes are comp.Image, comp.Graph, ... wherever they are shown (repr, help, errors).
-for _name in ("Box", "Image", "Graph", "Script", "Diagnostic", "Scene"):
-    getattr(_comp, _name).__module__ = "comp"
-
 
 def render(scene, pass_="color", *, objects=None, lights=None, samples=0, threads=0):
     """Renders a scene with comp's rasterizer and returns the layer as a comp.Image.

@@ -41,16 +41,14 @@ std::vector<std::pair<std::string, const BinaryOpInfo*>> binary_names() {
     return names;
 }
 
-std::string binary_doc(const BinaryOpInfo& op, const std::string& call) {
-    std::string doc = call + " -> Image\n\n" + std::string(op.paper) + " (Porter & Duff): " + std::string(op.formula) +
+std::string binary_doc(const BinaryOpInfo& op) {
+    std::string doc = std::string(op.paper) + " (Porter & Duff): " + std::string(op.formula) +
                       "\nExtent of the result: " + std::string(to_string(extent_rule(op.op))) + ".";
     if (!op.infix.empty()) doc += "\nIn scripts: A " + std::string(op.infix) + " B, or " + std::string(op.name) + "(A, B).";
     return doc;
 }
 
-std::string unary_doc(const UnaryOpInfo& op, const std::string& call) {
-    return call + " -> Image\n\n" + std::string(op.formula);
-}
+std::string unary_doc(const UnaryOpInfo& op) { return std::string(op.formula); }
 
 EvalOptions eval_options(int threads, const std::string& precision, int span_pixels) {
     EvalOptions o;
@@ -68,16 +66,18 @@ const Image& operand(const ImagePtr& im, const char* what) {
     return *im;
 }
 
+// Evaluation takes its thread count through EvalOptions (its own arena, executor.cpp), so
+// these release the GIL without an arena of their own: one fewer arena to enter per call.
 ImagePtr binary_eager(BinaryOp op, const ImagePtr& a, const ImagePtr& b, int threads) {
     const Image &A = operand(a, "a"), &B = operand(b, "b");
     const EvalOptions o = eval_options(threads, "float32", 0);
-    return without_gil(threads, [&] { return std::make_shared<Image>(composite(op, A, B, o)); });
+    return without_gil(0, [&] { return std::make_shared<Image>(composite(op, A, B, o)); });
 }
 
 ImagePtr unary_eager(UnaryOp op, const ImagePtr& a, float p, int threads) {
     const Image& A = operand(a, "image");
     const EvalOptions o = eval_options(threads, "float32", 0);
-    return without_gil(threads, [&] { return std::make_shared<Image>(apply(op, A, p, o)); });
+    return without_gil(0, [&] { return std::make_shared<Image>(apply(op, A, p, o)); });
 }
 
 BinaryOp binary_by_name(const std::string& name) {
@@ -94,12 +94,12 @@ void bind_eager(py::module_& m) {
     for (const auto& [name, op] : binary_names())
         m.def(name.c_str(), [o = op->op](const ImagePtr& a, const ImagePtr& b, int threads) {
             return binary_eager(o, a, b, threads);
-        }, py::arg("a"), py::arg("b"), py::kw_only(), py::arg("threads") = 0, keep(binary_doc(*op, name + "(a, b)")));
+        }, py::arg("a"), py::arg("b"), py::kw_only(), py::arg("threads") = 0, keep(binary_doc(*op)));
     for (const UnaryOpInfo& op : unary_ops()) {
         const std::string name(op.name), param(op.parameter);
         m.def(name.c_str(), [o = op.op](const ImagePtr& a, float p, int threads) { return unary_eager(o, a, p, threads); },
               py::arg("image"), py::arg(keep(param)), py::kw_only(), py::arg("threads") = 0,
-              keep(unary_doc(op, name + "(image, " + param + ")")));
+              keep(unary_doc(op)));
     }
     m.def("composite", [](const std::string& op, const ImagePtr& a, const ImagePtr& b, int threads) {
         return binary_eager(binary_by_name(op), a, b, threads);
@@ -160,21 +160,21 @@ struct PyGraph {
         const EvalOptions o = eval_options(threads, precision, span_pixels);
         node(root);
         if (out) {
-            without_gil(threads, [&] { graph.evaluate_into(root, *out, o); });
+            without_gil(0, [&] { graph.evaluate_into(root, *out, o); });
             return out;
         }
-        return without_gil(threads, [&] { return std::make_shared<Image>(graph.evaluate(root, o)); });
+        return without_gil(0, [&] { return std::make_shared<Image>(graph.evaluate(root, o)); });
     }
 };
 
 void bind_graph_ops(py::class_<PyGraph>& g) {
     for (const auto& [name, op] : binary_names())
         g.def(name.c_str(), [o = op->op](PyGraph& self, NodeId a, NodeId b) { return self.graph.binary(o, a, b); },
-              py::arg("a"), py::arg("b"), keep(binary_doc(*op, name + "(a, b)") + "\n\na and b are node ids; returns one."));
+              py::arg("a"), py::arg("b"), keep(binary_doc(*op) + "\na and b are node ids; returns one."));
     for (const UnaryOpInfo& op : unary_ops()) {
         const std::string name(op.name), param(op.parameter);
         g.def(name.c_str(), [o = op.op](PyGraph& self, NodeId a, float p) { return self.graph.unary(o, a, p); },
-              py::arg("node"), py::arg(keep(param)), keep(unary_doc(op, name + "(node, " + param + ")")));
+              py::arg("node"), py::arg(keep(param)), keep(unary_doc(op)));
     }
     g.def("binary", [](PyGraph& self, const std::string& op, NodeId a, NodeId b) {
         return self.graph.binary(binary_by_name(op), a, b);

@@ -53,12 +53,17 @@ struct PyScript {
         raise_or_warn(*script);
     }
 
-    // The names the script uses without defining them (E201 when compiled with no inputs).
+    // The names the script uses without defining them (E201 when compiled with no inputs),
+    // less those a statement defines: a name used in its own definition, or defined by a
+    // statement with an error, is the script's error to report, not an input.
     std::vector<std::string> free_names() const {
         const expr::Script probe = expr::compile(text, name, with_inputs({}), base_dir);
         std::set<std::string> names;
         for (const Diagnostic& d : probe.diagnostics)
-            if (d.code == expr::Code::UndefinedName && d.has_range) names.emplace(probe.source.slice(d.range));
+            if (d.code == expr::Code::UndefinedName && d.has_range) {
+                const std::string n(probe.source.slice(d.range));
+                if (probe.find(n) < 0) names.insert(n);
+            }
         return {names.begin(), names.end()};
     }
 

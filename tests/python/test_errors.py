@@ -23,6 +23,12 @@ class ScriptErrors(unittest.TestCase):
         self.assertIsInstance(e, comp.Error)
         self.assertEqual(e.diagnostics[0].code, "E104")
 
+    def test_a_name_the_script_defines_is_not_taken_for_an_input(self):
+        with self.assertRaises(comp.ScriptError) as cm:
+            comp.compile("X = A over\nX")
+        # The script's own "X is used before it is defined", not "X is already bound".
+        self.assertEqual(cm.exception.code, "E201")
+
     def test_unbound_input_is_the_scripts_undefined_name(self):
         script = comp.compile("A over B")
         with self.assertRaises(comp.ScriptError) as cm:

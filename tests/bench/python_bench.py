@@ -81,6 +81,27 @@ def comp_chain(layers, threads, out):
     return out
 
 
+def comp_images(layers):
+    """The layers in images comp allocated (64-byte aligned, huge pages), filled through
+    numpy views of them: what a pipeline that makes its layers in numpy can do instead of
+    wrapping numpy's own arrays (16-byte aligned, which costs vector loads across lines)."""
+    images = []
+    for a in layers:
+        img = comp.Image(a.shape[1], a.shape[0])
+        numpy.asarray(img)[...] = a
+        images.append(img)
+    return images
+
+
+def comp_chain_images(images, threads, out):
+    g = comp.Graph()
+    root = g.input(images[-1])
+    for img in reversed(images[:-1]):
+        root = g.over(g.input(img), root)
+    g.evaluate(root, threads=threads, out=out)
+    return numpy.asarray(out)
+
+
 def comp_chain_new(layers, threads):
     """The same, the result a new comp.Image viewed as an array."""
     g = comp.Graph()
@@ -139,7 +160,9 @@ def main():
     cpp = CppChain(layers, w, h, ARGS.threads)
 
     out = numpy.empty((h, w, 4), dtype=numpy.float32)
+    images, out_image = comp_images(layers), comp.Image(w, h)
     runs = {
+        "comp Graph from Python, comp-allocated arrays (numpy views) in and out": lambda: comp_chain_images(images, ARGS.threads, out_image),
         "comp Graph from Python, arrays in, out= array": lambda: comp_chain(layers, ARGS.threads, out),
         "comp Graph from Python, arrays in, new Image out": lambda: comp_chain_new(layers, ARGS.threads),
         "numpy by hand, a + (1 - a[..., 3:]) * b": lambda: numpy_chain(layers),
@@ -147,7 +170,7 @@ def main():
     if oiio is not None:
         bufs = [to_oiio(a) for a in layers]
         runs[f"OpenImageIO ImageBufAlgo.over from Python, {ARGS.threads} threads"] = lambda: oiio_chain(bufs, ARGS.threads)
-    for f in list(runs.values())[:2]:
+    for f in list(runs.values())[:3]:
         f()  # first touch of the output and of the module's code, as graph_chain_bench warms up
     times = {name: [] for name in runs}
     cpp_times = []
@@ -159,18 +182,18 @@ def main():
         return time.perf_counter() - t0, r
 
     # Rounds, C++ included, so drift on a shared machine hits every row alike. In each round
-    # both comp sides run 3 times back to back and count their median (graph_chain_bench
+    # every comp row runs 3 times back to back and count their median (graph_chain_bench
     # does so inside its process); numpy runs once and OpenImageIO (minutes) in 3 rounds.
     for rnd in range(ARGS.reps):
         cpp_times.append(cpp(3))
         for k, (name, f) in enumerate(runs.items()):
-            if k < 2:
+            if k < 3:
                 ts = []
                 for _ in range(3):
                     t, results[name] = timed(f)
                     ts.append(t)
                 times[name].append(statistics.median(ts))
-            elif k == 2 or rnd < 3:
+            elif k == 3 or rnd < 3:
                 t, results[name] = timed(f)
                 times[name].append(t)
     cpp_s, cpp_out = statistics.median(cpp_times), cpp.result

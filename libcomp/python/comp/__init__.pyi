@@ -1,7 +1,7 @@
 # Type hints for comp (docs/python.md). The operator functions are generated from the
 # operator table at import; their docstrings (help(comp.over)) give each formula.
 import os
-from typing import Any, Iterator, Optional, Sequence, Tuple, Union
+from typing import Any, Iterator, Optional, Sequence, Tuple, Union, overload
 
 import numpy
 
@@ -46,9 +46,14 @@ class Image:
     shape: Tuple[int, int, int]
     channels: list[str]
     z: Optional[numpy.ndarray]
+    @overload
+    def __init__(self) -> None: ...
+    @overload
+    def __init__(self, width: int, height: int) -> None: ...
+    @overload
     def __init__(
         self,
-        array: Any = ...,
+        array: Any,
         display: Optional[BoxLike] = None,
         origin: Tuple[int, int] = (0, 0),
         *,

@@ -1,6 +1,7 @@
 // comp — the fast OpenEXR path: OpenEXRCore chunk decoding for reading, OpenEXR's
 // FrameBuffer API for writing, both straight to/from the Image's interleaved buffer.
 #include "exr_io.h"
+#include "exr_stream.h"
 
 #include <ImfChannelList.h>
 #include <ImfCompression.h>
@@ -606,27 +607,20 @@ int exr_threads() {
     return n;
 }
 
-// OpenEXR's output stream, writing into the AtomicFile so that every byte is checked there
-// (OpenEXR drops the errors of the last bytes it flushes while closing) and messages name
-// the target, not the temporary. A failed write throws as OpenEXR's own file stream does.
-class AtomicStream : public Imf::OStream {
-  public:
-    explicit AtomicStream(detail::AtomicFile& file) : Imf::OStream(file.target().c_str()), file_(file) {}
-    void write(const char c[], int n) override {
-        if (!file_.write(c, std::size_t(n))) Iex::throwErrnoExc("%T.", file_.error());
-    }
-    uint64_t tellp() override { return file_.tell(); }
-    void seekp(uint64_t pos) override {
-        if (!file_.seek(pos)) Iex::throwErrnoExc("%T.", file_.error());
-    }
-
-  private:
-    detail::AtomicFile& file_;
-};
-
 }  // namespace
 
 void check_compression(const std::string& compression) { parse_compression(compression); }
+
+AtomicStream::AtomicStream(detail::AtomicFile& file) : Imf::OStream(file.target().c_str()), file_(file) {}
+void AtomicStream::write(const char c[], int n) {
+    if (!file_.write(c, std::size_t(n))) Iex::throwErrnoExc("%T.", file_.error());
+}
+uint64_t AtomicStream::tellp() { return file_.tell(); }
+void AtomicStream::seekp(uint64_t pos) {
+    if (!file_.seek(pos)) Iex::throwErrnoExc("%T.", file_.error());
+}
+
+void check_header_sizes(const std::string& path) { check_attribute_sizes(path); }
 
 struct Writer::State {
     std::string path;  // the target, for messages

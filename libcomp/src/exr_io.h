@@ -91,4 +91,8 @@ void write(const Image& image, detail::AtomicFile& file, PixelType type, const s
 // Throws comp::Error listing the known names when `compression` is not one of them.
 void check_compression(const std::string& compression);
 
+// Throws IoError when a header attribute of the EXR at `path` claims more bytes than the
+// file has (OpenEXR would allocate what it claims): call before OpenEXR opens a file.
+void check_header_sizes(const std::string& path);
+
 }  // namespace comp::exr

@@ -1,0 +1,108 @@
+// comp — deep images: per pixel a list of samples (premultiplied RGBA, Z, ZBack), and the
+// operations of OpenEXR's "Interpreting OpenEXR Deep Pixels": tidy, merge, holdout,
+// flatten, deepen. docs/deep.md explains the conventions; docs/numerical-policy.md the
+// hard cases (alpha 1, alpha 0, zero thickness, coincident samples, NaN/Inf depth).
+//
+// Storage is one sample count per pixel plus one flat array of samples (each pixel's
+// samples contiguous, offsets by prefix sum), never a vector per pixel: a deep merge of a
+// 1920x1080 frame allocates a handful of arrays, not two million.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "comp/image.h"
+
+namespace comp {
+
+// One deep sample. Colour is premultiplied by alpha. z is the sample's front, zback its
+// back (camera distance along the view axis, as OpenEXR's deep spec has it); z == zback is
+// a point (hard-surface) sample, z < zback a volume of uniform density between them.
+struct DeepSample {
+    float r = 0, g = 0, b = 0, a = 0;
+    float z = 0, zback = 0;
+};
+
+class DeepImage {
+  public:
+    DeepImage() = default;
+    // A deep image whose pixel i (row-major over `data`) has counts[i] samples, all zero.
+    // counts.size() must be data.area(). The sample array is held to the memory budget
+    // (comp/limits.h); throws LimitError naming what asked for it.
+    DeepImage(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts);
+    // The same from offsets (data.area() + 1 entries, offsets[0] == 0, non-decreasing) and
+    // the samples they index: what the operations build.
+    DeepImage(const Box& display, const Box& data, std::vector<std::uint64_t> offsets,
+              std::vector<DeepSample> samples);
+
+    const Box& display() const { return display_; }
+    const Box& data() const { return data_; }
+    std::size_t pixel_count() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
+    std::uint64_t sample_count() const { return samples_.size(); }
+
+    // The index of pixel (x, y), which must lie in the data window.
+    std::size_t index(int x, int y) const {
+        return std::size_t(y - data_.y0) * std::size_t(data_.width()) + std::size_t(x - data_.x0);
+    }
+    std::uint32_t count(std::size_t pixel) const { return std::uint32_t(offsets_[pixel + 1] - offsets_[pixel]); }
+    std::uint64_t offset(std::size_t pixel) const { return offsets_[pixel]; }
+    DeepSample* samples(std::size_t pixel) { return samples_.data() + offsets_[pixel]; }
+    const DeepSample* samples(std::size_t pixel) const { return samples_.data() + offsets_[pixel]; }
+    const std::vector<DeepSample>& all_samples() const { return samples_; }
+    std::vector<DeepSample>& all_samples() { return samples_; }
+    const std::vector<std::uint64_t>& offsets() const { return offsets_; }
+
+  private:
+    Box display_{}, data_{};
+    std::vector<std::uint64_t> offsets_;  // pixel_count() + 1 entries
+    std::vector<DeepSample> samples_;
+};
+
+// Sorted by (z, zback), volumes split where another sample starts or ends so that no two
+// overlap, and coincident samples merged into one: the "tidy" form of OpenEXR's document.
+// Depths are sanitized first (NaN becomes +inf; zback < z becomes zback = z). Every other
+// operation accepts any deep image and tidies what it needs.
+DeepImage tidy(const DeepImage& d);
+
+// A and B's samples together, tidied: the deep `over` (which is symmetric: depth decides).
+// Data window: the union. Display windows must agree; throws Error otherwise.
+DeepImage deep_merge(const DeepImage& a, const DeepImage& b);
+
+// A held out by B: A's samples (tidied and split where B's start or end), attenuated by
+// what of B lies in front of each, and by B's share where they coincide. The samples are
+// scaled so that flatten(result) is exactly A's part of flatten(deep_merge(A, B)):
+// flatten(deep_holdout(A, B)) + flatten(deep_holdout(B, A)) = flatten(deep_merge(A, B)).
+// (Scaling each sample by B's transmission alone would let A's far samples show through
+// A's own opaque near ones once flattened.) Data window: A's.
+DeepImage deep_holdout(const DeepImage& a, const DeepImage& b);
+
+// The flat image: every pixel's tidied samples composited front to back (`over`), in
+// double, rounded once. Its depth channel holds the nearest Z of a sample with alpha > 0
+// (+inf where there is none).
+Image flatten(const DeepImage& d);
+
+// One sample per pixel that holds anything (colour or alpha not zero): the pixel with
+// Z = ZBack = its depth, or `z` where the image has no depth channel.
+DeepImage deepen(const Image& x, float z = 1.f);
+
+// --- files ---------------------------------------------------------------------------
+
+// True when `path` is an OpenEXR file whose first part holds deep data.
+bool is_deep_exr(const std::string& path);
+
+// Reads part 0 of a deep scanline or deep tiled EXR: R,G,B,A (half or float; missing
+// colour is 0, missing alpha 1), Z and ZBack (missing ZBack is Z). Sample counts are read
+// first and the total held to the memory budget before any sample array is allocated.
+// Throws IoError naming the file.
+DeepImage read_deep(const std::string& path);
+
+// Writes a deep scanline EXR (R,G,B,A in `data_type` "half" or "float" (empty: half),
+// Z and ZBack in float) through a temporary renamed on success. `compression`: none, rle
+// or zips (empty: zips), the ones OpenEXR 3.1 stores deep data with; anything else (zip
+// too) throws Error.
+void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type = {},
+                const std::string& compression = {});
+
+}  // namespace comp

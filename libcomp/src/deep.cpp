@@ -1,0 +1,358 @@
+// comp — deep images (comp/deep.h): storage, and the operations of OpenEXR's
+// "Interpreting OpenEXR Deep Pixels". Every operation runs one per-pixel step, `resolve`:
+// sanitize depths, split volumes at every other sample's front and back, sort, and group
+// coincident pieces; tidy, merge, holdout and flatten differ only in what they do with the
+// groups. The numerics of the hard cases are stated in docs/numerical-policy.md.
+#include "comp/deep.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "comp/error.h"
+#include "comp/limits.h"
+
+namespace comp {
+
+DeepImage::DeepImage(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts)
+    : display_(display), data_(data) {
+    if (std::int64_t(counts.size()) != data.area())
+        throw Error("deep image: " + std::to_string(counts.size()) + " sample counts for a data window of " +
+                    std::to_string(data.area()) + " pixels");
+    const std::size_t pixels = counts.size();
+    reserve_memory(checked_mul<std::size_t>(pixels + 1, sizeof(std::uint64_t), "a deep image's offsets"),
+                   "the sample offsets of a deep image of " + std::to_string(pixels) + " pixels");
+    offsets_.resize(pixels + 1);
+    std::uint64_t total = 0;
+    for (std::size_t i = 0; i < pixels; ++i) {
+        offsets_[i] = total;
+        total = checked_add<std::uint64_t>(total, counts[i], "a deep image's sample count");
+    }
+    offsets_[pixels] = total;
+    const std::size_t bytes = checked_mul<std::size_t>(std::size_t(total), sizeof(DeepSample), "a deep image's samples");
+    reserve_memory(bytes, "a deep image of " + std::to_string(total) + " samples");
+    samples_.resize(std::size_t(total));
+}
+
+DeepImage::DeepImage(const Box& display, const Box& data, std::vector<std::uint64_t> offsets,
+                     std::vector<DeepSample> samples)
+    : display_(display), data_(data), offsets_(std::move(offsets)), samples_(std::move(samples)) {
+    if (std::int64_t(offsets_.size()) != data.area() + 1 || offsets_.front() != 0 || offsets_.back() != samples_.size())
+        throw Error("deep image: offsets do not index the samples of a data window of " + std::to_string(data.area()) +
+                    " pixels");
+}
+
+namespace {
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+
+// One piece of a sample after splitting; `src` says which operand it came from (0: A, 1: B).
+struct Piece {
+    float z, zback;
+    double r, g, b, a;
+    int src;
+};
+
+double clamp01(double a) { return a > 1 ? 1 : a > 0 ? a : 0; }  // NaN -> 0
+
+// NaN depths become +inf (farthest: the colour is kept, behind everything); a back in
+// front of its front becomes a point sample.
+DeepSample sanitized(DeepSample s) {
+    if (std::isnan(s.z)) s.z = inf;
+    if (std::isnan(s.zback)) s.zback = inf;
+    if (!(s.zback >= s.z)) s.zback = s.z;
+    return s;
+}
+
+bool volumetric(const DeepSample& s) { return s.z < s.zback && std::isfinite(s.z) && std::isfinite(s.zback); }
+
+// The part [z0, z1] of a volume of uniform density: alpha 1 - (1-a)^t for the fraction t of
+// its thickness, written with log1p/expm1 so that alpha near 1 keeps its digits; alpha 1
+// stays 1 in every piece (the textbook formula's log(1-a) is -inf there); alpha 0 scales
+// colour by t (an emitting, non-absorbing volume).
+Piece piece_of(const DeepSample& s, float z0, float z1, int src) {
+    const double t = (double(z1) - z0) / (double(s.zback) - s.z);
+    const double a = clamp01(s.a);
+    double ap, scale;
+    if (a >= 1) {
+        ap = 1;
+        scale = 1;
+    } else if (a > 0) {
+        ap = -std::expm1(t * std::log1p(-a));
+        scale = ap / a;
+    } else {
+        ap = 0;
+        scale = t;
+    }
+    return {z0, z1, s.r * scale, s.g * scale, s.b * scale, ap, src};
+}
+
+// Per-thread scratch for one pixel: the pieces of its samples, split and sorted.
+struct Resolver {
+    std::vector<float> bounds;
+    std::vector<Piece> pieces;
+
+    void add_bounds(const DeepSample* s, std::size_t n) {
+        for (std::size_t i = 0; i < n; ++i) {
+            const DeepSample d = sanitized(s[i]);
+            bounds.push_back(d.z);
+            bounds.push_back(d.zback);
+        }
+    }
+    // The bounds strictly inside a volume: where it is split.
+    std::pair<std::vector<float>::const_iterator, std::vector<float>::const_iterator> inside(const DeepSample& d) const {
+        auto lo = std::upper_bound(bounds.begin(), bounds.end(), d.z);
+        return {lo, std::lower_bound(lo, bounds.end(), d.zback)};
+    }
+    std::size_t piece_count(const DeepSample* s, std::size_t n) const {
+        std::size_t count = n;
+        for (std::size_t i = 0; i < n; ++i) {
+            const DeepSample d = sanitized(s[i]);
+            if (volumetric(d)) {
+                auto [lo, hi] = inside(d);
+                count += std::size_t(hi - lo);
+            }
+        }
+        return count;
+    }
+    void add_pieces(const DeepSample* s, std::size_t n, int src) {
+        for (std::size_t i = 0; i < n; ++i) {
+            const DeepSample d = sanitized(s[i]);
+            if (!volumetric(d)) {
+                pieces.push_back({d.z, d.zback, d.r, d.g, d.b, d.a, src});
+                continue;
+            }
+            auto [lo, hi] = inside(d);
+            if (lo == hi) {  // nothing inside: the sample as it is, unsplit
+                pieces.push_back({d.z, d.zback, d.r, d.g, d.b, d.a, src});
+                continue;
+            }
+            float z0 = d.z;
+            for (auto it = lo; it != hi; ++it) {
+                pieces.push_back(piece_of(d, z0, *it, src));
+                z0 = *it;
+            }
+            pieces.push_back(piece_of(d, z0, d.zback, src));
+        }
+    }
+    // Splits and sorts the samples of one pixel of A (and B): afterwards `pieces` holds
+    // runs of coincident pieces in increasing depth, and no two runs overlap.
+    void resolve(const DeepSample* a, std::size_t na, const DeepSample* b, std::size_t nb) {
+        bounds.clear();
+        pieces.clear();
+        add_bounds(a, na);
+        add_bounds(b, nb);
+        std::sort(bounds.begin(), bounds.end());
+        bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+        // Splitting makes up to 2n + 1 pieces of each of n overlapping volumes: counted
+        // first, so a pixel of many overlapping volumes is refused by the budget, not the OOM killer.
+        const std::size_t count = piece_count(a, na) + piece_count(b, nb);
+        if (count > 65536)
+            reserve_memory(checked_mul<std::size_t>(count, sizeof(Piece), "a deep pixel's pieces"),
+                           "splitting a deep pixel into " + std::to_string(count) + " pieces");
+        pieces.reserve(count);
+        add_pieces(a, na, 0);
+        add_pieces(b, nb, 1);
+        std::stable_sort(pieces.begin(), pieces.end(), [](const Piece& p, const Piece& q) {
+            return p.z < q.z || (p.z == q.z && p.zback < q.zback);
+        });
+    }
+    // Calls f(first, last) for each run of coincident pieces, nearest first.
+    template <class F>
+    void for_each_group(F f) const {
+        for (std::size_t i = 0; i < pieces.size();) {
+            std::size_t j = i + 1;
+            while (j < pieces.size() && pieces[j].z == pieces[i].z && pieces[j].zback == pieces[i].zback) ++j;
+            f(pieces.data() + i, pieces.data() + j);
+            i = j;
+        }
+    }
+};
+
+// What a run of coincident pieces is when merged (OpenEXR's rule: absorbances add, each
+// piece's colour weighted by its share of the absorbance), and the share of the pieces
+// from `only` (-1: all). Opaque pieces (alpha >= 1) hide the others and share equally.
+struct Merged {
+    double r = 0, g = 0, b = 0, a = 0;  // the share of `only`
+    double alpha = 0;                   // the whole run's alpha
+    bool any = false;                   // a piece from `only` is in the run
+};
+
+Merged merge_group(const Piece* p, const Piece* e, int only) {
+    Merged m;
+    auto take = [&](const Piece& q, double w, double alpha) {
+        if (only >= 0 && q.src != only) return;
+        m.any = true;
+        m.r += q.r * w;
+        m.g += q.g * w;
+        m.b += q.b * w;
+        m.a += alpha * w;
+    };
+    if (e - p == 1) {  // the common case, exact: nothing to merge
+        m.alpha = clamp01(p->a);
+        take(*p, 1, p->a);
+        return m;
+    }
+    int opaque = 0;
+    double u = 0;
+    for (const Piece* q = p; q != e; ++q) {
+        const double a = clamp01(q->a);
+        if (a >= 1) ++opaque;
+        else u -= std::log1p(-a);
+    }
+    if (opaque > 0) {
+        m.alpha = 1;
+        for (const Piece* q = p; q != e; ++q)
+            if (clamp01(q->a) >= 1) take(*q, 1.0 / opaque, 1);
+            else if (only < 0 || q->src == only) m.any = true;
+        return m;
+    }
+    m.alpha = -std::expm1(-u);
+    for (const Piece* q = p; q != e; ++q) {
+        const double a = clamp01(q->a);
+        // u_i / a_i -> 1 as a_i -> 0; with no absorbance at all, colours simply add.
+        const double ui = -std::log1p(-a);
+        const double w = u > 0 ? (a > 0 ? ui / a : 1.0) * m.alpha / u : 1.0;
+        take(*q, w, a);
+    }
+    return m;
+}
+
+DeepSample to_sample(const Piece& p, const Merged& m, double scale) {
+    return {float(m.r * scale), float(m.g * scale), float(m.b * scale), float(m.a * scale), p.z, p.zback};
+}
+
+struct Pixels {
+    const DeepSample* s = nullptr;
+    std::size_t n = 0;
+};
+
+Pixels pixel_of(const DeepImage& d, int x, int y) {
+    if (!d.data().contains(x, y)) return {};
+    const std::size_t i = d.index(x, y);
+    return {d.samples(i), d.count(i)};
+}
+
+// Builds a deep image over `data` whose pixel (x, y) is what fn(x, y, resolver, out)
+// appends to `out`; rows in parallel, then one prefix sum and one copy.
+template <class Fn>
+DeepImage build(const Box& display, const Box& data, Fn fn) {
+    const int h = data.height(), w = data.width();
+    std::vector<std::vector<DeepSample>> rows(std::size_t(std::max(h, 0)));
+    std::vector<std::uint64_t> offsets(std::size_t(data.area()) + 1, 0);
+    tbb::enumerable_thread_specific<Resolver> resolvers;
+    tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& r) {
+        Resolver& res = resolvers.local();
+        for (int row = r.begin(); row != r.end(); ++row) {
+            std::vector<DeepSample>& out = rows[std::size_t(row)];
+            for (int col = 0; col < w; ++col) {
+                const std::size_t before = out.size();
+                fn(data.x0 + col, data.y0 + row, res, out);
+                offsets[std::size_t(row) * w + col + 1] = out.size() - before;
+            }
+        }
+    });
+    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    const std::uint64_t total = offsets.back();
+    reserve_memory(checked_mul<std::size_t>(std::size_t(total), sizeof(DeepSample), "a deep result's samples"),
+                   "a deep result of " + std::to_string(total) + " samples");
+    std::vector<DeepSample> samples;
+    samples.reserve(std::size_t(total));
+    for (auto& row : rows) {
+        samples.insert(samples.end(), row.begin(), row.end());
+        std::vector<DeepSample>().swap(row);
+    }
+    return DeepImage(display, data, std::move(offsets), std::move(samples));
+}
+
+void require_same_display(const DeepImage& a, const DeepImage& b, const char* op) {
+    if (!(a.display() == b.display()))
+        throw Error(std::string(op) + ": display windows differ (" + to_string(a.display()) + " and " +
+                    to_string(b.display()) + ")");
+}
+
+}  // namespace
+
+DeepImage tidy(const DeepImage& d) {
+    return build(d.display(), d.data(), [&](int x, int y, Resolver& res, std::vector<DeepSample>& out) {
+        Pixels p = pixel_of(d, x, y);
+        res.resolve(p.s, p.n, nullptr, 0);
+        res.for_each_group([&](const Piece* f, const Piece* e) { out.push_back(to_sample(*f, merge_group(f, e, -1), 1)); });
+    });
+}
+
+DeepImage deep_merge(const DeepImage& a, const DeepImage& b) {
+    require_same_display(a, b, "deep merge");
+    return build(a.display(), hull(a.data(), b.data()), [&](int x, int y, Resolver& res, std::vector<DeepSample>& out) {
+        Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
+        res.resolve(pa.s, pa.n, pb.s, pb.n);
+        res.for_each_group([&](const Piece* f, const Piece* e) { out.push_back(to_sample(*f, merge_group(f, e, -1), 1)); });
+    });
+}
+
+DeepImage deep_holdout(const DeepImage& a, const DeepImage& b) {
+    require_same_display(a, b, "deep holdout");
+    return build(a.display(), a.data(), [&](int x, int y, Resolver& res, std::vector<DeepSample>& out) {
+        Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
+        res.resolve(pa.s, pa.n, pb.s, pb.n);
+        // A's share of each run, as the merge would show it (times the transmission of A
+        // and B in front), is what flatten(result) must give; each emitted sample is that
+        // divided by the transmission of the samples emitted before it.
+        double ta = 1, tb = 1, emitted = 1;
+        res.for_each_group([&](const Piece* f, const Piece* e) {
+            const Merged mine = merge_group(f, e, 0);
+            if (mine.any && emitted > 0) {
+                const double shown = ta * tb;
+                out.push_back(to_sample(*f, mine, shown / emitted));
+                emitted -= clamp01(mine.a) * shown;
+            }
+            for (const Piece* q = f; q != e; ++q) (q->src == 0 ? ta : tb) *= 1 - clamp01(q->a);
+        });
+    });
+}
+
+Image flatten(const DeepImage& d) {
+    Image out(d.display(), d.data(), Init::Zero, true);
+    const int w = d.data().width();
+    tbb::enumerable_thread_specific<Resolver> resolvers;
+    tbb::parallel_for(tbb::blocked_range<int>(d.data().y0, d.data().y1, 4), [&](const tbb::blocked_range<int>& r) {
+        Resolver& res = resolvers.local();
+        for (int y = r.begin(); y != r.end(); ++y) {
+            float* row = out.row(y);
+            float* zrow = out.depth_row(y);
+            for (int col = 0; col < w; ++col) {
+                Pixels p = pixel_of(d, d.data().x0 + col, y);
+                res.resolve(p.s, p.n, nullptr, 0);
+                double c[4] = {0, 0, 0, 0};
+                float z = inf;
+                res.for_each_group([&](const Piece* f, const Piece* e) {
+                    const Merged m = merge_group(f, e, -1);
+                    const double t = 1 - clamp01(c[3]);  // alpha clamped in the factor only
+                    c[0] += t * m.r;
+                    c[1] += t * m.g;
+                    c[2] += t * m.b;
+                    c[3] += t * m.a;
+                    if (z == inf && m.alpha > 0) z = f->z;
+                });
+                for (int k = 0; k < 4; ++k) row[4 * col + k] = float(c[k]);
+                zrow[col] = z;
+            }
+        }
+    });
+    return out;
+}
+
+DeepImage deepen(const Image& x, float z) {
+    return build(x.display(), x.data(), [&](int px, int py, Resolver&, std::vector<DeepSample>& out) {
+        const float* p = x.pixel(px, py);
+        if (p[0] == 0 && p[1] == 0 && p[2] == 0 && p[3] == 0) return;
+        const float depth = x.has_depth() ? x.depth_row(py)[px - x.data().x0] : z;
+        out.push_back({p[0], p[1], p[2], p[3], depth, depth});
+    });
+}
+
+}  // namespace comp

@@ -13,6 +13,7 @@
 
 #include "atomic_file.h"
 #include "color.h"
+#include "comp/depth.h"
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
@@ -58,6 +59,15 @@ void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file) {
     exr::write(converted, file, plan.exr_pixel_type(), plan.compression);
 }
 
+// Every path reads Z as the file stores it; inside comp it is a distance (comp/depth.h).
+Image with_distance_depth(Image img, const std::string& path, const std::string& convention) {
+    const std::optional<DepthConvention> from = parse_depth_convention(convention);
+    if (!from)
+        throw IoError(path, "unknown depth convention '" + convention + "' (known: " + depth_convention_names() + ")");
+    depth_to_distance(img, *from);
+    return img;
+}
+
 }  // namespace
 
 Image read(const std::string& path, const ReadOptions& options) {
@@ -67,7 +77,7 @@ Image read(const std::string& path, const ReadOptions& options) {
 
 Image read(const std::string& path, const ReadOptions& options, ReadReport& report) {
     try {
-        return read_file(path, options, report);
+        return with_distance_depth(read_file(path, options, report), path, options.depth);
     } catch (const LimitError& e) {
         // The size the file's header asked for, named by the file rather than by a temporary.
         throw IoError(path, e.what());

@@ -18,6 +18,9 @@ struct ReadOptions {
     // The colour space the file's values are in; empty: by file kind (8/16-bit integer
     // PNG, JPEG, TIFF, ... are "sRGB"; float and half files such as EXR are "linear").
     std::string colorspace;
+    // How the file stores its Z channel (comp/depth.h): "" or "distance" (comp's own),
+    // "zeroisinf" (0 means nothing there), "1/z". Read into the image's depth as distance.
+    std::string depth;
 };
 
 // What read() found, for callers that want to warn (the CLI does).

@@ -350,15 +350,21 @@ TEST(DeepExr, OpenImageIOReadsWhatCompWrites) {
     }
 }
 
-TEST(DeepExr, CompReadsWhatOpenImageIOWrites) {
+class DeepExrFromOiio : public testing::TestWithParam<bool> {};  // tiled?
+
+TEST_P(DeepExrFromOiio, CompReadsWhatOpenImageIOWrites) {
     TempDir dir("comp-deep");
-    const int w = 7, h = 5;
+    const int w = 37, h = 21;
     OIIO::ImageSpec spec(w, h, 6, OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"R", "G", "B", "A", "Z", "ZBack"};
     spec.deep = true;
     spec.x = 2;
     spec.y = 1;
     spec.attribute("compression", "zips");
+    if (GetParam()) {
+        spec.tile_width = 16;
+        spec.tile_height = 8;
+    }
     OIIO::DeepData dd;
     dd.init(spec);
     for (int p = 0; p < w * h; ++p) {
@@ -378,6 +384,8 @@ TEST(DeepExr, CompReadsWhatOpenImageIOWrites) {
             for (int c = 0; c < 6; ++c) EXPECT_EQ((&d.samples(std::size_t(p))[s].r)[c], float(p * 10 + s) + c * .125f);
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(ScanlineAndTiled, DeepExrFromOiio, testing::Bool());
 
 TEST(DeepExr, BadFilesSayWhatIsWrong) {
     TempDir dir("comp-deep");

@@ -148,7 +148,7 @@ struct Resolver {
         add_bounds(b, nb);
         std::sort(bounds.begin(), bounds.end());
         bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
-        // Splitting makes up to 2n + 1 pieces of each of n overlapping volumes: counted
+        // Splitting makes up to 2n - 1 pieces of each of n overlapping volumes: counted
         // first, so a pixel of many overlapping volumes is refused by the budget, not the OOM killer.
         const std::size_t count = piece_count(a, na) + piece_count(b, nb);
         if (count > 65536)

@@ -30,7 +30,7 @@
 namespace comp {
 namespace {
 
-constexpr int band_rows = 64;
+constexpr int rows_per_band = 64;  // scanline rows read or written at a time
 
 // The six channels of a sample, in DeepSample's order.
 constexpr const char* sample_channels[6] = {"R", "G", "B", "A", "Z", "ZBack"};
@@ -83,9 +83,33 @@ struct BandPointers {
     }
 };
 
-template <class Part>
-DeepImage read_scanline_part(Part& part, const std::string& path) {
-    const Imf::Header& h = part.header();
+// How a scanline or a tiled part reads a band of rows (whole rows of tiles for a tiled
+// part): counts first, then samples, each into the frame buffer set last.
+struct ScanlineRows {
+    Imf::DeepScanLineInputPart& part;
+    int band_rows() const { return rows_per_band; }
+    void counts(int y0, int y1) { part.readPixelSampleCounts(y0, y1 - 1); }
+    void pixels(int y0, int y1) { part.readPixels(y0, y1 - 1); }
+    void set(const Imf::DeepFrameBuffer& fb) { part.setFrameBuffer(fb); }
+};
+
+struct TiledRows {
+    Imf::DeepTiledInputPart& part;
+    Box data;
+    int band_rows() const { return int(std::min(part.tileYSize(), 1u << 20)); }  // one row of tiles
+    int tile_row(int y) const { return (y - data.y0) / band_rows(); }
+    void counts(int y0, int y1) { part.readPixelSampleCounts(0, part.numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0); }
+    void pixels(int y0, int y1) { part.readTiles(0, part.numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0); }
+    void set(const Imf::DeepFrameBuffer& fb) { part.setFrameBuffer(fb); }
+};
+
+Imf::Slice count_slice(std::uint32_t* first, const Box& rows) {
+    return Imf::Slice(Imf::UINT, origin(first, rows, sizeof(std::uint32_t)), sizeof(std::uint32_t),
+                      sizeof(std::uint32_t) * std::size_t(rows.width()));
+}
+
+template <class Rows>
+DeepImage read_part(const Imf::Header& h, Rows rows_of, const std::string& path) {
     const Box data = box_of(h.dataWindow()), display = box_of(h.displayWindow());
     if (data.empty()) throw IoError(path, "the deep EXR's data window is empty");
     const auto names = channel_names(h.channels());
@@ -95,15 +119,15 @@ DeepImage read_scanline_part(Part& part, const std::string& path) {
                    "the sample counts of a deep EXR of " + std::to_string(pixels) + " pixels");
     std::vector<std::uint32_t> counts(pixels);
     Imf::DeepFrameBuffer fb;
-    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, origin(counts.data(), data, sizeof(std::uint32_t)),
-                                         sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(data.width())));
-    part.setFrameBuffer(fb);
-    part.readPixelSampleCounts(data.y0, data.y1 - 1);
+    fb.insertSampleCountSlice(count_slice(counts.data(), data));
+    rows_of.set(fb);
+    rows_of.counts(data.y0, data.y1);
     DeepImage d(display, data, counts);  // the total is held to the budget here
     BandPointers ptrs;
     std::vector<std::uint32_t> band_counts;
-    for (int y0 = data.y0; y0 < data.y1; y0 += band_rows) {
-        const Box rows{data.x0, y0, data.x1, std::min(data.y1, y0 + band_rows)};
+    const int step = std::max(1, rows_of.band_rows());
+    for (int y0 = data.y0; y0 < data.y1; y0 += step) {
+        const Box rows{data.x0, y0, data.x1, std::min(data.y1, y0 + step)};
         ptrs.point(d, rows);
         Imf::DeepFrameBuffer band;
         for (int c = 0; c < 6; ++c) {
@@ -113,15 +137,14 @@ DeepImage read_scanline_part(Part& part, const std::string& path) {
                                                  sizeof(DeepSample)));
         }
         band_counts.resize(std::size_t(rows.area()));
-        band.insertSampleCountSlice(Imf::Slice(Imf::UINT, origin(band_counts.data(), rows, sizeof(std::uint32_t)),
-                                               sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(rows.width())));
-        part.setFrameBuffer(band);
+        band.insertSampleCountSlice(count_slice(band_counts.data(), rows));
+        rows_of.set(band);
         // OpenEXR wants the counts of the frame buffer it reads into; they must be the ones
         // the sample array was sized by.
-        part.readPixelSampleCounts(rows.y0, rows.y1 - 1);
+        rows_of.counts(rows.y0, rows.y1);
         if (!std::equal(band_counts.begin(), band_counts.end(), counts.begin() + std::ptrdiff_t(d.index(rows.x0, rows.y0))))
             throw IoError(path, "the deep EXR's sample counts changed while it was read");
-        part.readPixels(rows.y0, rows.y1 - 1);
+        rows_of.pixels(rows.y0, rows.y1);
     }
     for (DeepSample& s : d.all_samples()) {
         if (names[3].empty()) s.a = 1;
@@ -152,11 +175,12 @@ DeepImage read_deep(const std::string& path) {
         const std::string type = file.header(0).type();
         if (type == Imf::DEEPSCANLINE) {
             Imf::DeepScanLineInputPart part(file, 0);
-            return read_scanline_part(part, path);
+            return read_part(part.header(), ScanlineRows{part}, path);
         }
-        if (type == Imf::DEEPTILE)
-            throw IoError(path, "deep tiled EXR files are not read yet; convert with: oiiotool " + path +
-                                    " --scanline -o scanline.exr");
+        if (type == Imf::DEEPTILE) {  // level 0 of a mipmapped file
+            Imf::DeepTiledInputPart part(file, 0);
+            return read_part(part.header(), TiledRows{part, box_of(part.header().dataWindow())}, path);
+        }
         throw IoError(path, "not a deep EXR (its first part is " + (type.empty() ? std::string("flat") : type) + ")");
     } catch (const IoError&) {
         throw;
@@ -247,8 +271,8 @@ void write_deep(const DeepImage& d, const std::string& path, const std::string& 
             Imf::DeepScanLineOutputFile out(stream, header, Imf::globalThreadCount());
             std::vector<std::uint32_t> counts;
             std::vector<Imath::half> halves;
-            for (int y0 = data.y0; y0 < data.y1; y0 += band_rows)
-                write_band(out, src, Box{data.x0, y0, data.x1, std::min(data.y1, y0 + band_rows)}, half, counts, halves);
+            for (int y0 = data.y0; y0 < data.y1; y0 += rows_per_band)
+                write_band(out, src, Box{data.x0, y0, data.x1, std::min(data.y1, y0 + rows_per_band)}, half, counts, halves);
         }
         file.commit();
     } catch (const IoError&) {

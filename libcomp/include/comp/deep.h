@@ -92,7 +92,7 @@ DeepImage deepen(const Image& x, float z = 1.f);
 // True when `path` is an OpenEXR file whose first part holds deep data.
 bool is_deep_exr(const std::string& path);
 
-// Reads part 0 of a deep scanline or deep tiled EXR: R,G,B,A (half or float; missing
+// Reads part 0 of a deep scanline or deep tiled EXR (level 0 of a tiled one): R,G,B,A (half or float; missing
 // colour is 0, missing alpha 1), Z and ZBack (missing ZBack is Z). Sample counts are read
 // first and the total held to the memory budget before any sample array is allocated.
 // Throws IoError naming the file.

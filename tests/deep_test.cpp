@@ -14,6 +14,7 @@
 
 #include "comp/deep.h"
 #include "comp/error.h"
+#include "comp/io.h"
 #include "comp/limits.h"
 #include "support/files.h"
 
@@ -386,6 +387,31 @@ TEST_P(DeepExrFromOiio, CompReadsWhatOpenImageIOWrites) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ScanlineAndTiled, DeepExrFromOiio, testing::Bool());
+
+TEST(DeepExr, ReaderServesBandsOfRowsAndMergeFlattenStreams) {
+    std::mt19937 rng(4);
+    TempDir dir("comp-deep");
+    const Box frame{0, 0, 40, 150};
+    DeepImage a = random_deep(rng, Box{0, 3, 40, 150}, true, frame), b = random_deep(rng, Box{5, 0, 30, 140}, true, frame);
+    comp::write_deep(a, dir.file("a.exr"), "float", "zips");
+    comp::write_deep(b, dir.file("b.exr"), "float", "rle");
+    comp::DeepReader r(dir.file("a.exr"));
+    DeepImage rows = r.read_rows(70, 90);
+    EXPECT_EQ(rows.data(), (Box{0, 70, 40, 90}));
+    for (int y = 70; y < 90; ++y)
+        for (int x = 0; x < 40; ++x) {
+            const std::size_t i = rows.index(x, y), j = a.index(x, y);
+            ASSERT_EQ(rows.count(i), a.count(j));
+            for (std::uint32_t k = 0; k < a.count(j); ++k) EXPECT_EQ(rows.samples(i)[k].z, a.samples(j)[k].z);
+        }
+    comp::merge_flatten_files({dir.file("a.exr"), dir.file("b.exr")}, dir.file("flat.exr"), {.data_type = "float"});
+    comp::Image streamed = comp::read(dir.file("flat.exr"));
+    comp::Image whole = comp::flatten(comp::deep_merge(a, b));
+    ASSERT_EQ(streamed.data(), whole.data());
+    for (int y = whole.data().y0; y < whole.data().y1; ++y)
+        for (int x = whole.data().x0; x < whole.data().x1; ++x)
+            for (int k = 0; k < 4; ++k) ASSERT_EQ(streamed.pixel(x, y)[k], whole.pixel(x, y)[k]) << x << "," << y;
+}
 
 TEST(DeepExr, BadFilesSayWhatIsWrong) {
     TempDir dir("comp-deep");

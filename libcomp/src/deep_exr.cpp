@@ -15,6 +15,8 @@
 #include <Imath/half.h>
 
 #include <algorithm>
+#include <array>
+#include <memory>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -83,69 +85,68 @@ struct BandPointers {
     }
 };
 
-// How a scanline or a tiled part reads a band of rows (whole rows of tiles for a tiled
-// part): counts first, then samples, each into the frame buffer set last.
-struct ScanlineRows {
-    Imf::DeepScanLineInputPart& part;
-    int band_rows() const { return rows_per_band; }
-    void counts(int y0, int y1) { part.readPixelSampleCounts(y0, y1 - 1); }
-    void pixels(int y0, int y1) { part.readPixels(y0, y1 - 1); }
-    void set(const Imf::DeepFrameBuffer& fb) { part.setFrameBuffer(fb); }
-};
-
-struct TiledRows {
-    Imf::DeepTiledInputPart& part;
-    Box data;
-    int band_rows() const { return int(std::min(part.tileYSize(), 1u << 20)); }  // one row of tiles
-    int tile_row(int y) const { return (y - data.y0) / band_rows(); }
-    void counts(int y0, int y1) { part.readPixelSampleCounts(0, part.numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0); }
-    void pixels(int y0, int y1) { part.readTiles(0, part.numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0); }
-    void set(const Imf::DeepFrameBuffer& fb) { part.setFrameBuffer(fb); }
-};
-
 Imf::Slice count_slice(std::uint32_t* first, const Box& rows) {
     return Imf::Slice(Imf::UINT, origin(first, rows, sizeof(std::uint32_t)), sizeof(std::uint32_t),
                       sizeof(std::uint32_t) * std::size_t(rows.width()));
 }
 
-template <class Rows>
-DeepImage read_part(const Imf::Header& h, Rows rows_of, const std::string& path) {
-    const Box data = box_of(h.dataWindow()), display = box_of(h.displayWindow());
-    if (data.empty()) throw IoError(path, "the deep EXR's data window is empty");
-    const auto names = channel_names(h.channels());
-    if (names[4].empty()) throw IoError(path, "the deep EXR has no Z channel (every deep sample needs a depth)");
-    const std::size_t pixels = std::size_t(data.area());
-    reserve_memory(checked_mul<std::size_t>(pixels, sizeof(std::uint32_t), "a deep EXR's sample counts"),
-                   "the sample counts of a deep EXR of " + std::to_string(pixels) + " pixels");
-    std::vector<std::uint32_t> counts(pixels);
-    Imf::DeepFrameBuffer fb;
-    fb.insertSampleCountSlice(count_slice(counts.data(), data));
-    rows_of.set(fb);
-    rows_of.counts(data.y0, data.y1);
-    DeepImage d(display, data, counts);  // the total is held to the budget here
-    BandPointers ptrs;
-    std::vector<std::uint32_t> band_counts;
-    const int step = std::max(1, rows_of.band_rows());
-    for (int y0 = data.y0; y0 < data.y1; y0 += step) {
-        const Box rows{data.x0, y0, data.x1, std::min(data.y1, y0 + step)};
-        ptrs.point(d, rows);
-        Imf::DeepFrameBuffer band;
-        for (int c = 0; c < 6; ++c) {
-            if (names[c].empty()) continue;
-            band.insert(names[c], Imf::DeepSlice(Imf::FLOAT, origin(ptrs.fields[c].data(), rows, sizeof(char*)),
-                                                 sizeof(char*), sizeof(char*) * std::size_t(rows.width()),
-                                                 sizeof(DeepSample)));
-        }
-        band_counts.resize(std::size_t(rows.area()));
-        band.insertSampleCountSlice(count_slice(band_counts.data(), rows));
-        rows_of.set(band);
-        // OpenEXR wants the counts of the frame buffer it reads into; they must be the ones
-        // the sample array was sized by.
-        rows_of.counts(rows.y0, rows.y1);
-        if (!std::equal(band_counts.begin(), band_counts.end(), counts.begin() + std::ptrdiff_t(d.index(rows.x0, rows.y0))))
-            throw IoError(path, "the deep EXR's sample counts changed while it was read");
-        rows_of.pixels(rows.y0, rows.y1);
+}  // namespace
+
+struct DeepReader::State {
+    std::string path;
+    std::unique_ptr<Imf::MultiPartInputFile> file;
+    std::unique_ptr<Imf::DeepScanLineInputPart> scanline;  // one of these two
+    std::unique_ptr<Imf::DeepTiledInputPart> tiled;
+    std::array<std::string, 6> names;
+    Box data, display;
+    std::vector<std::uint32_t> counts;  // every pixel's, read at open
+    int tile_h = 1;
+
+    void set(const Imf::DeepFrameBuffer& fb) {
+        if (scanline) scanline->setFrameBuffer(fb);
+        else tiled->setFrameBuffer(fb);
     }
+    int tile_row(int y) const { return (y - data.y0) / tile_h; }
+    // Rows [y0, y1): whole rows for scanlines, whole rows of tiles (the caller's box covers them).
+    void read_counts(int y0, int y1) {
+        if (scanline) scanline->readPixelSampleCounts(y0, y1 - 1);
+        else tiled->readPixelSampleCounts(0, tiled->numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0);
+    }
+    void read_pixels(int y0, int y1) {
+        if (scanline) scanline->readPixels(y0, y1 - 1);
+        else tiled->readTiles(0, tiled->numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0);
+    }
+    // Rows that can be read as they are: any for scanlines, whole tile rows for tiles.
+    Box readable(int y0, int y1) const {
+        if (scanline) return Box{data.x0, y0, data.x1, y1};
+        const int t0 = data.y0 + tile_row(y0) * tile_h, t1 = std::min(data.y1, data.y0 + (tile_row(y1 - 1) + 1) * tile_h);
+        return Box{data.x0, t0, data.x1, t1};
+    }
+    DeepImage read(const Box& rows);
+};
+
+// The samples of `rows` straight into a DeepImage's flat array, through per-pixel pointers
+// for just these rows.
+DeepImage DeepReader::State::read(const Box& rows) {
+    std::vector<std::uint32_t> band_counts(counts.begin() + std::ptrdiff_t(std::size_t(rows.y0 - data.y0) * data.width()),
+                                           counts.begin() + std::ptrdiff_t(std::size_t(rows.y1 - data.y0) * data.width()));
+    DeepImage d(display, rows, band_counts);  // the band's total is held to the budget here
+    BandPointers ptrs;
+    ptrs.point(d, rows);
+    Imf::DeepFrameBuffer fb;
+    for (int c = 0; c < 6; ++c) {
+        if (names[c].empty()) continue;
+        fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT, origin(ptrs.fields[c].data(), rows, sizeof(char*)), sizeof(char*),
+                                           sizeof(char*) * std::size_t(rows.width()), sizeof(DeepSample)));
+    }
+    std::vector<std::uint32_t> again(band_counts.size());
+    fb.insertSampleCountSlice(count_slice(again.data(), rows));
+    set(fb);
+    // OpenEXR wants the counts of the frame buffer it reads into; they must be the ones
+    // the sample array was sized by.
+    read_counts(rows.y0, rows.y1);
+    if (again != band_counts) throw IoError(path, "the deep EXR's sample counts changed while it was read");
+    read_pixels(rows.y0, rows.y1);
     for (DeepSample& s : d.all_samples()) {
         if (names[3].empty()) s.a = 1;
         if (names[5].empty()) s.zback = s.z;
@@ -153,7 +154,73 @@ DeepImage read_part(const Imf::Header& h, Rows rows_of, const std::string& path)
     return d;
 }
 
-}  // namespace
+// Wraps what OpenEXR throws as an IoError naming the file.
+template <class F>
+auto naming(const std::string& path, F f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const IoError&) {
+        throw;
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot read deep EXR: ") + e.what());
+    }
+}
+
+DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) {
+    State& s = *s_;
+    s.path = path;
+    require_regular_file(path, "image");
+    if (!exr::is_exr(path)) throw IoError(path, "not an OpenEXR file (deep images are read from deep EXRs)");
+    exr::check_header_sizes(path);
+    naming(path, [&] {
+        s.file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
+        const Imf::Header& h = s.file->header(0);
+        const std::string type = h.type();
+        if (type == Imf::DEEPSCANLINE) s.scanline = std::make_unique<Imf::DeepScanLineInputPart>(*s.file, 0);
+        else if (type == Imf::DEEPTILE) s.tiled = std::make_unique<Imf::DeepTiledInputPart>(*s.file, 0);  // level 0
+        else throw IoError(path, "not a deep EXR (its first part is " + (type.empty() ? std::string("flat") : type) + ")");
+        if (s.tiled) s.tile_h = int(std::min(s.tiled->tileYSize(), 1u << 20));
+        s.data = box_of(h.dataWindow());
+        s.display = box_of(h.displayWindow());
+        if (s.data.empty()) throw IoError(path, "the deep EXR's data window is empty");
+        s.names = channel_names(h.channels());
+        if (s.names[4].empty()) throw IoError(path, "the deep EXR has no Z channel (every deep sample needs a depth)");
+        const std::size_t pixels = std::size_t(s.data.area());
+        reserve_memory(checked_mul<std::size_t>(pixels, sizeof(std::uint32_t), "a deep EXR's sample counts"),
+                       "the sample counts of a deep EXR of " + std::to_string(pixels) + " pixels");
+        s.counts.resize(pixels);
+        Imf::DeepFrameBuffer fb;
+        fb.insertSampleCountSlice(count_slice(s.counts.data(), s.data));
+        s.set(fb);
+        s.read_counts(s.data.y0, s.data.y1);
+        return 0;
+    });
+}
+
+DeepReader::~DeepReader() = default;
+const Box& DeepReader::data() const { return s_->data; }
+const Box& DeepReader::display() const { return s_->display; }
+
+DeepImage DeepReader::read_rows(int y0, int y1) {
+    State& s = *s_;
+    y0 = std::max(y0, s.data.y0);
+    y1 = std::min(y1, s.data.y1);
+    if (y1 <= y0) return DeepImage(s.display, Box{s.data.x0, y0, s.data.x1, y0}, {});
+    return naming(s.path, [&] {
+        const Box want{s.data.x0, y0, s.data.x1, y1}, got = s.readable(y0, y1);
+        DeepImage band = s.read(got);
+        if (got == want) return band;
+        // Tiles: the rows asked for, out of the tile rows read.
+        const std::size_t first = band.index(want.x0, want.y0), n = std::size_t(want.area());
+        std::vector<std::uint64_t> offsets(n + 1);
+        for (std::size_t i = 0; i <= n; ++i) offsets[i] = band.offset(first + i) - band.offset(first);
+        std::vector<DeepSample> samples(band.all_samples().begin() + std::ptrdiff_t(band.offset(first)),
+                                        band.all_samples().begin() + std::ptrdiff_t(band.offset(first + n)));
+        return DeepImage(s.display, want, std::move(offsets), std::move(samples));
+    });
+}
 
 bool is_deep_exr(const std::string& path) {
     if (!exr::is_exr(path)) return false;
@@ -167,28 +234,8 @@ bool is_deep_exr(const std::string& path) {
 }
 
 DeepImage read_deep(const std::string& path) {
-    require_regular_file(path, "image");
-    if (!exr::is_exr(path)) throw IoError(path, "not an OpenEXR file (deep images are read from deep EXRs)");
-    exr::check_header_sizes(path);
-    try {
-        Imf::MultiPartInputFile file(path.c_str(), Imf::globalThreadCount());
-        const std::string type = file.header(0).type();
-        if (type == Imf::DEEPSCANLINE) {
-            Imf::DeepScanLineInputPart part(file, 0);
-            return read_part(part.header(), ScanlineRows{part}, path);
-        }
-        if (type == Imf::DEEPTILE) {  // level 0 of a mipmapped file
-            Imf::DeepTiledInputPart part(file, 0);
-            return read_part(part.header(), TiledRows{part, box_of(part.header().dataWindow())}, path);
-        }
-        throw IoError(path, "not a deep EXR (its first part is " + (type.empty() ? std::string("flat") : type) + ")");
-    } catch (const IoError&) {
-        throw;
-    } catch (const LimitError& e) {
-        throw IoError(path, e.what());
-    } catch (const std::exception& e) {
-        throw IoError(path, std::string("cannot read deep EXR: ") + e.what());
-    }
+    DeepReader reader(path);
+    return reader.read_rows(reader.data().y0, reader.data().y1);
 }
 
 namespace {

@@ -10,10 +10,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "comp/image.h"
+#include "comp/io.h"
 
 namespace comp {
 
@@ -98,11 +100,38 @@ bool is_deep_exr(const std::string& path);
 // Throws IoError naming the file.
 DeepImage read_deep(const std::string& path);
 
+// A deep EXR read a band of rows at a time: opening reads every pixel's sample count (4
+// bytes a pixel, under the budget); read_rows reads only the samples of the rows asked for,
+// so a streaming consumer holds the counts plus a few bands. Rows may be read in any order.
+// Throws IoError naming the file, as read_deep.
+class DeepReader {
+  public:
+    explicit DeepReader(const std::string& path);
+    ~DeepReader();
+    DeepReader(const DeepReader&) = delete;
+    DeepReader& operator=(const DeepReader&) = delete;
+    const Box& data() const;
+    const Box& display() const;
+    // Rows [y0, y1) of data() (clipped to it): a DeepImage whose data window is those rows.
+    DeepImage read_rows(int y0, int y1);
+
+  private:
+    struct State;
+    std::unique_ptr<State> s_;
+};
+
 // Writes a deep scanline EXR (R,G,B,A in `data_type` "half" or "float" (empty: half),
 // Z and ZBack in float) through a temporary renamed on success. `compression`: none, rle
 // or zips (empty: zips), the ones OpenEXR 3.1 stores deep data with; anything else (zip
 // too) throws Error.
 void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type = {},
                 const std::string& compression = {});
+
+// Merges the deep EXRs `inputs` (one or more, one display window) and writes the flattened
+// result to `output` (any format comp writes; colour and alpha, not Z), band by band: peak
+// memory is every input's sample counts plus a few bands of samples. The same pixels as
+// write(flatten(deep_merge(...))). Throws IoError naming the file at fault.
+void merge_flatten_files(const std::vector<std::string>& inputs, const std::string& output,
+                         const WriteOptions& options = {});
 
 }  // namespace comp

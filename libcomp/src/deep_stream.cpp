@@ -1,0 +1,39 @@
+// comp — deep EXRs merged and flattened band by band (comp/deep.h: merge_flatten_files):
+// every input's sample counts, then for each band of rows its samples, merged, flattened
+// and written, so peak memory is the counts plus a few bands whatever the frame size.
+#include <memory>
+
+#include "comp/deep.h"
+#include "comp/error.h"
+#include "comp/stream.h"
+
+namespace comp {
+
+void merge_flatten_files(const std::vector<std::string>& inputs, const std::string& output,
+                         const WriteOptions& options) {
+    if (inputs.empty()) throw Error("merge_flatten_files: no inputs");
+    std::vector<std::unique_ptr<DeepReader>> readers;
+    Box data;
+    for (const std::string& path : inputs) {
+        readers.push_back(std::make_unique<DeepReader>(path));
+        if (!(readers.back()->display() == readers.front()->display()))
+            throw IoError(path, "display window " + to_string(readers.back()->display()) + " differs from " +
+                                    inputs.front() + "'s " + to_string(readers.front()->display()));
+        data = hull(data, readers.back()->data());
+    }
+    const Box display = readers.front()->display();
+    std::unique_ptr<BandSink> sink = open_band_sink(output, display, data, options);
+    constexpr int rows = 64;
+    for (int y0 = data.y0; y0 < data.y1; y0 += rows) {
+        const Box band{data.x0, y0, data.x1, std::min(data.y1, y0 + rows)};
+        DeepImage merged = readers[0]->read_rows(band.y0, band.y1);
+        for (std::size_t i = 1; i < readers.size(); ++i)
+            merged = deep_merge(merged, readers[i]->read_rows(band.y0, band.y1));
+        if (!(merged.data() == band))  // an input narrower than the others: widen to whole rows
+            merged = deep_merge(merged, DeepImage(display, band, std::vector<std::uint32_t>(std::size_t(band.area()), 0)));
+        sink->write(flatten(merged));
+    }
+    sink->commit();
+}
+
+}  // namespace comp

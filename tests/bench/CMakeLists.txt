@@ -14,3 +14,10 @@ foreach(src ${COMP_BENCH_SOURCES})
     COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+
+# deep_bench's comp side, linking only libcomp (OpenImageIO's ~250 libraries would cost it
+# about a second and 120 MB that the comp command never pays).
+add_executable(deep_merge deep_merge_main.cpp)
+target_link_libraries(deep_merge PRIVATE comp)
+set_target_properties(deep_merge PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_dependencies(deep_bench deep_merge)

@@ -36,7 +36,7 @@ fi
 if [ ! -f "$build/CMakeCache.txt" ]; then
     cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 fi
-if ! cmake --build "$build" --target comp_cli comp_bench -j"$(nproc)" >"$build/bench-build.log" 2>&1; then
+if ! cmake --build "$build" --target comp_cli comp_bench deep_bench -j"$(nproc)" >"$build/bench-build.log" 2>&1; then
     if [ -x "$build/bench/comp_bench" ] && [ -x "$build/bin/comp" ]; then
         echo "run.sh: the build failed (see $build/bench-build.log); using the binaries already built" >&2
     else
@@ -56,6 +56,14 @@ else
 fi
 "$build/bench/comp_bench" --work "$work" --comp "$build/bin/comp" --results "$results" \
     --plot-data "$work/plot.tsv" "$@"
+# Deep merge and flatten against oiiotool (deep_bench): its own table, after comp_bench's.
+if [ -x "$build/bench/deep_bench" ]; then
+    deep_size=""
+    [ "$quick" -eq 1 ] && deep_size="--width 480 --height 270 --reps 1"
+    # shellcheck disable=SC2086
+    { echo; echo "## Deep merge and flatten (deep_bench)"; echo;
+      "$build/bench/deep_bench" --work "$work/deep" $deep_size; } >>"$results"
+fi
 
 if command -v gnuplot >/dev/null 2>&1; then
     mkdir -p "$(dirname "$plot")"

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -419,6 +420,25 @@ TEST(DeepExr, BadFilesSayWhatIsWrong) {
     comp::test::write_text(dir.file("text.exr"), "not an exr");
     EXPECT_THROW(comp::read_deep(dir.file("text.exr")), comp::IoError);
     EXPECT_FALSE(comp::is_deep_exr(dir.file("text.exr")));
+    // A header that claims a 2^30-row data window in a small file is refused before
+    // OpenEXR allocates its chunk table.
+    {
+        DeepImage one(Box{0, 0, 1, 1}, Box{0, 0, 1, 1}, {1});
+        comp::write_deep(one, dir.file("one.exr"), "float", "none");
+        std::string bytes = comp::test::slurp(dir.file("one.exr"));
+        const std::string name = std::string("dataWindow") + '\0' + "box2i" + '\0';
+        const auto at = bytes.find(name);
+        ASSERT_NE(at, std::string::npos);
+        const std::int32_t ymax = 1 << 30;
+        std::memcpy(&bytes[at + name.size() + 4 + 12], &ymax, 4);  // size, then xmin ymin xmax ymax
+        comp::test::write_text(dir.file("huge.exr"), bytes);
+        try {
+            comp::read_deep(dir.file("huge.exr"));
+            ADD_FAILURE() << "read a header claiming 2^30 rows";
+        } catch (const comp::IoError& e) {
+            EXPECT_NE(std::string(e.what()).find("huge.exr"), std::string::npos) << e.what();
+        }
+    }
     // A deep file whose samples exceed the budget is refused before they are allocated.
     DeepImage big(Box{0, 0, 64, 64}, Box{0, 0, 64, 64}, std::vector<std::uint32_t>(64 * 64, 64));
     comp::write_deep(big, dir.file("big.exr"), "half", "zips");

@@ -13,11 +13,13 @@
 #include <ImfPartType.h>
 #include <ImfThreading.h>
 #include <Imath/half.h>
+#include <openexr.h>
 
 #include <algorithm>
 #include <array>
 #include <memory>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <optional>
 
@@ -84,6 +86,26 @@ struct BandPointers {
         }
     }
 };
+
+// Before OpenEXR's C++ API opens the file: every chunk has an 8-byte entry in the offset
+// table, so a header whose windows claim more chunks than the file can list is refused
+// here (OpenEXR would allocate the table the header claims).
+void check_chunk_table(const std::string& path) {
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    exr_context_t ctx = nullptr;
+    if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) {
+        if (ctx) exr_finish(&ctx);
+        return;  // OpenEXR's C++ API says what is wrong
+    }
+    int32_t chunks = 0;
+    const bool known = exr_get_chunk_count(ctx, 0, &chunks) == EXR_ERR_SUCCESS;
+    exr_finish(&ctx);
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (known && !ec && std::uintmax_t(chunks) * 8 > size)
+        throw IoError(path, "the deep EXR's header claims " + std::to_string(chunks) +
+                                " chunks, more than a file of " + std::to_string(size) + " bytes can list");
+}
 
 Imf::Slice count_slice(std::uint32_t* first, const Box& rows) {
     return Imf::Slice(Imf::UINT, origin(first, rows, sizeof(std::uint32_t)), sizeof(std::uint32_t),
@@ -174,6 +196,7 @@ DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) 
     require_regular_file(path, "image");
     if (!exr::is_exr(path)) throw IoError(path, "not an OpenEXR file (deep images are read from deep EXRs)");
     exr::check_header_sizes(path);
+    check_chunk_table(path);
     naming(path, [&] {
         s.file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
         const Imf::Header& h = s.file->header(0);

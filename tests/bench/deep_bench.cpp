@@ -4,7 +4,7 @@
 // medians of --reps runs, alternating; the max error of both results against a float64
 // reference (every pixel's samples sorted by depth and composited front to back in double).
 //
-//     deep_bench [--work DIR] [--reps N] [--width W --height H]
+//     deep_bench [--work DIR] [--reps N] [--width W --height H] [--errors-only 1]
 // The comp side is deep_merge (deep_merge_main.cpp), beside this program.
 #include <OpenImageIO/imageio.h>
 
@@ -117,7 +117,10 @@ std::vector<float> read_rgba(const std::string& path, int w, int h) {
     return out;
 }
 
-// The float64 reference: both layers' samples of a pixel by depth, front-to-back over.
+// The float64 reference, written out again from OpenEXR's "Interpreting Deep Pixels" (not
+// by calling libcomp): both layers' samples of a pixel by depth; samples at the same depth
+// (a few pixels of 2 million have them) merged into one (alpha 1 - prod(1 - a_i), colour
+// weighted by each one's share of the absorbance -log(1 - a_i)); then front-to-back over.
 std::vector<double> reference(const DeepImage& a, const DeepImage& b) {
     std::vector<double> out(a.pixel_count() * 4);
     std::vector<DeepSample> s;
@@ -126,9 +129,19 @@ std::vector<double> reference(const DeepImage& a, const DeepImage& b) {
         s.insert(s.end(), b.samples(p), b.samples(p) + b.count(p));
         std::sort(s.begin(), s.end(), [](const DeepSample& x, const DeepSample& y) { return x.z < y.z; });
         double c[4] = {0, 0, 0, 0};
-        for (const DeepSample& q : s) {
-            const double t = 1 - c[3];
-            c[0] += t * q.r, c[1] += t * q.g, c[2] += t * q.b, c[3] += t * q.a;
+        for (std::size_t i = 0; i < s.size();) {
+            std::size_t j = i;
+            double keep = 1, u = 0, m[3] = {0, 0, 0};
+            for (; j < s.size() && s[j].z == s[i].z; ++j) {
+                const double ai = s[j].a, ui = -std::log1p(-ai);
+                keep *= 1 - ai;
+                u += ui;
+                for (int k = 0; k < 3; ++k) m[k] += (&s[j].r)[k] * (ui / ai);
+            }
+            const double alpha = 1 - keep, t = 1 - c[3];
+            for (int k = 0; k < 3; ++k) c[k] += t * (j - i == 1 ? double((&s[i].r)[k]) : m[k] * alpha / u);
+            c[3] += t * (j - i == 1 ? double(s[i].a) : alpha);
+            i = j;
         }
         std::copy(c, c + 4, out.begin() + std::ptrdiff_t(p * 4));
     }
@@ -150,21 +163,31 @@ double max_error(const A& x, const B& y) {
 int main(int argc, char** argv) {
     std::string work = std::filesystem::temp_directory_path() / "comp-deep-bench";
     int reps = 3, w = 1920, h = 1080;
+    bool errors_only = false;  // the files of the last run: only the errors again
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string k = argv[i];
         if (k == "--work") work = argv[i + 1];
         else if (k == "--reps") reps = std::stoi(argv[i + 1]);
         else if (k == "--width") w = std::stoi(argv[i + 1]);
         else if (k == "--height") h = std::stoi(argv[i + 1]);
+        else if (k == "--errors-only") errors_only = std::string(argv[i + 1]) == "1";
     }
     std::filesystem::create_directories(work);
     const std::string A = work + "/deep_a.exr", B = work + "/deep_b.exr";
+    const std::string oc = work + "/flat_comp.exr", oo = work + "/flat_oiio.exr";
+    if (errors_only) {
+        const DeepImage a = comp::read_deep(A), b = comp::read_deep(B);
+        const std::vector<double> ref = reference(a, b);
+        const std::vector<float> fc = read_rgba(oc, w, h), fo = read_rgba(oo, w, h);
+        std::printf("error comp vs float64 %.1e, oiiotool vs float64 %.1e, comp vs oiiotool %.1e\n", max_error(fc, ref),
+                    max_error(fo, ref), max_error(fc, fo));
+        return 0;
+    }
     DeepImage a = make_layer(w, h, 1), b = make_layer(w, h, 2);
     comp::write_deep(a, A, "float", "zips");
     comp::write_deep(b, B, "float", "zips");
     const double spp = double(a.sample_count() + b.sample_count()) / (2.0 * w * h);
     const std::string merge = std::filesystem::canonical("/proc/self/exe").parent_path() / "deep_merge";
-    const std::string oc = work + "/flat_comp.exr", oo = work + "/flat_oiio.exr";
     std::vector<double> tc, to, mc, mo, cc, co;
     for (int r = 0; r < reps; ++r) {
         Run c = run({merge, A, B, oc}, work);

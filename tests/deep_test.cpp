@@ -407,11 +407,17 @@ TEST(DeepExr, ReaderServesBandsOfRowsAndMergeFlattenStreams) {
         }
     comp::merge_flatten_files({dir.file("a.exr"), dir.file("b.exr")}, dir.file("flat.exr"), {.data_type = "float"});
     comp::Image streamed = comp::read(dir.file("flat.exr"));
-    comp::Image whole = comp::flatten(comp::deep_merge(a, b));
+    comp::Image whole = comp::flatten_merge(a, b), two_steps = comp::flatten(comp::deep_merge(a, b));
     ASSERT_EQ(streamed.data(), whole.data());
+    ASSERT_EQ(two_steps.data(), whole.data());
     for (int y = whole.data().y0; y < whole.data().y1; ++y)
-        for (int x = whole.data().x0; x < whole.data().x1; ++x)
-            for (int k = 0; k < 4; ++k) ASSERT_EQ(streamed.pixel(x, y)[k], whole.pixel(x, y)[k]) << x << "," << y;
+        for (int x = whole.data().x0; x < whole.data().x1; ++x) {
+            for (int k = 0; k < 4; ++k) {
+                ASSERT_EQ(streamed.pixel(x, y)[k], whole.pixel(x, y)[k]) << x << "," << y;
+                ASSERT_NEAR(two_steps.pixel(x, y)[k], whole.pixel(x, y)[k], 1e-6) << x << "," << y;
+            }
+            EXPECT_EQ(two_steps.depth_at(x, y), whole.depth_at(x, y));
+        }
 }
 
 TEST(DeepExr, BadFilesSayWhatIsWrong) {

@@ -315,18 +315,22 @@ DeepImage deep_holdout(const DeepImage& a, const DeepImage& b) {
     });
 }
 
-Image flatten(const DeepImage& d) {
-    Image out(d.display(), d.data(), Init::Zero, true);
-    const int w = d.data().width();
+namespace {
+
+// A flat image over `data` whose pixel (x, y) is the front-to-back over, in double, of the
+// runs resolve(x, y, resolver) leaves; its depth the Z of the nearest run with alpha > 0.
+template <class Resolve>
+Image flatten_with(const Box& display, const Box& data, Resolve resolve) {
+    Image out(display, data, Init::Zero, true);
+    const int w = data.width();
     tbb::enumerable_thread_specific<Resolver> resolvers;
-    tbb::parallel_for(tbb::blocked_range<int>(d.data().y0, d.data().y1, 4), [&](const tbb::blocked_range<int>& r) {
+    tbb::parallel_for(tbb::blocked_range<int>(data.y0, data.y1, 4), [&](const tbb::blocked_range<int>& r) {
         Resolver& res = resolvers.local();
         for (int y = r.begin(); y != r.end(); ++y) {
             float* row = out.row(y);
             float* zrow = out.depth_row(y);
             for (int col = 0; col < w; ++col) {
-                Pixels p = pixel_of(d, d.data().x0 + col, y);
-                res.resolve(p.s, p.n, nullptr, 0);
+                resolve(data.x0 + col, y, res);
                 double c[4] = {0, 0, 0, 0};
                 float z = inf;
                 res.for_each_group([&](const Piece* f, const Piece* e) {
@@ -344,6 +348,23 @@ Image flatten(const DeepImage& d) {
         }
     });
     return out;
+}
+
+}  // namespace
+
+Image flatten(const DeepImage& d) {
+    return flatten_with(d.display(), d.data(), [&](int x, int y, Resolver& res) {
+        Pixels p = pixel_of(d, x, y);
+        res.resolve(p.s, p.n, nullptr, 0);
+    });
+}
+
+Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data) {
+    require_same_display(a, b, "deep merge");
+    return flatten_with(a.display(), data.empty() ? hull(a.data(), b.data()) : data, [&](int x, int y, Resolver& res) {
+        Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
+        res.resolve(pa.s, pa.n, pb.s, pb.n);
+    });
 }
 
 DeepImage deepen(const Image& x, float z) {

@@ -26,12 +26,13 @@ void merge_flatten_files(const std::vector<std::string>& inputs, const std::stri
     constexpr int rows = 64;
     for (int y0 = data.y0; y0 < data.y1; y0 += rows) {
         const Box band{data.x0, y0, data.x1, std::min(data.y1, y0 + rows)};
-        DeepImage merged = readers[0]->read_rows(band.y0, band.y1);
-        for (std::size_t i = 1; i < readers.size(); ++i)
+        // All but the last merged as deep images; the last merged and flattened in one step,
+        // over the band's whole rows (the sink takes whole rows of the union).
+        DeepImage merged = readers.size() == 1 ? DeepImage(display, band, std::vector<std::uint32_t>(std::size_t(band.area()), 0))
+                                               : readers[0]->read_rows(band.y0, band.y1);
+        for (std::size_t i = 1; i + 1 < readers.size(); ++i)
             merged = deep_merge(merged, readers[i]->read_rows(band.y0, band.y1));
-        if (!(merged.data() == band))  // an input narrower than the others: widen to whole rows
-            merged = deep_merge(merged, DeepImage(display, band, std::vector<std::uint32_t>(std::size_t(band.area()), 0)));
-        sink->write(flatten(merged));
+        sink->write(flatten_merge(merged, readers.back()->read_rows(band.y0, band.y1), band));
     }
     sink->commit();
 }

@@ -85,6 +85,11 @@ DeepImage deep_holdout(const DeepImage& a, const DeepImage& b);
 // (+inf where there is none).
 Image flatten(const DeepImage& d);
 
+// flatten(deep_merge(A, B)) without the merged deep image: the merged runs of each pixel
+// composited as they are found (in double; the two differ only by the merge's rounding to
+// float). `data`: the result's data window (empty: the union of A's and B's).
+Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data = {});
+
 // One sample per pixel that holds anything (colour or alpha not zero): the pixel with
 // Z = ZBack = its depth, or `z` where the image has no depth channel.
 DeepImage deepen(const Image& x, float z = 1.f);

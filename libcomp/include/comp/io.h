@@ -27,6 +27,9 @@ struct ReadOptions {
     // The part of a multi-part EXR, by name or index ("0", "1", ...). Empty: the only part,
     // or the one part holding the main layer's R,G,B; several such parts are an error.
     std::string part;
+    // How the file stores its Z channel (comp/depth.h): "" or "distance" (comp's own),
+    // "zeroisinf" (0 means nothing there), "1/z". Read into the image's depth as distance.
+    std::string depth;
 };
 
 // What read() found, for callers that want to warn (the CLI does).

@@ -1,0 +1,355 @@
+// comp — deep OpenEXR files (comp/deep.h: read_deep, write_deep) with OpenEXR's own deep
+// API. Sample counts are read first and the total held to the memory budget; then the
+// samples are read band by band straight into the DeepImage's one flat array, so the only
+// per-pixel pointers that exist are those of one band of rows.
+#include <ImfChannelList.h>
+#include <ImfCompression.h>
+#include <ImfDeepFrameBuffer.h>
+#include <ImfDeepScanLineInputPart.h>
+#include <ImfDeepScanLineOutputFile.h>
+#include <ImfDeepTiledInputPart.h>
+#include <ImfHeader.h>
+#include <ImfMultiPartInputFile.h>
+#include <ImfPartType.h>
+#include <ImfThreading.h>
+#include <Imath/half.h>
+#include <openexr.h>
+
+#include <algorithm>
+#include <array>
+#include <memory>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <optional>
+
+#include "atomic_file.h"
+#include "comp/deep.h"
+#include "comp/error.h"
+#include "comp/files.h"
+#include "comp/limits.h"
+#include "exr_io.h"
+#include "exr_stream.h"
+
+namespace comp {
+namespace {
+
+constexpr int rows_per_band = 64;  // scanline rows read or written at a time
+
+// The six channels of a sample, in DeepSample's order.
+constexpr const char* sample_channels[6] = {"R", "G", "B", "A", "Z", "ZBack"};
+
+std::string lower(std::string s) {
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+// The file's channel for each of DeepSample's six fields (empty: absent), by the names
+// the flat path reads (exr::channel_role) plus ZBack.
+std::array<std::string, 6> channel_names(const Imf::ChannelList& channels) {
+    std::array<std::string, 6> names;
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+        const std::string name = it.name();
+        int field = -1;
+        switch (exr::channel_role(name)) {
+            case exr::Role::R: field = 0; break;
+            case exr::Role::G: field = 1; break;
+            case exr::Role::B: field = 2; break;
+            case exr::Role::A: field = 3; break;
+            case exr::Role::Z: field = 4; break;
+            default: field = lower(name) == "zback" ? 5 : -1;
+        }
+        if (field >= 0 && names[std::size_t(field)].empty()) names[std::size_t(field)] = name;
+    }
+    return names;
+}
+
+Box box_of(const Imath::Box2i& b) { return Box{b.min.x, b.min.y, b.max.x + 1, b.max.y + 1}; }
+
+// OpenEXR addresses slices by absolute (x, y): base + x * xStride + y * yStride.
+char* origin(const void* first, const Box& rows, std::size_t xstride) {
+    const std::intptr_t p = reinterpret_cast<std::intptr_t>(first) - std::intptr_t(rows.x0) * std::intptr_t(xstride) -
+                            std::intptr_t(rows.y0) * std::intptr_t(xstride) * rows.width();
+    return reinterpret_cast<char*>(p);
+}
+
+// Per-pixel pointers for one band of rows: pointers[c][i] is pixel i's first value of field c.
+struct BandPointers {
+    std::vector<char*> fields[6];
+
+    void point(DeepImage& d, const Box& rows) {
+        const std::size_t first = d.index(rows.x0, rows.y0), n = std::size_t(rows.area());
+        for (auto& f : fields) f.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            DeepSample* s = d.samples(first + i);
+            for (int c = 0; c < 6; ++c) fields[c][i] = reinterpret_cast<char*>(&s->r + c);
+        }
+    }
+};
+
+// Before OpenEXR's C++ API opens the file: every chunk has an 8-byte entry in the offset
+// table, so a header whose windows claim more chunks than the file can list is refused
+// here (OpenEXR would allocate the table the header claims).
+void check_chunk_table(const std::string& path) {
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    exr_context_t ctx = nullptr;
+    if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) {
+        if (ctx) exr_finish(&ctx);
+        return;  // OpenEXR's C++ API says what is wrong
+    }
+    int32_t chunks = 0;
+    const bool known = exr_get_chunk_count(ctx, 0, &chunks) == EXR_ERR_SUCCESS;
+    exr_finish(&ctx);
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (known && !ec && std::uintmax_t(chunks) * 8 > size)
+        throw IoError(path, "the deep EXR's header claims " + std::to_string(chunks) +
+                                " chunks, more than a file of " + std::to_string(size) + " bytes can list");
+}
+
+Imf::Slice count_slice(std::uint32_t* first, const Box& rows) {
+    return Imf::Slice(Imf::UINT, origin(first, rows, sizeof(std::uint32_t)), sizeof(std::uint32_t),
+                      sizeof(std::uint32_t) * std::size_t(rows.width()));
+}
+
+}  // namespace
+
+struct DeepReader::State {
+    std::string path;
+    std::unique_ptr<Imf::MultiPartInputFile> file;
+    std::unique_ptr<Imf::DeepScanLineInputPart> scanline;  // one of these two
+    std::unique_ptr<Imf::DeepTiledInputPart> tiled;
+    std::array<std::string, 6> names;
+    Box data, display;
+    std::vector<std::uint32_t> counts;  // every pixel's, read at open
+    int tile_h = 1;
+
+    void set(const Imf::DeepFrameBuffer& fb) {
+        if (scanline) scanline->setFrameBuffer(fb);
+        else tiled->setFrameBuffer(fb);
+    }
+    int tile_row(int y) const { return (y - data.y0) / tile_h; }
+    // Rows [y0, y1): whole rows for scanlines, whole rows of tiles (the caller's box covers them).
+    void read_counts(int y0, int y1) {
+        if (scanline) scanline->readPixelSampleCounts(y0, y1 - 1);
+        else tiled->readPixelSampleCounts(0, tiled->numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0);
+    }
+    void read_pixels(int y0, int y1) {
+        if (scanline) scanline->readPixels(y0, y1 - 1);
+        else tiled->readTiles(0, tiled->numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0);
+    }
+    // Rows that can be read as they are: any for scanlines, whole tile rows for tiles.
+    Box readable(int y0, int y1) const {
+        if (scanline) return Box{data.x0, y0, data.x1, y1};
+        const int t0 = data.y0 + tile_row(y0) * tile_h, t1 = std::min(data.y1, data.y0 + (tile_row(y1 - 1) + 1) * tile_h);
+        return Box{data.x0, t0, data.x1, t1};
+    }
+    DeepImage read(const Box& rows);
+};
+
+// The samples of `rows` straight into a DeepImage's flat array, through per-pixel pointers
+// for just these rows.
+DeepImage DeepReader::State::read(const Box& rows) {
+    std::vector<std::uint32_t> band_counts(counts.begin() + std::ptrdiff_t(std::size_t(rows.y0 - data.y0) * data.width()),
+                                           counts.begin() + std::ptrdiff_t(std::size_t(rows.y1 - data.y0) * data.width()));
+    DeepImage d(display, rows, band_counts);  // the band's total is held to the budget here
+    BandPointers ptrs;
+    ptrs.point(d, rows);
+    Imf::DeepFrameBuffer fb;
+    for (int c = 0; c < 6; ++c) {
+        if (names[c].empty()) continue;
+        fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT, origin(ptrs.fields[c].data(), rows, sizeof(char*)), sizeof(char*),
+                                           sizeof(char*) * std::size_t(rows.width()), sizeof(DeepSample)));
+    }
+    std::vector<std::uint32_t> again(band_counts.size());
+    fb.insertSampleCountSlice(count_slice(again.data(), rows));
+    set(fb);
+    // OpenEXR wants the counts of the frame buffer it reads into; they must be the ones
+    // the sample array was sized by.
+    read_counts(rows.y0, rows.y1);
+    if (again != band_counts) throw IoError(path, "the deep EXR's sample counts changed while it was read");
+    read_pixels(rows.y0, rows.y1);
+    for (DeepSample& s : d.all_samples()) {
+        if (names[3].empty()) s.a = 1;
+        if (names[5].empty()) s.zback = s.z;
+    }
+    return d;
+}
+
+// Wraps what OpenEXR throws as an IoError naming the file.
+template <class F>
+auto naming(const std::string& path, F f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const IoError&) {
+        throw;
+    } catch (const LimitError& e) {
+        throw IoError(path, e.what());
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot read deep EXR: ") + e.what());
+    }
+}
+
+DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) {
+    State& s = *s_;
+    s.path = path;
+    require_regular_file(path, "image");
+    if (!exr::is_exr(path)) throw IoError(path, "not an OpenEXR file (deep images are read from deep EXRs)");
+    exr::check_header_sizes(path);
+    check_chunk_table(path);
+    naming(path, [&] {
+        s.file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
+        const Imf::Header& h = s.file->header(0);
+        const std::string type = h.type();
+        if (type == Imf::DEEPSCANLINE) s.scanline = std::make_unique<Imf::DeepScanLineInputPart>(*s.file, 0);
+        else if (type == Imf::DEEPTILE) s.tiled = std::make_unique<Imf::DeepTiledInputPart>(*s.file, 0);  // level 0
+        else throw IoError(path, "not a deep EXR (its first part is " + (type.empty() ? std::string("flat") : type) + ")");
+        if (s.tiled) s.tile_h = int(std::min(s.tiled->tileYSize(), 1u << 20));
+        s.data = box_of(h.dataWindow());
+        s.display = box_of(h.displayWindow());
+        if (s.data.empty()) throw IoError(path, "the deep EXR's data window is empty");
+        s.names = channel_names(h.channels());
+        if (s.names[4].empty()) throw IoError(path, "the deep EXR has no Z channel (every deep sample needs a depth)");
+        const std::size_t pixels = std::size_t(s.data.area());
+        reserve_memory(checked_mul<std::size_t>(pixels, sizeof(std::uint32_t), "a deep EXR's sample counts"),
+                       "the sample counts of a deep EXR of " + std::to_string(pixels) + " pixels");
+        s.counts.resize(pixels);
+        Imf::DeepFrameBuffer fb;
+        fb.insertSampleCountSlice(count_slice(s.counts.data(), s.data));
+        s.set(fb);
+        s.read_counts(s.data.y0, s.data.y1);
+        return 0;
+    });
+}
+
+DeepReader::~DeepReader() = default;
+const Box& DeepReader::data() const { return s_->data; }
+const Box& DeepReader::display() const { return s_->display; }
+
+DeepImage DeepReader::read_rows(int y0, int y1) {
+    State& s = *s_;
+    y0 = std::max(y0, s.data.y0);
+    y1 = std::min(y1, s.data.y1);
+    if (y1 <= y0) return DeepImage(s.display, Box{s.data.x0, y0, s.data.x1, y0}, {});
+    return naming(s.path, [&] {
+        const Box want{s.data.x0, y0, s.data.x1, y1}, got = s.readable(y0, y1);
+        DeepImage band = s.read(got);
+        if (got == want) return band;
+        // Tiles: the rows asked for, out of the tile rows read.
+        const std::size_t first = band.index(want.x0, want.y0), n = std::size_t(want.area());
+        std::vector<std::uint64_t> offsets(n + 1);
+        for (std::size_t i = 0; i <= n; ++i) offsets[i] = band.offset(first + i) - band.offset(first);
+        std::vector<DeepSample> samples(band.all_samples().begin() + std::ptrdiff_t(band.offset(first)),
+                                        band.all_samples().begin() + std::ptrdiff_t(band.offset(first + n)));
+        return DeepImage(s.display, want, std::move(offsets), std::move(samples));
+    });
+}
+
+bool is_deep_exr(const std::string& path) {
+    if (!exr::is_exr(path)) return false;
+    try {
+        exr::check_header_sizes(path);
+        Imf::MultiPartInputFile file(path.c_str(), Imf::globalThreadCount());
+        return Imf::isDeepData(file.header(0).type());
+    } catch (const std::exception&) {
+        return false;
+    }
+}
+
+DeepImage read_deep(const std::string& path) {
+    DeepReader reader(path);
+    return reader.read_rows(reader.data().y0, reader.data().y1);
+}
+
+namespace {
+
+Imf::Compression deep_compression(const std::string& name) {
+    if (name.empty() || name == "zips") return Imf::ZIPS_COMPRESSION;
+    if (name == "none") return Imf::NO_COMPRESSION;
+    if (name == "rle") return Imf::RLE_COMPRESSION;
+    // OpenEXR 3.1 (Debian 12's) refuses ZIP's 16-line blocks for deep data.
+    throw Error("EXR compression '" + name + "' cannot store deep data (OpenEXR's deep files take none, rle or zips)");
+}
+
+bool half_type(const std::string& t) {
+    if (t.empty() || t == "half") return true;
+    if (t == "float") return false;
+    throw Error("deep EXR data type '" + t + "': deep files store half or float");
+}
+
+// One band of rows written: counts, and pointers into the samples (or into `halves`, the
+// band's colour converted, when the file stores half).
+void write_band(Imf::DeepScanLineOutputFile& out, const DeepImage& d, const Box& rows, bool half,
+                std::vector<std::uint32_t>& counts, std::vector<Imath::half>& halves) {
+    const std::size_t first = d.index(rows.x0, rows.y0), n = std::size_t(rows.area());
+    counts.resize(n);
+    for (std::size_t i = 0; i < n; ++i) counts[i] = d.count(first + i);
+    const std::uint64_t s0 = d.offset(first), s1 = d.offset(first + n);
+    const DeepSample* base = d.all_samples().data();
+    if (half) {
+        halves.resize(std::size_t(s1 - s0) * 4);
+        for (std::uint64_t s = s0; s < s1; ++s)
+            for (int c = 0; c < 4; ++c) halves[std::size_t(s - s0) * 4 + c] = Imath::half((&base[s].r)[c]);
+    }
+    std::vector<const char*> fields[6];
+    for (int c = 0; c < 6; ++c) {
+        fields[c].resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint64_t s = d.offset(first + i);
+            fields[c][i] = half && c < 4 ? reinterpret_cast<const char*>(&halves[std::size_t(s - s0) * 4 + c])
+                                         : reinterpret_cast<const char*>(&(&base[s].r)[c]);
+        }
+    }
+    Imf::DeepFrameBuffer fb;
+    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, origin(counts.data(), rows, sizeof(std::uint32_t)),
+                                         sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(rows.width())));
+    for (int c = 0; c < 6; ++c) {
+        const bool h = half && c < 4;
+        fb.insert(sample_channels[c],
+                  Imf::DeepSlice(h ? Imf::HALF : Imf::FLOAT, origin(fields[c].data(), rows, sizeof(char*)),
+                                 sizeof(char*), sizeof(char*) * std::size_t(rows.width()),
+                                 h ? 4 * sizeof(Imath::half) : sizeof(DeepSample)));
+    }
+    out.setFrameBuffer(fb);
+    out.writePixels(rows.height());
+}
+
+}  // namespace
+
+void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type,
+                const std::string& compression) {
+    const Imf::Compression comp = deep_compression(compression);
+    const bool half = half_type(data_type);
+    // OpenEXR cannot store an empty data window: one pixel without samples is the same picture.
+    std::optional<DeepImage> blank;
+    if (d.pixel_count() == 0) {
+        const Box frame = d.display().empty() ? Box{0, 0, 1, 1} : d.display();
+        blank.emplace(frame, Box{frame.x0, frame.y0, frame.x0 + 1, frame.y0 + 1}, std::vector<std::uint32_t>(1, 0));
+    }
+    const DeepImage& src = blank ? *blank : d;
+    const Box data = src.data(), display = src.display().empty() ? data : src.display();
+    Imf::Header header(Imath::Box2i({display.x0, display.y0}, {display.x1 - 1, display.y1 - 1}),
+                       Imath::Box2i({data.x0, data.y0}, {data.x1 - 1, data.y1 - 1}));
+    header.compression() = comp;
+    header.setType(Imf::DEEPSCANLINE);
+    for (int c = 0; c < 6; ++c)
+        header.channels().insert(sample_channels[c], Imf::Channel(half && c < 4 ? Imf::HALF : Imf::FLOAT));
+    detail::AtomicFile file(path);
+    try {
+        exr::AtomicStream stream(file);
+        {
+            Imf::DeepScanLineOutputFile out(stream, header, Imf::globalThreadCount());
+            std::vector<std::uint32_t> counts;
+            std::vector<Imath::half> halves;
+            for (int y0 = data.y0; y0 < data.y1; y0 += rows_per_band)
+                write_band(out, src, Box{data.x0, y0, data.x1, std::min(data.y1, y0 + rows_per_band)}, half, counts, halves);
+        }
+        file.commit();
+    } catch (const IoError&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot write deep EXR: ") + e.what());
+    }
+}
+
+}  // namespace comp

@@ -9,8 +9,9 @@ packages=(
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
 )
-# Extra packages for a caller who wants them, e.g. the benchmark's peers:
-#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox
+# Extra packages for a caller who wants them, e.g. the benchmark's peers (libosmesa6-dev:
+# Mesa's llvmpipe, raster_bench's OpenGL peer, never linked by libcomp):
+#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox libosmesa6-dev
 packages+=("$@")
 
 missing=()

@@ -14,3 +14,12 @@ foreach(src ${COMP_BENCH_SOURCES})
     COMP_EXE="$<$<TARGET_EXISTS:comp_cli>:$<TARGET_FILE:comp_cli>>")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+
+# The rasterizer's OpenGL peer: Mesa's llvmpipe through OSMesa (libosmesa6-dev), linked into
+# raster_bench only, and only when installed.
+pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+if(OSMESA_FOUND)
+  target_sources(raster_bench PRIVATE gl_peer.cpp)
+  target_link_libraries(raster_bench PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(raster_bench PRIVATE COMP_HAVE_OSMESA=1)
+endif()

@@ -1,10 +1,16 @@
-// Rasterizer speed against quality: for each example scene, the render time (median of 3)
-// and the error against a high-quality render of the same scene (64 samples per pixel,
-// 4096^2 shadow maps) for sample counts 1, 4, 16 and shadow-map sizes 256, 1024, 2048.
-// Error is over every pixel of the frame and all four channels (premultiplied, linear).
-// Times are wall and process-CPU milliseconds, medians of 3 renders.
+// Rasterizer speed against quality, two tables.
 //
-//     raster_bench [scene.json ...] [--threads N]
+// 1. Samples and map size: for each example scene, the render time (median of 3) and the
+//    error against a high-quality render of the same scene (64 samples per pixel, 4096^2
+//    shadow maps) for sample counts 1, 4, 16 and shadow-map sizes 256, 1024, 2048. Error is
+//    over every pixel of the frame and all four channels (premultiplied, linear). Times are
+//    wall and process-CPU milliseconds, medians of 3 renders.
+// 2. comp against OpenGL (built when OSMesa is installed): four scenes at 512^2 and 2048^2,
+//    1 and 2 threads, comp's render() against Mesa's llvmpipe drawing the same scene
+//    (gl_peer.h), medians of --reps timed draws, with comp's error against llvmpipe's image.
+//
+//     raster_bench [scene.json ...] [--threads N]       table 1
+//     raster_bench --versus-gl [--reps N]              table 2, as markdown
 // Without scene arguments it runs the scenes in examples/scenes (relative to the working
 // directory).
 #include <algorithm>
@@ -18,6 +24,9 @@
 
 #include "comp/raster/render.h"
 #include "raster/scene.h"  // private: varies a parsed scene's shadow-map size, which only the scene model holds
+#ifdef COMP_HAVE_OSMESA
+#include "bench/gl_peer.h"
+#endif
 
 using namespace comp::raster;
 
@@ -78,14 +87,127 @@ Timing median_ms(const Scene& s, const RenderRequest& req, comp::Image& out) {
     return {wall[1], cpu[1]};
 }
 
+#ifdef COMP_HAVE_OSMESA
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// comp's image against llvmpipe's (row 0 on top), every pixel and channel of the frame.
+struct GlError {
+    double max = 0, mean = 0, psnr = 0, within = 0;  // within: % of pixels whose channels all differ by <= 1e-4
+};
+
+GlError compare_gl(const comp::Image& a, const std::vector<float>& gl) {
+    GlError e;
+    const comp::Box& d = a.display();
+    double sum = 0, sq = 0;
+    std::size_t close = 0;
+    for (int y = d.y0; y < d.y1; ++y)
+        for (int x = d.x0; x < d.x1; ++x) {
+            comp::Pixel p = a.at(x, y);
+            const float* q = gl.data() + (std::size_t(y - d.y0) * d.width() + (x - d.x0)) * 4;
+            double worst = 0;
+            for (int c = 0; c < 4; ++c) {
+                double diff = std::abs(double(p[c]) - double(q[c]));
+                worst = std::max(worst, diff);
+                sum += diff;
+                sq += diff * diff;
+            }
+            e.max = std::max(e.max, worst);
+            close += worst <= 1e-4;
+        }
+    double n = double(d.area());
+    e.mean = sum / (n * 4);
+    e.psnr = sq > 0 ? 10 * std::log10(n * 4 / sq) : 999;
+    e.within = 100.0 * double(close) / n;
+    return e;
+}
+
+struct GlScene {
+    const char* label;
+    std::string path;
+};
+
+// Table 2: comp against llvmpipe, side by side.
+int versus_gl(int reps) {
+    const std::string examples = COMP_BENCH_SCENES;
+    const std::string bench = examples + "/../../tests/bench/scenes";
+    const GlScene scenes[] = {
+        {"lit transparent cube, drawn twice with culling", examples + "/transparent.json"},
+        {"textured floor, fog, mipmaps", bench + "/fog_floor.json"},
+        {"floor with a shadow-mapped cube (PCF 3)", examples + "/shadow.json"},
+        {"intersecting transparent objects (OIT / depth peeling)", bench + "/intersecting.json"},
+    };
+    std::printf("| scene | size | threads | comp ms | llvmpipe ms | comp / llvmpipe | comp CPU ms | llvmpipe CPU ms | "
+                "comp / llvmpipe (CPU) | llvmpipe 8-bit ms (CPU) | max err | mean err | PSNR dB | pixels within 1e-4 |\n"
+                "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    std::vector<double> ratios, cpu_ratios;
+    for (const GlScene& gs : scenes) {
+        auto loaded = load_scene(gs.path);
+        for (int size : {512, 2048}) {
+            Scene s = *loaded;
+            s.width = s.height = size;
+            for (int threads : {1, 2}) {
+                RenderRequest req;
+                req.samples = 1;
+                req.threads = threads;
+                comp::Image img = render(s, req);  // warm-up
+                std::vector<double> ms, cpu;
+                for (int r = 0; r < reps; ++r) {
+                    auto t0 = std::chrono::steady_clock::now();
+                    std::clock_t c0 = std::clock();
+                    img = render(s, req);
+                    cpu.push_back(double(std::clock() - c0) * 1000.0 / CLOCKS_PER_SEC);
+                    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+                }
+                GlRun gl = render_with_llvmpipe(s, threads, reps);
+                if (!gl.error.empty()) {
+                    std::printf("| %s | %d² | %d | %.1f | (%s) | | | | | | | | | |\n", gs.label, size, threads, median(ms),
+                                gl.error.c_str());
+                    continue;
+                }
+                GlRun gl8 = render_with_llvmpipe(s, threads, reps, true);
+                GlError e = compare_gl(img, gl.rgba);
+                double ratio = median(ms) / median(gl.ms);
+                double cpu_ratio = median(cpu) / median(gl.cpu_ms);
+                ratios.push_back(ratio);
+                cpu_ratios.push_back(cpu_ratio);
+                std::string bytes = gl8.error.empty() ? std::to_string(int(std::lround(median(gl8.ms)))) + " (" +
+                                                            std::to_string(int(std::lround(median(gl8.cpu_ms)))) + ")"
+                                                      : gl8.error;
+                std::printf("| %s | %d² | %d | %.1f | %.1f | %.2f× | %.1f | %.1f | %.2f× | %s | %.2e | %.2e | %.1f | %.2f %% |\n",
+                            gs.label, size, threads, median(ms), median(gl.ms), ratio, median(cpu), median(gl.cpu_ms),
+                            cpu_ratio, bytes.c_str(), e.max, e.mean, e.psnr, e.within);
+                std::fflush(stdout);
+            }
+        }
+    }
+    if (!ratios.empty())
+        std::printf("\nMedian comp / llvmpipe over the rows: %.2f× wall, %.2f× CPU\n", median(ratios), median(cpu_ratios));
+    return 0;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
     std::vector<std::string> scenes;
-    int threads = 0;
+    int threads = 0, reps = 5;
+    bool gl = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--versus-gl")) gl = true;
         else scenes.push_back(argv[i]);
+    }
+    if (gl) {
+#ifdef COMP_HAVE_OSMESA
+        return versus_gl(reps);
+#else
+        std::fprintf(stderr, "raster_bench: built without OSMesa (libosmesa6-dev); no OpenGL peer\n");
+        return 1;
+#endif
     }
     if (scenes.empty())
         for (const char* n : {"blending", "transparent", "shadow", "planet"})

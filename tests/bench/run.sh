@@ -22,6 +22,7 @@ missing=""
 command -v oiiotool >/dev/null 2>&1 || missing="$missing openimageio-tools"
 command -v vips >/dev/null 2>&1 || missing="$missing libvips-tools"
 command -v gnuplot >/dev/null 2>&1 || missing="$missing gnuplot-nox"
+pkg-config --exists osmesa 2>/dev/null || missing="$missing libosmesa6-dev"
 [ -x /usr/bin/time ] || missing="$missing time"
 if [ -n "$missing" ]; then
     sudo=""
@@ -36,7 +37,7 @@ fi
 if [ ! -f "$build/CMakeCache.txt" ]; then
     cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 fi
-if ! cmake --build "$build" --target comp_cli comp_bench -j"$(nproc)" >"$build/bench-build.log" 2>&1; then
+if ! cmake --build "$build" --target comp_cli comp_bench raster_bench -j"$(nproc)" >"$build/bench-build.log" 2>&1; then
     if [ -x "$build/bench/comp_bench" ] && [ -x "$build/bin/comp" ]; then
         echo "run.sh: the build failed (see $build/bench-build.log); using the binaries already built" >&2
     else
@@ -56,6 +57,11 @@ else
 fi
 "$build/bench/comp_bench" --work "$work" --comp "$build/bin/comp" --results "$results" \
     --plot-data "$work/plot.tsv" "$@"
+# The rasterizer against OpenGL (llvmpipe), appended to the same table file.
+if [ "$quick" -eq 0 ] && [ -x "$build/bench/raster_bench" ]; then
+    { printf '\n## The rasterizer against llvmpipe (OpenGL through OSMesa)\n\n'
+      "$build/bench/raster_bench" --versus-gl --reps 5; } >>"$results"
+fi
 
 if command -v gnuplot >/dev/null 2>&1; then
     mkdir -p "$(dirname "$plot")"

@@ -223,13 +223,17 @@ Pixel shade_shadow(const Drawing& d, const Object& o, const float* a, Vec3 p) {
     if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
     Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
     Lighting l = light_fragment(s, o.material, p, n);
-    Vec3 unshadowed = l.ambient, lost{0.f};
+    Vec3 unshadowed = l.ambient, lost{0.f}, shadowing{0.f};
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         unshadowed += l.direct[i];
-        if (f.measured[i] && d.map_of_light[i] >= 0)
+        if (f.measured[i] && d.map_of_light[i] >= 0) {
             lost += (1.f - d.maps[std::size_t(d.map_of_light[i])].visibility(p)) * l.direct[i];
+            shadowing += l.direct[i];
+        }
     }
-    float total = luminance(unshadowed);
+    // Coverage: the share of the measured lights' direct light that is blocked, as a shadow
+    // catcher writes it; luminance: the share of all the light there that is lost.
+    float total = luminance(s.shadow_matte == ShadowMatte::Coverage ? shadowing : unshadowed);
     return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
 }
 
@@ -276,6 +280,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     float al;
     if (o.lit) {
         c = lit_color(d, o, a, p);
+        if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
         al = o.alpha;
     } else {
         c = Vec3{o.color.x, o.color.y, o.color.z} * Vec3{a[a_col], a[a_col + 1], a[a_col + 2]};
@@ -306,6 +311,9 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
         float ff = fog_factor(s.fog, length(p));
         for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (1.f - ff) * s.fog.color[k] * out[3];
     }
+    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
+    if (o.clamp_color)
+        for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k], 0.f, out[3]);
     return out;
 }
 

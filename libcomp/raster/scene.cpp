@@ -437,7 +437,7 @@ std::shared_ptr<const Texture> read_texture(Fields& obj) {
     return tex;
 }
 
-ShadowSettings read_shadow(Fields& lf) {
+ShadowSettings read_shadow(Fields& lf, const Mat4& to_world) {
     ShadowSettings s;
     const json* v = lf.get("shadow");
     if (!v) return s;
@@ -464,6 +464,12 @@ ShadowSettings read_shadow(Fields& lf) {
         s.bias_units = float(n[1]);
     }
     s.pcf = f.integer("pcf", 1, 1, 15);
+    s.linear = f.choice("filter", false, std::vector<std::pair<std::string, bool>>{{"nearest", false}, {"linear", true}});
+    // The light's view, as a GL program's gluLookAt for it: in the light's `space`.
+    s.has_at = f.has("at"), s.has_up = f.has("up");
+    s.at_world = to_world.point(f.vec3("at", {0, 0, 0}));
+    s.up_world = to_world.vector(f.vec3("up", {0, 1, 0}));
+    if (s.has_up && length(s.up_world) == 0) f.fail_at("up", "the up vector is zero");
     f.finish();
     return s;
 }
@@ -509,7 +515,21 @@ Light read_light(const Fields& parent, const json& j, const std::string& path, s
     l.ambient = f.rgb("ambient", {0, 0, 0});
     l.diffuse = f.rgb("diffuse", {1, 1, 1});
     l.specular = f.rgb("specular", {1, 1, 1});
-    l.shadow = read_shadow(f);
+    l.shadow = read_shadow(f, to_world);
+    if (l.type != LightType::Point && l.shadow.has_at)
+        fail(f.ctx(), f.path("shadow") + ".at", "only a point light's shadow takes 'at' (a spot's map looks along its direction)");
+    if (l.shadow.has_at && length(l.shadow.at_world - l.position_world) == 0)
+        fail(f.ctx(), f.path("shadow") + ".at", "'at' is the light's own position");
+    if (l.shadow.has_up) {
+        // The map's viewing direction where the scene fixes it; a point light without 'at'
+        // looks at the scene's centre, known only when drawing (an up along it is ignored).
+        Vec3 view_dir = l.type == LightType::Directional ? -l.direction_world
+                        : l.type == LightType::Spot      ? l.direction_world
+                        : l.shadow.has_at                ? l.shadow.at_world - l.position_world
+                                                         : Vec3{0.f};
+        if (length(view_dir) > 0 && length(cross(normalize(view_dir), normalize(l.shadow.up_world))) <= 1e-3f)
+            fail(f.ctx(), f.path("shadow") + ".up", "up is parallel to the shadow map's viewing direction");
+    }
     if (l.type == LightType::Directional && l.shadow.fov > 0)
         fail(f.ctx(), f.path("shadow") + ".fov", "a directional light's shadow is orthographic: give 'frustum', not 'fov'");
     if (l.type != LightType::Directional && l.shadow.has_frustum)
@@ -594,8 +614,13 @@ void read_appearance(Fields& f, Object& o, bool lit_default) {
         f.fail_at("texture", "a premultiplied colour takes texture mode replace or modulate only");
 }
 
+// What an object inherits from the scene.
+struct ObjectDefaults {
+    bool depth_test = true, clamp_color = false;
+};
+
 Object read_object(const Fields& parent, const json& j, const std::string& path, std::size_t index,
-                   bool default_depth_test) {
+                   const ObjectDefaults& defaults) {
     Fields f(parent.ctx(), j, path);
     Object o;
     o.name = f.string("name", "object" + std::to_string(index));
@@ -609,8 +634,9 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         {"none", Cull::None}, {"back", Cull::Back}, {"front", Cull::Front}});
     o.cast_shadows = f.boolean("cast_shadows", true);
     o.receive_shadows = f.boolean("receive_shadows", true);
-    o.depth_test = f.boolean("depth_test", default_depth_test);
+    o.depth_test = f.boolean("depth_test", defaults.depth_test);
     o.closed = f.boolean("closed", o.closed);
+    o.clamp_color = f.boolean("clamp_color", defaults.clamp_color);
     // Transparent: anything whose fragments can have alpha < 1 needs blending.
     bool tex_alpha = o.texture && o.texture->has_alpha && o.texture->env != TexEnv::Decal;
     o.transparent = o.alpha < 1.f || (!o.lit && o.color.w < 1.f) || tex_alpha;
@@ -640,6 +666,9 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     scene->transparency = top.choice("transparency", Transparency::Sorted, std::vector<std::pair<std::string, Transparency>>{
         {"sorted", Transparency::Sorted}, {"order_independent", Transparency::OrderIndependent}});
     bool depth_test = top.boolean("depth_test", true);
+    bool clamp_color = top.boolean("clamp_color", false);
+    scene->shadow_matte = top.choice("shadow_matte", ShadowMatte::Luminance, std::vector<std::pair<std::string, ShadowMatte>>{
+        {"luminance", ShadowMatte::Luminance}, {"coverage", ShadowMatte::Coverage}});
     if (const json* fg = top.get("fog")) {
         Fields f(ctx, *fg, "fog");
         scene->fog.mode = f.choice("mode", FogMode::Linear, std::vector<std::pair<std::string, FogMode>>{
@@ -673,7 +702,7 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     std::size_t triangles = 0;
     for (std::size_t i = 0; i < os->size(); ++i) {
         std::string p = "objects[" + std::to_string(i) + "]";
-        scene->objects.push_back(read_object(top, (*os)[i], p, i, depth_test));
+        scene->objects.push_back(read_object(top, (*os)[i], p, i, {depth_test, clamp_color}));
         if (!object_names.insert(scene->objects[i].name).second)
             fail(ctx, p + ".name", "duplicate object name '" + scene->objects[i].name + "'");
         triangles += scene->objects[i].mesh->triangles.size();

@@ -27,6 +27,9 @@ enum class TexEnv { Replace, Modulate, Decal, Blend };
 enum class Transparency { Sorted, OrderIndependent };
 enum class FogMode { None, Linear, Exp, Exp2 };
 enum class LightType { Directional, Point, Spot };
+// What the shadow pass's alpha measures: the share of all light lost (luminance), or the
+// share of the measured lights' direct light that is blocked (coverage, a shadow catcher's).
+enum class ShadowMatte { Luminance, Coverage };
 
 // OpenGL's material defaults (glMaterial): ambient .2, diffuse .8, no specular or emission.
 struct Material {
@@ -81,6 +84,7 @@ struct Object {
     bool depth_test = true;
     bool depth_write = true;
     bool closed = false;        // a closed surface: drawn far faces first when transparent
+    bool clamp_color = false;   // clamp the lit and the final colour to [0, 1] as GL's fixed function does
     bool transparent = false;   // derived: needs blending (alpha, colour or texture alpha)
 };
 
@@ -93,6 +97,9 @@ struct ShadowSettings {
     float near = 0.f, far = 0.f;    // 0 = fitted to the scene's bounds
     float bias_factor = 0.f, bias_units = 0.f;  // glPolygonOffset(factor, units)
     int pcf = 1;                    // kernel width in texels (1 = a single comparison)
+    bool linear = false;            // each comparison GL_LINEAR: the bilinear weights of four texels
+    bool has_at = false, has_up = false;  // point/spot: the map's view as the scene states it
+    Vec3 at_world, up_world;        // gluLookAt(position, at, up) of the light's view, world space
 };
 
 struct Light {
@@ -128,6 +135,7 @@ class Scene {
     Vec3 global_ambient{0.2f};  // GL_LIGHT_MODEL_AMBIENT's default
     Fog fog;
     Transparency transparency = Transparency::Sorted;
+    ShadowMatte shadow_matte = ShadowMatte::Luminance;
     std::vector<Light> lights;
     std::vector<Object> objects;
 };

@@ -27,6 +27,12 @@ Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n);
 // Rec. 709 luminance of a linear colour: how "much light" a colour is, for the shadow pass.
 inline float luminance(Vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
+// Each channel clamped to [0, 1], as GL's fixed function clamps a lit colour.
+inline Vec3 clamp01(Vec3 c) {
+    auto k = [](float x) { return x < 0.f ? 0.f : (x > 1.f ? 1.f : x); };
+    return {k(c.x), k(c.y), k(c.z)};
+}
+
 // OpenGL's texture environment on a straight colour (c, a) with a premultiplied texel t.
 Vec4 apply_texture(TexEnv env, Vec3 env_color, Vec3 c, float a, Vec4 t);
 

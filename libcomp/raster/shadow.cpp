@@ -48,6 +48,7 @@ ShadowMap render_map(const Scene& s, const ShadowSettings& ss, const Mat4& lv, c
     ShadowMap map;
     map.size = ss.size;
     map.pcf = ss.pcf;
+    map.linear = ss.linear;
     map.eye_to_clip = lp * lv * inverse(s.camera.view);
     map.depth = allocate_depth(std::size_t(ss.size) * ss.size);
     std::fill_n(map.depth.get(), std::size_t(ss.size) * ss.size, 1.f);  // cleared like glClearDepth(1)
@@ -87,9 +88,29 @@ ShadowMap render_map(const Scene& s, const ShadowSettings& ss, const Mat4& lv, c
     return map;
 }
 
-// A point light inside the scene's bounding sphere, with no fov given, needs a cube map.
+// A point light inside the scene's bounding sphere, with no fov or view given, needs a cube map.
 bool needs_cube_map(const Light& l, Vec3 centre, float r) {
-    return l.type == LightType::Point && l.shadow.fov <= 0 && length(centre - l.position_world) <= r;
+    return l.type == LightType::Point && l.shadow.fov <= 0 && !l.shadow.has_at && length(centre - l.position_world) <= r;
+}
+
+// gluLookAt's up for a map looking along dir: the scene's `up` when it gives one that is not
+// along dir, else world +Y (or +X when looking nearly straight up or down).
+Vec3 map_up(const ShadowSettings& ss, Vec3 dir) {
+    Vec3 d = normalize(dir);
+    if (ss.has_up && length(cross(d, normalize(ss.up_world))) > 1e-3f) return ss.up_world;
+    return std::abs(d.y) > 0.99f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+}
+
+// The field of view of a point light's single map looking along dir: given, or the cone
+// that holds the scene's sphere (90 degrees when the light is inside it).
+float point_fov(const ShadowSettings& ss, Vec3 dir, Vec3 to_centre, float r) {
+    if (ss.fov > 0) return ss.fov;
+    float d = length(to_centre);
+    if (d <= r) return 90.f;
+    // How far off the centre the map looks (0 when it is aimed there).
+    double off = ss.has_at ? std::acos(std::clamp(double(dot(normalize(dir), to_centre * (1.f / d))), -1.0, 1.0)) : 0.0;
+    double half = off + std::asin(double(r / d));
+    return std::min(170.f, float(2.0 * half * 180.0 / std::numbers::pi) * 1.05f);
 }
 
 }  // namespace
@@ -106,7 +127,7 @@ LightShadow build_light_shadow(const Scene& s, const Light& l, tbb::task_arena& 
     Vec3 centre;
     float r;
     scene_sphere(s, centre, r);
-    auto up_for = [](Vec3 dir) { return std::abs(normalize(dir).y) > 0.99f ? Vec3{1, 0, 0} : Vec3{0, 1, 0}; };
+    auto up_for = [&](Vec3 dir) { return map_up(ss, dir); };
     LightShadow shadow;
     if (l.type == LightType::Directional) {
         // An orthographic box around the scene, looking along the light's rays.
@@ -129,15 +150,15 @@ LightShadow build_light_shadow(const Scene& s, const Light& l, tbb::task_arena& 
                                               perspective(90.f, 1.f, n, fa), arena));
         return shadow;
     }
-    Vec3 dir = l.type == LightType::Spot ? l.direction_world : centre - l.position_world;
+    // A spot looks along its axis; a point light at the scene's `at`, or at the scene's centre.
+    Vec3 dir = l.type == LightType::Spot ? l.direction_world
+               : ss.has_at            ? ss.at_world - l.position_world
+                                      : centre - l.position_world;
     if (length(dir) == 0) dir = {0, -1, 0};
     Mat4 lv = look_at(l.position_world, l.position_world + dir, up_for(dir));
-    float fov = ss.fov;
-    if (fov <= 0) {
-        // A spot's cone, or the cone from a point light that just holds the scene's sphere.
-        if (l.type == LightType::Spot) fov = std::min(170.f, 2.f * l.cutoff);
-        else fov = std::min(170.f, float(2.0 * std::asin(double(r / d)) * 180.0 / std::numbers::pi) * 1.05f);
-    }
+    // A spot's cone, or the cone from a point light that just holds the scene's sphere.
+    float fov = l.type == LightType::Spot ? (ss.fov > 0 ? ss.fov : std::min(170.f, 2.f * l.cutoff))
+                                          : point_fov(ss, dir, centre - l.position_world, r);
     float n = ss.near > 0 ? ss.near : std::max(fa * 1e-3f, d - r);
     shadow.faces.push_back(render_map(s, ss, lv, perspective(fov, 1.f, n, fa), arena));
     return shadow;

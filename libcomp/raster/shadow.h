@@ -19,6 +19,7 @@ namespace comp::raster {
 struct ShadowMap {
     int size = 0;
     int pcf = 1;
+    bool linear = false;  // GL_LINEAR depth compare: each comparison weighs the four nearest texels
     struct Free {
         void operator()(float* p) const { std::free(p); }
     };
@@ -42,14 +43,32 @@ struct ShadowMap {
         ty = (1.f - y) * 0.5f * float(size);
         return true;
     }
-    // The lit fraction of the pcf x pcf comparisons around (tx, ty); texels off the map are lit.
+    // One comparison (GL_LEQUAL): 1 lit, 0 in shadow; texels off the map are lit.
+    float lit(int i, int j, float z) const {
+        return (i < 0 || j < 0 || i >= size || j >= size || z <= depth[std::size_t(j) * size + i]) ? 1.f : 0.f;
+    }
+    // GL_LINEAR with GL_TEXTURE_COMPARE_MODE: the four comparisons around (tx, ty) weighted
+    // bilinearly, as a GL sampler2DShadow with linear filtering returns them.
+    float lit_linear(float tx, float ty, float z) const {
+        float u = tx - 0.5f, v = ty - 0.5f;
+        int i = int(std::floor(u)), j = int(std::floor(v));
+        float a = u - float(i), b = v - float(j);
+        return (1 - b) * ((1 - a) * lit(i, j, z) + a * lit(i + 1, j, z)) + b * ((1 - a) * lit(i, j + 1, z) + a * lit(i + 1, j + 1, z));
+    }
+    // The lit fraction of the pcf x pcf comparisons around (tx, ty), one texel apart (each
+    // nearest, or linear as above).
     float filtered(float tx, float ty, float z) const {
         int i0 = int(std::floor(tx - 0.5f * float(pcf) + 0.5f)), j0 = int(std::floor(ty - 0.5f * float(pcf) + 0.5f));
-        int lit = 0;
-        for (int j = j0; j < j0 + pcf; ++j)
-            for (int i = i0; i < i0 + pcf; ++i)
-                if (i < 0 || j < 0 || i >= size || j >= size || z <= depth[std::size_t(j) * size + i]) ++lit;
-        return float(lit) / float(pcf * pcf);
+        float sum = 0;
+        if (linear) {
+            float h = 0.5f * float(pcf - 1);
+            for (int j = 0; j < pcf; ++j)
+                for (int i = 0; i < pcf; ++i) sum += lit_linear(tx + float(i) - h, ty + float(j) - h, z);
+        } else {
+            for (int j = j0; j < j0 + pcf; ++j)
+                for (int i = i0; i < i0 + pcf; ++i) sum += lit(i, j, z);
+        }
+        return sum / float(pcf * pcf);
     }
 };
 

@@ -29,6 +29,7 @@
 #include "comp/error.h"
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
+#include "raster/fragment_ops.h"
 #include "raster/raster.h"
 #include "raster/render_budget.h"
 #include "raster/scene.h"
@@ -104,6 +105,11 @@ struct Drawing {
     std::vector<int> opaque;          // visibility-buffer objects, in scene order
     std::vector<Item> transparent;    // blended objects in drawing order
     bool oit = false;
+    // Some chosen object sets GL's per-fragment state: the colour pass draws every object in
+    // file order through it (fragment_ops.h), each with its state or the default one.
+    bool gl_order = false;
+    std::vector<Item> in_order;
+    std::vector<FragmentState> states;  // per frame object
 };
 
 // The colour and shadow passes light their fragments; matte and depth do not.
@@ -270,8 +276,20 @@ Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, std::int64
     return sample_texture(texture, uv[0], uv[1], dv);
 }
 
-// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied.
-Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy) {
+// GL's fragment colour, straight: fog on the colour itself, then GL's clamp when asked.
+Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 p) {
+    if (s.fog.mode != FogMode::None) {
+        float ff = fog_factor(s.fog, length(p));
+        c = ff * c + (1.f - ff) * s.fog.color;
+    }
+    if (o.clamp_color) c = clamp01(c);
+    return {c.x, c.y, c.z, al};
+}
+
+// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied,
+// or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy,
+                  bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     const Scene& s = *f.scene;
@@ -304,6 +322,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
             c = r.xyz();
             al = r.w;
         }
+        if (straight) return straight_fragment(s, o, c, al, p);
         out = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
     }
     if (s.fog.mode != FogMode::None) {
@@ -317,8 +336,9 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     return out;
 }
 
-// The fragment of triangle t at grid point (sx, sy), in the frame's pass.
-Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy) {
+// The fragment of triangle t at grid point (sx, sy), in the frame's pass (straight: see
+// shade_color).
+Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy, bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
@@ -331,7 +351,7 @@ Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t s
         return {al, al, al, al};
     }
     if (f.pass == Pass::Shadow) return shade_shadow(d, o, a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
-    return shade_color(d, t, a, sx, sy);
+    return shade_color(d, t, a, sx, sy, straight);
 }
 
 // ---- The tile loop ------------------------------------------------------------------------
@@ -357,6 +377,7 @@ struct Tile {
     std::vector<Pixel> color;     // this sample pass's colour
     std::vector<float> acc;       // 4 floats per pixel: the sum over samples
     std::vector<Fragment> frags;  // order-independent transparency: this pass's fragments
+    std::vector<std::uint8_t> stencil;  // GL order only: the 8-bit stencil buffer, cleared to 0
 };
 
 Tile::Tile(const Frame& f, const Box& b)
@@ -452,6 +473,28 @@ void composite_fragments(Tile& tile) {
     for (const Fragment& fr : tile.frags) blend_over(tile.color[fr.pixel], fr.c);
 }
 
+// A scene with GL's per-fragment state: every object in file order, each fragment shaded,
+// then scissor, alpha test, stencil and depth tests, blending (fragment_ops.h), as GL draws.
+void draw_in_gl_order(const Drawing& d, Tile& tile, int ox, int oy) {
+    const Frame& f = d.frame;
+    for (const Item& item : d.in_order) {
+        const FragmentState& st = d.states[std::size_t(item.object)];
+        Box box = st.scissor ? intersect(tile.box, st.scissor_box) : tile.box;
+        for (std::uint32_t ti : tile.bins[std::size_t(item.object)]) {
+            const Triangle& t = f.list.tris[ti];
+            if (!passes_cull(item.cull, t.front)) continue;
+            scan(t, box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+                int k = tile.index(px, py);
+                Pixel c = shade(d, t, grid(px, ox), grid(py, oy), st.straight_source);
+                if (!compare(st.alpha_func, c[3], st.alpha_ref)) return;
+                if (!stencil_and_depth(st, depth_at(t, e0, e1, e2), tile.depth[k], tile.stencil[std::size_t(k)])) return;
+                // The colour buffer holds what GL's would: without blending, the fragment as it is.
+                tile.color[k] = st.blend ? blend(st.blending, c, tile.color[k]) : c;
+            });
+        }
+    }
+}
+
 // One tile of the result: all its sample passes, then their average into out_rgba (and the
 // nearest depth into out_z for the depth pass).
 void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
@@ -462,10 +505,15 @@ void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stri
         std::fill(tile.vis.begin(), tile.vis.end(), -1);
         std::fill(tile.depth.begin(), tile.depth.end(), 1.f);
         std::fill(tile.color.begin(), tile.color.end(), Pixel{0, 0, 0, 0});
-        draw_opaque(d, tile, ox, oy);
-        shade_visible(d, tile, ox, oy);
-        draw_transparent(d, tile, ox, oy);
-        if (d.oit && !tile.frags.empty()) composite_fragments(tile);
+        if (d.gl_order) {
+            tile.stencil.assign(std::size_t(tile.pixels), 0);
+            draw_in_gl_order(d, tile, ox, oy);
+        } else {
+            draw_opaque(d, tile, ox, oy);
+            shade_visible(d, tile, ox, oy);
+            draw_transparent(d, tile, ox, oy);
+            if (d.oit && !tile.frags.empty()) composite_fragments(tile);
+        }
         // 3. Accumulate.
         for (int k = 0; k < tile.pixels; ++k)
             for (int ch = 0; ch < 4; ++ch) tile.acc[std::size_t(k) * 4 + ch] += tile.color[k][ch];
@@ -546,10 +594,36 @@ void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
         }
 }
 
+// GL order: every object as it comes, with its own state or the default one: comp's depth
+// test and write, and premultiplied over for what is transparent.
+void order_in_gl_order(Drawing& d) {
+    for (std::size_t i = 0; i < d.frame.objects.size(); ++i) {
+        const Object& o = *d.frame.objects[i].obj;
+        d.in_order.push_back({int(i), o.cull});
+        if (o.fragment) {
+            d.states.push_back(*o.fragment);
+            continue;
+        }
+        FragmentState st;
+        st.depth_test = o.depth_test;
+        st.depth_write = o.depth_write;
+        st.blend = o.transparent;
+        st.blending.dst_rgb = st.blending.dst_alpha = BlendFactor::OneMinusSrcAlpha;
+        st.straight_source = false;
+        d.states.push_back(st);
+    }
+}
+
 // Drawing order: opaque objects in scene order; blended ones sorted back to front, or in
 // scene order for order-independent transparency.
 void order_objects(Drawing& d) {
     const Frame& f = d.frame;
+    if (f.pass == Pass::Color)
+        for (const DrawObject& o : f.objects) d.gl_order |= o.obj->fragment != nullptr;
+    if (d.gl_order) {
+        order_in_gl_order(d);
+        return;
+    }
     std::vector<int> blended;
     for (std::size_t i = 0; i < f.objects.size(); ++i) {
         const Object& o = *f.objects[i].obj;

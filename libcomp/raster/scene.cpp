@@ -617,7 +617,103 @@ void read_appearance(Fields& f, Object& o, bool lit_default) {
 // What an object inherits from the scene.
 struct ObjectDefaults {
     bool depth_test = true, clamp_color = false;
+    int frame_height = 0;  // for glScissor's y, counted from the bottom
 };
+
+const std::vector<std::pair<std::string, CompareFunc>>& compare_funcs() {
+    static const std::vector<std::pair<std::string, CompareFunc>> v{
+        {"never", CompareFunc::Never},     {"less", CompareFunc::Less},         {"equal", CompareFunc::Equal},
+        {"lequal", CompareFunc::Lequal},   {"greater", CompareFunc::Greater},   {"notequal", CompareFunc::Notequal},
+        {"gequal", CompareFunc::Gequal},   {"always", CompareFunc::Always}};
+    return v;
+}
+
+StencilState read_stencil(Fields& obj) {
+    Fields f(obj.ctx(), *obj.get("stencil"), obj.path("stencil"));
+    const std::vector<std::pair<std::string, StencilOp>> ops{
+        {"keep", StencilOp::Keep}, {"zero", StencilOp::Zero}, {"replace", StencilOp::Replace},
+        {"incr", StencilOp::Incr}, {"incr_wrap", StencilOp::IncrWrap}, {"decr", StencilOp::Decr},
+        {"decr_wrap", StencilOp::DecrWrap}, {"invert", StencilOp::Invert}};
+    StencilState s;
+    s.func = f.choice("func", CompareFunc::Always, compare_funcs());
+    s.ref = f.integer("ref", 0, 0, 255);
+    s.mask = std::uint8_t(f.integer("mask", 255, 0, 255));
+    s.write_mask = std::uint8_t(f.integer("write_mask", 255, 0, 255));
+    s.fail = f.choice("fail", StencilOp::Keep, ops);
+    s.zfail = f.choice("zfail", StencilOp::Keep, ops);
+    s.zpass = f.choice("zpass", StencilOp::Keep, ops);
+    f.finish();
+    return s;
+}
+
+// "blend": {"src", "dst", "src_alpha", "dst_alpha", "equation", "equation_alpha", "color"}.
+BlendState read_blend(Fields& obj) {
+    Fields f(obj.ctx(), *obj.get("blend"), obj.path("blend"));
+    const std::vector<std::pair<std::string, BlendFactor>> factors{
+        {"zero", BlendFactor::Zero}, {"one", BlendFactor::One}, {"src_color", BlendFactor::SrcColor},
+        {"one_minus_src_color", BlendFactor::OneMinusSrcColor}, {"dst_color", BlendFactor::DstColor},
+        {"one_minus_dst_color", BlendFactor::OneMinusDstColor}, {"src_alpha", BlendFactor::SrcAlpha},
+        {"one_minus_src_alpha", BlendFactor::OneMinusSrcAlpha}, {"dst_alpha", BlendFactor::DstAlpha},
+        {"one_minus_dst_alpha", BlendFactor::OneMinusDstAlpha}, {"constant_color", BlendFactor::ConstantColor},
+        {"one_minus_constant_color", BlendFactor::OneMinusConstantColor},
+        {"constant_alpha", BlendFactor::ConstantAlpha}, {"one_minus_constant_alpha", BlendFactor::OneMinusConstantAlpha},
+        {"src_alpha_saturate", BlendFactor::SrcAlphaSaturate}};
+    const std::vector<std::pair<std::string, BlendEquation>> equations{
+        {"add", BlendEquation::Add}, {"subtract", BlendEquation::Subtract},
+        {"reverse_subtract", BlendEquation::ReverseSubtract}, {"min", BlendEquation::Min}, {"max", BlendEquation::Max}};
+    BlendState b;  // glBlendFunc's defaults: (ONE, ZERO), GL_FUNC_ADD
+    b.src_rgb = f.choice("src", BlendFactor::One, factors);
+    b.dst_rgb = f.choice("dst", BlendFactor::Zero, factors);
+    b.src_alpha = f.choice("src_alpha", b.src_rgb, factors);
+    b.dst_alpha = f.choice("dst_alpha", b.dst_rgb, factors);
+    b.eq_rgb = f.choice("equation", BlendEquation::Add, equations);
+    b.eq_alpha = f.choice("equation_alpha", b.eq_rgb, equations);
+    b.color = f.color("color", {0, 0, 0, 0});
+    f.finish();
+    return b;
+}
+
+// GL's per-fragment state, when the object sets any of it (else null: drawn as before).
+std::shared_ptr<const FragmentState> read_fragment_state(Fields& f, const Object& o, int frame_height) {
+    bool any = false;
+    for (const char* k : {"scissor", "alpha_func", "alpha_ref", "depth_func", "stencil", "blend"}) any |= f.has(k);
+    if (!any) return nullptr;
+    auto s = std::make_shared<FragmentState>();
+    if (f.has("scissor")) {
+        // glScissor(x, y, width, height): window pixels, y from the bottom row.
+        auto n = f.numbers("scissor", 4, 4);
+        for (double v : n)
+            if (v != std::floor(v) || std::abs(v) > 1e6) f.fail_at("scissor", "expected 4 whole numbers [x, y, width, height]");
+        if (n[2] < 0 || n[3] < 0) f.fail_at("scissor", "width and height must not be negative");
+        s->scissor = true;
+        s->scissor_box = {int(n[0]), frame_height - int(n[1] + n[3]), int(n[0] + n[2]), frame_height - int(n[1])};
+    }
+    s->alpha_func = f.choice("alpha_func", CompareFunc::Always, compare_funcs());
+    s->alpha_ref = float(f.number("alpha_ref", 0, 0, 1));
+    s->depth_test = o.depth_test;
+    s->depth_func = f.choice("depth_func", CompareFunc::Less, compare_funcs());
+    s->depth_write = o.depth_write;
+    if (f.has("stencil")) {
+        s->stencil_test = true;
+        s->stencil = read_stencil(f);
+    }
+    const json* b = f.get("blend");
+    if (b && b->is_boolean()) {
+        s->blend = b->get<bool>();
+    } else if (b) {
+        s->blend = true;
+        s->blending = read_blend(f);
+    }
+    if (!b || (b->is_boolean() && s->blend)) {
+        // Not given (or `true`): comp's premultiplied over for what is transparent.
+        s->blend = b ? true : o.transparent;
+        s->blending.dst_rgb = s->blending.dst_alpha = BlendFactor::OneMinusSrcAlpha;
+        s->straight_source = false;
+    } else {
+        s->straight_source = !o.premultiplied;
+    }
+    return s;
+}
 
 Object read_object(const Fields& parent, const json& j, const std::string& path, std::size_t index,
                    const ObjectDefaults& defaults) {
@@ -642,6 +738,7 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
     o.transparent = o.alpha < 1.f || (!o.lit && o.color.w < 1.f) || tex_alpha;
     // Transparent objects test depth against what is behind them but do not hide each other.
     o.depth_write = f.boolean("depth_write", !o.transparent);
+    o.fragment = read_fragment_state(f, o, defaults.frame_height);
     f.finish();
     return o;
 }
@@ -702,7 +799,7 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     std::size_t triangles = 0;
     for (std::size_t i = 0; i < os->size(); ++i) {
         std::string p = "objects[" + std::to_string(i) + "]";
-        scene->objects.push_back(read_object(top, (*os)[i], p, i, {depth_test, clamp_color}));
+        scene->objects.push_back(read_object(top, (*os)[i], p, i, {depth_test, clamp_color, scene->height}));
         if (!object_names.insert(scene->objects[i].name).second)
             fail(ctx, p + ".name", "duplicate object name '" + scene->objects[i].name + "'");
         triangles += scene->objects[i].mesh->triangles.size();

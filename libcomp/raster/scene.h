@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "comp/raster/render.h"
+#include "raster/fragment_ops.h"
 #include "raster/math.h"
 
 namespace comp::raster {
@@ -85,6 +86,9 @@ struct Object {
     bool depth_write = true;
     bool closed = false;        // a closed surface: drawn far faces first when transparent
     bool clamp_color = false;   // clamp the lit and the final colour to [0, 1] as GL's fixed function does
+    // GL's per-fragment state (scissor, alpha, stencil, depth function, blending) when the
+    // object sets any of it; null for the rest, which pay nothing for it.
+    std::shared_ptr<const FragmentState> fragment;
     bool transparent = false;   // derived: needs blending (alpha, colour or texture alpha)
 };
 

@@ -106,6 +106,7 @@ namespace {
 
 // The texel index i along an axis of n texels after wrapping; -1 means "the border".
 int wrap_index(int i, int n, Wrap w) {
+    if (unsigned(i) < unsigned(n)) return i;  // inside: every mode keeps it (and skips the division)
     switch (w) {
         case Wrap::Repeat: {
             int r = i % n;
@@ -144,8 +145,16 @@ Vec4 sample_level(const Texture& tex, const MipLevel& l, float s, float t, bool 
     float fu = u - 0.5f, fv = v - 0.5f;
     int i0 = texel_floor(fu), j0 = texel_floor(fv);
     float a = fu - float(i0), b = fv - float(j0);
-    Vec4 bottom = lerp(fetch(tex, l, i0, j0), fetch(tex, l, i0 + 1, j0), a);
-    Vec4 top = lerp(fetch(tex, l, i0, j0 + 1), fetch(tex, l, i0 + 1, j0 + 1), a);
+    // The two columns and rows wrapped once each, not once per tap.
+    int s0 = wrap_index(i0, l.width, tex.wrap_s), s1 = wrap_index(i0 + 1, l.width, tex.wrap_s);
+    int t0 = wrap_index(j0, l.height, tex.wrap_t), t1 = wrap_index(j0 + 1, l.height, tex.wrap_t);
+    auto at = [&](int ws, int wt) -> Vec4 {
+        if (ws < 0 || wt < 0) return tex.border;
+        const float* p = l.texel(ws, wt);
+        return {p[0], p[1], p[2], p[3]};
+    };
+    Vec4 bottom = lerp(at(s0, t0), at(s1, t0), a);
+    Vec4 top = lerp(at(s0, t1), at(s1, t1), a);
     return lerp(bottom, top, b);
 }
 

@@ -265,11 +265,11 @@ Vec3 lit_color(const Drawing& d, const Object& o, const float* a, Vec3 p) {
     return c;
 }
 
-// The filtered texel at grid point (sx, sy).
-Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, std::int64_t sx, std::int64_t sy) {
+// The filtered texel at grid point (sx, sy), where the texture coordinates are uv (the
+// fragment's own, already interpolated there).
+Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, const float* uv, std::int64_t sx, std::int64_t sy) {
     // Screen-space derivatives of s,t: the same rational interpolant one pixel over.
-    float uv[2], ux[2], uy[2];
-    interpolate(f.list, t, {double(sx), double(sy)}, {a_uv, 2}, uv);
+    float ux[2], uy[2];
     interpolate(f.list, t, {double(sx + subpixel), double(sy)}, {a_uv, 2}, ux);
     interpolate(f.list, t, {double(sx), double(sy + subpixel)}, {a_uv, 2}, uy);
     TexDerivs dv{ux[0] - uv[0], ux[1] - uv[1], uy[0] - uv[0], uy[1] - uv[1]};
@@ -306,7 +306,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     }
     Pixel out;
     Vec4 tex{1, 1, 1, 1};
-    if (o.texture) tex = texel(f, t, *o.texture, sx, sy);
+    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sx, sy);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];

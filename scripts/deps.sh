@@ -13,6 +13,9 @@ packages=(
 )
 # Extra packages for a caller who wants them, e.g. the benchmark's peers:
 #   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox python3-openimageio
+# Extra packages for a caller who wants them, e.g. the benchmark's peers (libosmesa6-dev:
+# Mesa's llvmpipe, raster_bench's OpenGL peer, never linked by libcomp):
+#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox libosmesa6-dev
 packages+=("$@")
 
 missing=()

@@ -29,6 +29,7 @@
 #include "comp/error.h"
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
+#include "raster/fragment_ops.h"
 #include "raster/raster.h"
 #include "raster/render_budget.h"
 #include "raster/scene.h"
@@ -105,6 +106,11 @@ struct Drawing {
     std::vector<Item> transparent;    // blended objects in drawing order
     bool oit = false;
     int tiles_at_once = 1;            // tiles drawn in parallel (each keeps its own fragments)
+    // Some chosen object sets GL's per-fragment state: the colour pass draws every object in
+    // file order through it (fragment_ops.h), each with its state or the default one.
+    bool gl_order = false;
+    std::vector<Item> in_order;
+    std::vector<FragmentState> states;  // per frame object
 };
 
 // The colour and shadow passes light their fragments; matte and depth do not.
@@ -224,13 +230,17 @@ Pixel shade_shadow(const Drawing& d, const Object& o, const float* a, Vec3 p) {
     if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
     Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
     Lighting l = light_fragment(s, o.material, p, n);
-    Vec3 unshadowed = l.ambient, lost{0.f};
+    Vec3 unshadowed = l.ambient, lost{0.f}, shadowing{0.f};
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         unshadowed += l.direct[i];
-        if (f.measured[i] && d.map_of_light[i] >= 0)
+        if (f.measured[i] && d.map_of_light[i] >= 0) {
             lost += (1.f - d.maps[std::size_t(d.map_of_light[i])].visibility(p)) * l.direct[i];
+            shadowing += l.direct[i];
+        }
     }
-    float total = luminance(unshadowed);
+    // Coverage: the share of the measured lights' direct light that is blocked, as a shadow
+    // catcher writes it; luminance: the share of all the light there that is lost.
+    float total = luminance(s.shadow_matte == ShadowMatte::Coverage ? shadowing : unshadowed);
     return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
 }
 
@@ -256,19 +266,31 @@ Vec3 lit_color(const Drawing& d, const Object& o, const float* a, Vec3 p) {
     return c;
 }
 
-// The filtered texel at grid point (sx, sy).
-Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, std::int64_t sx, std::int64_t sy) {
+// The filtered texel at grid point (sx, sy), where the texture coordinates are uv (the
+// fragment's own, already interpolated there).
+Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, const float* uv, std::int64_t sx, std::int64_t sy) {
     // Screen-space derivatives of s,t: the same rational interpolant one pixel over.
-    float uv[2], ux[2], uy[2];
-    interpolate(f.list, t, {double(sx), double(sy)}, {a_uv, 2}, uv);
+    float ux[2], uy[2];
     interpolate(f.list, t, {double(sx + subpixel), double(sy)}, {a_uv, 2}, ux);
     interpolate(f.list, t, {double(sx), double(sy + subpixel)}, {a_uv, 2}, uy);
     TexDerivs dv{ux[0] - uv[0], ux[1] - uv[1], uy[0] - uv[0], uy[1] - uv[1]};
     return sample_texture(texture, uv[0], uv[1], dv);
 }
 
-// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied.
-Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy) {
+// GL's fragment colour, straight: fog on the colour itself, then GL's clamp when asked.
+Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 p) {
+    if (s.fog.mode != FogMode::None) {
+        float ff = fog_factor(s.fog, length(p));
+        c = ff * c + (1.f - ff) * s.fog.color;
+    }
+    if (o.clamp_color) c = clamp01(c);
+    return {c.x, c.y, c.z, al};
+}
+
+// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied,
+// or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy,
+                  bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     const Scene& s = *f.scene;
@@ -277,6 +299,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     float al;
     if (o.lit) {
         c = lit_color(d, o, a, p);
+        if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
         al = o.alpha;
     } else {
         c = Vec3{o.color.x, o.color.y, o.color.z} * Vec3{a[a_col], a[a_col + 1], a[a_col + 2]};
@@ -284,7 +307,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     }
     Pixel out;
     Vec4 tex{1, 1, 1, 1};
-    if (o.texture) tex = texel(f, t, *o.texture, sx, sy);
+    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sx, sy);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];
@@ -300,6 +323,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
             c = r.xyz();
             al = r.w;
         }
+        if (straight) return straight_fragment(s, o, c, al, p);
         out = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
     }
     if (s.fog.mode != FogMode::None) {
@@ -307,11 +331,15 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
         float ff = fog_factor(s.fog, length(p));
         for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (1.f - ff) * s.fog.color[k] * out[3];
     }
+    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
+    if (o.clamp_color)
+        for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k], 0.f, out[3]);
     return out;
 }
 
-// The fragment of triangle t at grid point (sx, sy), in the frame's pass.
-Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy) {
+// The fragment of triangle t at grid point (sx, sy), in the frame's pass (straight: see
+// shade_color).
+Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy, bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
@@ -324,7 +352,7 @@ Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t s
         return {al, al, al, al};
     }
     if (f.pass == Pass::Shadow) return shade_shadow(d, o, a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
-    return shade_color(d, t, a, sx, sy);
+    return shade_color(d, t, a, sx, sy, straight);
 }
 
 // ---- The tile loop ------------------------------------------------------------------------
@@ -350,6 +378,7 @@ struct Tile {
     std::vector<Pixel> color;     // this sample pass's colour
     std::vector<float> acc;       // 4 floats per pixel: the sum over samples
     std::vector<Fragment> frags;  // order-independent transparency: this pass's fragments
+    std::vector<std::uint8_t> stencil;  // GL order only: the 8-bit stencil buffer, cleared to 0
 };
 
 Tile::Tile(const Frame& f, const Box& b)
@@ -448,6 +477,28 @@ void composite_fragments(Tile& tile) {
     for (const Fragment& fr : tile.frags) blend_over(tile.color[fr.pixel], fr.c);
 }
 
+// A scene with GL's per-fragment state: every object in file order, each fragment shaded,
+// then scissor, alpha test, stencil and depth tests, blending (fragment_ops.h), as GL draws.
+void draw_in_gl_order(const Drawing& d, Tile& tile, int ox, int oy) {
+    const Frame& f = d.frame;
+    for (const Item& item : d.in_order) {
+        const FragmentState& st = d.states[std::size_t(item.object)];
+        Box box = st.scissor ? intersect(tile.box, st.scissor_box) : tile.box;
+        for (std::uint32_t ti : tile.bins[std::size_t(item.object)]) {
+            const Triangle& t = f.list.tris[ti];
+            if (!passes_cull(item.cull, t.front)) continue;
+            scan(t, box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+                int k = tile.index(px, py);
+                Pixel c = shade(d, t, grid(px, ox), grid(py, oy), st.straight_source);
+                if (!compare(st.alpha_func, c[3], st.alpha_ref)) return;
+                if (!stencil_and_depth(st, depth_at(t, e0, e1, e2), tile.depth[k], tile.stencil[std::size_t(k)])) return;
+                // The colour buffer holds what GL's would: without blending, the fragment as it is.
+                tile.color[k] = st.blend ? blend(st.blending, c, tile.color[k]) : c;
+            });
+        }
+    }
+}
+
 // One tile of the result: all its sample passes, then their average into out_rgba (and the
 // nearest depth into out_z for the depth pass).
 void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
@@ -458,10 +509,15 @@ void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stri
         std::fill(tile.vis.begin(), tile.vis.end(), -1);
         std::fill(tile.depth.begin(), tile.depth.end(), 1.f);
         std::fill(tile.color.begin(), tile.color.end(), Pixel{0, 0, 0, 0});
-        draw_opaque(d, tile, ox, oy);
-        shade_visible(d, tile, ox, oy);
-        draw_transparent(d, tile, ox, oy);
-        if (d.oit && !tile.frags.empty()) composite_fragments(tile);
+        if (d.gl_order) {
+            tile.stencil.assign(std::size_t(tile.pixels), 0);
+            draw_in_gl_order(d, tile, ox, oy);
+        } else {
+            draw_opaque(d, tile, ox, oy);
+            shade_visible(d, tile, ox, oy);
+            draw_transparent(d, tile, ox, oy);
+            if (d.oit && !tile.frags.empty()) composite_fragments(tile);
+        }
         // 3. Accumulate.
         for (int k = 0; k < tile.pixels; ++k)
             for (int ch = 0; ch < 4; ++ch) tile.acc[std::size_t(k) * 4 + ch] += tile.color[k][ch];
@@ -542,10 +598,36 @@ void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
         }
 }
 
+// GL order: every object as it comes, with its own state or the default one: comp's depth
+// test and write, and premultiplied over for what is transparent.
+void order_in_gl_order(Drawing& d) {
+    for (std::size_t i = 0; i < d.frame.objects.size(); ++i) {
+        const Object& o = *d.frame.objects[i].obj;
+        d.in_order.push_back({int(i), o.cull});
+        if (o.fragment) {
+            d.states.push_back(*o.fragment);
+            continue;
+        }
+        FragmentState st;
+        st.depth_test = o.depth_test;
+        st.depth_write = o.depth_write;
+        st.blend = o.transparent;
+        st.blending.dst_rgb = st.blending.dst_alpha = BlendFactor::OneMinusSrcAlpha;
+        st.straight_source = false;
+        d.states.push_back(st);
+    }
+}
+
 // Drawing order: opaque objects in scene order; blended ones sorted back to front, or in
 // scene order for order-independent transparency.
 void order_objects(Drawing& d) {
     const Frame& f = d.frame;
+    if (f.pass == Pass::Color)
+        for (const DrawObject& o : f.objects) d.gl_order |= o.obj->fragment != nullptr;
+    if (d.gl_order) {
+        order_in_gl_order(d);
+        return;
+    }
     std::vector<int> blended;
     for (std::size_t i = 0; i < f.objects.size(); ++i) {
         const Object& o = *f.objects[i].obj;

@@ -437,7 +437,7 @@ std::shared_ptr<const Texture> read_texture(Fields& obj) {
     return tex;
 }
 
-ShadowSettings read_shadow(Fields& lf) {
+ShadowSettings read_shadow(Fields& lf, const Mat4& to_world) {
     ShadowSettings s;
     const json* v = lf.get("shadow");
     if (!v) return s;
@@ -464,6 +464,12 @@ ShadowSettings read_shadow(Fields& lf) {
         s.bias_units = float(n[1]);
     }
     s.pcf = f.integer("pcf", 1, 1, 15);
+    s.linear = f.choice("filter", false, std::vector<std::pair<std::string, bool>>{{"nearest", false}, {"linear", true}});
+    // The light's view, as a GL program's gluLookAt for it: in the light's `space`.
+    s.has_at = f.has("at"), s.has_up = f.has("up");
+    s.at_world = to_world.point(f.vec3("at", {0, 0, 0}));
+    s.up_world = to_world.vector(f.vec3("up", {0, 1, 0}));
+    if (s.has_up && length(s.up_world) == 0) f.fail_at("up", "the up vector is zero");
     f.finish();
     return s;
 }
@@ -509,7 +515,21 @@ Light read_light(const Fields& parent, const json& j, const std::string& path, s
     l.ambient = f.rgb("ambient", {0, 0, 0});
     l.diffuse = f.rgb("diffuse", {1, 1, 1});
     l.specular = f.rgb("specular", {1, 1, 1});
-    l.shadow = read_shadow(f);
+    l.shadow = read_shadow(f, to_world);
+    if (l.type != LightType::Point && l.shadow.has_at)
+        fail(f.ctx(), f.path("shadow") + ".at", "only a point light's shadow takes 'at' (a spot's map looks along its direction)");
+    if (l.shadow.has_at && length(l.shadow.at_world - l.position_world) == 0)
+        fail(f.ctx(), f.path("shadow") + ".at", "'at' is the light's own position");
+    if (l.shadow.has_up) {
+        // The map's viewing direction where the scene fixes it; a point light without 'at'
+        // looks at the scene's centre, known only when drawing (an up along it is ignored).
+        Vec3 view_dir = l.type == LightType::Directional ? -l.direction_world
+                        : l.type == LightType::Spot      ? l.direction_world
+                        : l.shadow.has_at                ? l.shadow.at_world - l.position_world
+                                                         : Vec3{0.f};
+        if (length(view_dir) > 0 && length(cross(normalize(view_dir), normalize(l.shadow.up_world))) <= 1e-3f)
+            fail(f.ctx(), f.path("shadow") + ".up", "up is parallel to the shadow map's viewing direction");
+    }
     if (l.type == LightType::Directional && l.shadow.fov > 0)
         fail(f.ctx(), f.path("shadow") + ".fov", "a directional light's shadow is orthographic: give 'frustum', not 'fov'");
     if (l.type != LightType::Directional && l.shadow.has_frustum)
@@ -594,8 +614,109 @@ void read_appearance(Fields& f, Object& o, bool lit_default) {
         f.fail_at("texture", "a premultiplied colour takes texture mode replace or modulate only");
 }
 
+// What an object inherits from the scene.
+struct ObjectDefaults {
+    bool depth_test = true, clamp_color = false;
+    int frame_height = 0;  // for glScissor's y, counted from the bottom
+};
+
+const std::vector<std::pair<std::string, CompareFunc>>& compare_funcs() {
+    static const std::vector<std::pair<std::string, CompareFunc>> v{
+        {"never", CompareFunc::Never},     {"less", CompareFunc::Less},         {"equal", CompareFunc::Equal},
+        {"lequal", CompareFunc::Lequal},   {"greater", CompareFunc::Greater},   {"notequal", CompareFunc::Notequal},
+        {"gequal", CompareFunc::Gequal},   {"always", CompareFunc::Always}};
+    return v;
+}
+
+StencilState read_stencil(Fields& obj) {
+    Fields f(obj.ctx(), *obj.get("stencil"), obj.path("stencil"));
+    const std::vector<std::pair<std::string, StencilOp>> ops{
+        {"keep", StencilOp::Keep}, {"zero", StencilOp::Zero}, {"replace", StencilOp::Replace},
+        {"incr", StencilOp::Incr}, {"incr_wrap", StencilOp::IncrWrap}, {"decr", StencilOp::Decr},
+        {"decr_wrap", StencilOp::DecrWrap}, {"invert", StencilOp::Invert}};
+    StencilState s;
+    s.func = f.choice("func", CompareFunc::Always, compare_funcs());
+    s.ref = f.integer("ref", 0, 0, 255);
+    s.mask = std::uint8_t(f.integer("mask", 255, 0, 255));
+    s.write_mask = std::uint8_t(f.integer("write_mask", 255, 0, 255));
+    s.fail = f.choice("fail", StencilOp::Keep, ops);
+    s.zfail = f.choice("zfail", StencilOp::Keep, ops);
+    s.zpass = f.choice("zpass", StencilOp::Keep, ops);
+    f.finish();
+    return s;
+}
+
+// "blend": {"src", "dst", "src_alpha", "dst_alpha", "equation", "equation_alpha", "color"}.
+BlendState read_blend(Fields& obj) {
+    Fields f(obj.ctx(), *obj.get("blend"), obj.path("blend"));
+    const std::vector<std::pair<std::string, BlendFactor>> factors{
+        {"zero", BlendFactor::Zero}, {"one", BlendFactor::One}, {"src_color", BlendFactor::SrcColor},
+        {"one_minus_src_color", BlendFactor::OneMinusSrcColor}, {"dst_color", BlendFactor::DstColor},
+        {"one_minus_dst_color", BlendFactor::OneMinusDstColor}, {"src_alpha", BlendFactor::SrcAlpha},
+        {"one_minus_src_alpha", BlendFactor::OneMinusSrcAlpha}, {"dst_alpha", BlendFactor::DstAlpha},
+        {"one_minus_dst_alpha", BlendFactor::OneMinusDstAlpha}, {"constant_color", BlendFactor::ConstantColor},
+        {"one_minus_constant_color", BlendFactor::OneMinusConstantColor},
+        {"constant_alpha", BlendFactor::ConstantAlpha}, {"one_minus_constant_alpha", BlendFactor::OneMinusConstantAlpha},
+        {"src_alpha_saturate", BlendFactor::SrcAlphaSaturate}};
+    const std::vector<std::pair<std::string, BlendEquation>> equations{
+        {"add", BlendEquation::Add}, {"subtract", BlendEquation::Subtract},
+        {"reverse_subtract", BlendEquation::ReverseSubtract}, {"min", BlendEquation::Min}, {"max", BlendEquation::Max}};
+    BlendState b;  // glBlendFunc's defaults: (ONE, ZERO), GL_FUNC_ADD
+    b.src_rgb = f.choice("src", BlendFactor::One, factors);
+    b.dst_rgb = f.choice("dst", BlendFactor::Zero, factors);
+    b.src_alpha = f.choice("src_alpha", b.src_rgb, factors);
+    b.dst_alpha = f.choice("dst_alpha", b.dst_rgb, factors);
+    b.eq_rgb = f.choice("equation", BlendEquation::Add, equations);
+    b.eq_alpha = f.choice("equation_alpha", b.eq_rgb, equations);
+    b.color = f.color("color", {0, 0, 0, 0});
+    f.finish();
+    return b;
+}
+
+// GL's per-fragment state, when the object sets any of it (else null: drawn as before).
+std::shared_ptr<const FragmentState> read_fragment_state(Fields& f, const Object& o, int frame_height) {
+    bool any = false;
+    for (const char* k : {"scissor", "alpha_func", "alpha_ref", "depth_func", "stencil", "blend"}) any |= f.has(k);
+    if (!any) return nullptr;
+    auto s = std::make_shared<FragmentState>();
+    if (f.has("scissor")) {
+        // glScissor(x, y, width, height): window pixels, y from the bottom row.
+        auto n = f.numbers("scissor", 4, 4);
+        for (double v : n)
+            if (v != std::floor(v) || std::abs(v) > 1e6) f.fail_at("scissor", "expected 4 whole numbers [x, y, width, height]");
+        if (n[2] < 0 || n[3] < 0) f.fail_at("scissor", "width and height must not be negative");
+        s->scissor = true;
+        s->scissor_box = {int(n[0]), frame_height - int(n[1] + n[3]), int(n[0] + n[2]), frame_height - int(n[1])};
+    }
+    s->alpha_func = f.choice("alpha_func", CompareFunc::Always, compare_funcs());
+    s->alpha_ref = float(f.number("alpha_ref", 0, 0, 1));
+    s->depth_test = o.depth_test;
+    s->depth_func = f.choice("depth_func", CompareFunc::Less, compare_funcs());
+    s->depth_write = o.depth_write;
+    if (f.has("stencil")) {
+        s->stencil_test = true;
+        s->stencil = read_stencil(f);
+    }
+    const json* b = f.get("blend");
+    if (b && b->is_boolean()) {
+        s->blend = b->get<bool>();
+    } else if (b) {
+        s->blend = true;
+        s->blending = read_blend(f);
+    }
+    if (!b || (b->is_boolean() && s->blend)) {
+        // Not given (or `true`): comp's premultiplied over for what is transparent.
+        s->blend = b ? true : o.transparent;
+        s->blending.dst_rgb = s->blending.dst_alpha = BlendFactor::OneMinusSrcAlpha;
+        s->straight_source = false;
+    } else {
+        s->straight_source = !o.premultiplied;
+    }
+    return s;
+}
+
 Object read_object(const Fields& parent, const json& j, const std::string& path, std::size_t index,
-                   bool default_depth_test) {
+                   const ObjectDefaults& defaults) {
     Fields f(parent.ctx(), j, path);
     Object o;
     o.name = f.string("name", "object" + std::to_string(index));
@@ -609,13 +730,15 @@ Object read_object(const Fields& parent, const json& j, const std::string& path,
         {"none", Cull::None}, {"back", Cull::Back}, {"front", Cull::Front}});
     o.cast_shadows = f.boolean("cast_shadows", true);
     o.receive_shadows = f.boolean("receive_shadows", true);
-    o.depth_test = f.boolean("depth_test", default_depth_test);
+    o.depth_test = f.boolean("depth_test", defaults.depth_test);
     o.closed = f.boolean("closed", o.closed);
+    o.clamp_color = f.boolean("clamp_color", defaults.clamp_color);
     // Transparent: anything whose fragments can have alpha < 1 needs blending.
     bool tex_alpha = o.texture && o.texture->has_alpha && o.texture->env != TexEnv::Decal;
     o.transparent = o.alpha < 1.f || (!o.lit && o.color.w < 1.f) || tex_alpha;
     // Transparent objects test depth against what is behind them but do not hide each other.
     o.depth_write = f.boolean("depth_write", !o.transparent);
+    o.fragment = read_fragment_state(f, o, defaults.frame_height);
     f.finish();
     return o;
 }
@@ -640,6 +763,9 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     scene->transparency = top.choice("transparency", Transparency::Sorted, std::vector<std::pair<std::string, Transparency>>{
         {"sorted", Transparency::Sorted}, {"order_independent", Transparency::OrderIndependent}});
     bool depth_test = top.boolean("depth_test", true);
+    bool clamp_color = top.boolean("clamp_color", false);
+    scene->shadow_matte = top.choice("shadow_matte", ShadowMatte::Luminance, std::vector<std::pair<std::string, ShadowMatte>>{
+        {"luminance", ShadowMatte::Luminance}, {"coverage", ShadowMatte::Coverage}});
     if (const json* fg = top.get("fog")) {
         Fields f(ctx, *fg, "fog");
         scene->fog.mode = f.choice("mode", FogMode::Linear, std::vector<std::pair<std::string, FogMode>>{
@@ -673,7 +799,7 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
     std::size_t triangles = 0;
     for (std::size_t i = 0; i < os->size(); ++i) {
         std::string p = "objects[" + std::to_string(i) + "]";
-        scene->objects.push_back(read_object(top, (*os)[i], p, i, depth_test));
+        scene->objects.push_back(read_object(top, (*os)[i], p, i, {depth_test, clamp_color, scene->height}));
         if (!object_names.insert(scene->objects[i].name).second)
             fail(ctx, p + ".name", "duplicate object name '" + scene->objects[i].name + "'");
         triangles += scene->objects[i].mesh->triangles.size();

@@ -21,3 +21,11 @@ add_executable(deep_merge deep_merge_main.cpp)
 target_link_libraries(deep_merge PRIVATE comp)
 set_target_properties(deep_merge PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_dependencies(deep_bench deep_merge)
+# The rasterizer's OpenGL peer: Mesa's llvmpipe through OSMesa (libosmesa6-dev), linked into
+# raster_bench only, and only when installed.
+pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+if(OSMESA_FOUND)
+  target_sources(raster_bench PRIVATE gl_peer.cpp)
+  target_link_libraries(raster_bench PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(raster_bench PRIVATE COMP_HAVE_OSMESA=1)
+endif()

@@ -110,6 +110,7 @@ struct Options {
     std::optional<std::string> memory;  // --memory SIZE
     std::vector<std::string> positional, saves, colorspaces;
     int threads = 0;
+    comp::WriteOptions encoding;  // --quality, --subsampling, --png-filter (PNG and JPEG writers)
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
 };
 
@@ -390,7 +391,7 @@ int run(const Options& o) {
         if (o.verbose) std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";
         return 0;
     }
-    comp::WriteOptions wo;
+    comp::WriteOptions wo = o.encoding;
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
@@ -418,7 +419,12 @@ int main(int argc, char** argv) {
     app.add_option("--output-colorspace", o.output_colorspace, "colour space of the written files");
     app.add_option("--data-type", o.data_type, "pixel type of the written files")
         ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
-    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none)");
+    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none; PNG: zip:0-9, default zip:2)");
+    app.add_option("--quality", o.encoding.quality, "JPEG quality, 1-100 (default 95)")->check(CLI::Range(1, 100));
+    app.add_option("--subsampling", o.encoding.subsampling, "JPEG chroma subsampling (default 420)")
+        ->check(CLI::IsMember({"444", "422", "420"}));
+    app.add_option("--png-filter", o.encoding.png_filter, "PNG row filter (default up; with --compression zip:N)")
+        ->check(CLI::IsMember({"none", "sub", "up", "avg", "paeth", "all"}));
     app.add_option("--threads", o.threads, "threads to use, at most 1024; 0: all")
         ->check(CLI::Validator(check_threads, "0..1024"));
     app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")

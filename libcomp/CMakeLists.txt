@@ -18,7 +18,8 @@ add_library(comp::comp ALIAS comp)
 target_include_directories(comp
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR TBB::tbb ${CMAKE_DL_LIBS})
+target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR PkgConfig::SPNG PkgConfig::TURBOJPEG TBB::tbb
+  ${CMAKE_DL_LIBS})
 target_compile_options(comp PRIVATE -O3)
 set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 

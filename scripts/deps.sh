@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libopenimageio-dev libopencolorio-dev libopenexr-dev libimath-dev
+  libspng-dev libturbojpeg0-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
 )

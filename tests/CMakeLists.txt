@@ -12,7 +12,7 @@ target_compile_definitions(comp_test_support PRIVATE COMP_EXE="$<$<TARGET_EXISTS
 # Tests of private units, which alone see libcomp's internal headers (src/, raster/); each
 # says at its include why it reaches in. Every other test compiles against the public API.
 set(COMP_PRIVATE_UNIT_TESTS
-  color_test hostile_test io_test raster_pipeline_test raster_scene_test raster_shading_test raster_texture_test)
+  codec8_test color_test hostile_test io_test raster_pipeline_test raster_scene_test raster_shading_test raster_texture_test)
 
 file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 foreach(src ${COMP_TEST_SOURCES})
@@ -27,6 +27,9 @@ foreach(src ${COMP_TEST_SOURCES})
   file(READ ${src} test_text)
   if(test_text MATCHES "OpenImageIO|OIIO::")
     target_link_libraries(${name} PRIVATE PkgConfig::OIIO)
+  endif()
+  if(test_text MATCHES "<turbojpeg.h>")
+    target_link_libraries(${name} PRIVATE PkgConfig::TURBOJPEG)
   endif()
   if(test_text MATCHES "<Imf|<openexr|<Imath")
     target_link_libraries(${name} PRIVATE PkgConfig::OPENEXR)

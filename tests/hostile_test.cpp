@@ -25,6 +25,7 @@
 #include "comp/io.h"
 #include "comp/limits.h"
 #include "comp/raster/render.h"
+#include "comp/stream.h"
 // A unit test of private pieces too: the OBJ reader (parse_obj) is not public.
 #include "raster/scene.h"
 #include "support/files.h"
@@ -341,6 +342,73 @@ TEST_F(Hostile, ATextureWhoseFrameIsHugeIsRefusedByItsSide) {
         parse_scene(R"({"objects": [{"type": "quad", "texture": {"file": "wide.exr"}}]})", path("s.json"));
     });
     EXPECT_EQ(e, path("wide.exr") + ": a texture of 100000 x 100000 texels; at most 16384 on a side");
+}
+
+// ---- PNG and JPEG through comp's own readers (libcomp/src/codec8.h) ------------------------
+
+// A valid 64 x 48 RGBA PNG and a JPEG, written by comp.
+std::string small_file(const std::string& p) {
+    comp::Image im(64, 48);
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) im.set(x, y, {x / 64.f, y / 48.f, 0.5f, 1.f});
+    comp::write(im, p);
+    return slurp(p);
+}
+
+TEST_F(Hostile, TruncatedPngAndJpegAreErrorsNamingTheFile) {
+    for (const char* name : {"t.png", "t.jpg"}) {
+        const std::string whole = small_file(path(name));
+        for (std::size_t keep : {std::size_t(8), std::size_t(40), whole.size() / 2, whole.size() - 12}) {
+            comp::test::write_text(path(name), whole.substr(0, keep));
+            const std::string e = error_of([&] { comp::read(path(name)); });
+            EXPECT_EQ(e.rfind(path(name) + ": ", 0), 0u) << keep << ": " << e;
+            // Streamed as the command reads it: the same, on the band that runs out.
+            const std::string b = error_of([&] {
+                auto src = comp::open_band_source(path(name));
+                comp::Image band(src->display(), src->data());
+                src->read(band);
+            });
+            EXPECT_EQ(b.rfind(path(name) + ": ", 0), 0u) << keep << ": " << b;
+        }
+    }
+}
+
+TEST_F(Hostile, APngWithABadCrcIsRefused) {
+    const std::string good = small_file(path("c.png"));
+    // The CRC of the header (bytes 29-32) and of the first image data chunk.
+    const std::size_t idat = good.find("IDAT") - 4;
+    std::uint32_t idat_length = 0;
+    for (int i = 0; i < 4; ++i) idat_length = idat_length << 8 | std::uint8_t(good[idat + i]);
+    for (std::size_t crc : {std::size_t(29), idat + 8 + idat_length}) {
+        std::string png = good;
+        png[crc] = char(png[crc] ^ 0x01);
+        comp::test::write_text(path("c.png"), png);
+        const std::string e = error_of([&] { comp::read(path("c.png")); });
+        EXPECT_EQ(e.rfind(path("c.png") + ": PNG: ", 0), 0u) << e;
+        EXPECT_TRUE(has(e, "checksum") || has(e, "crc") || has(e, "CRC")) << e;
+    }
+}
+
+TEST_F(Hostile, HugeDeclaredPngAndJpegSizesAreHeldToTheBudget) {
+    comp::set_memory_budget(std::size_t(256) << 20);
+    comp::test::write_text(path("bomb.png"), png_bomb(60000, 60000));
+    std::string e = error_of([&] { comp::read(path("bomb.png")); });
+    EXPECT_EQ(e.rfind(path("bomb.png") + ": an image of 60000 x 60000 pixels", 0), 0u) << e;
+    // Streamed, only rows are held; a row of 2^24 pixels (400 MB as floats) is past it too.
+    comp::test::write_text(path("wide.png"), png_bomb(1u << 24, 1));
+    e = error_of([&] { comp::open_band_source(path("wide.png")); });
+    EXPECT_EQ(e.rfind(path("wide.png") + ": ", 0), 0u) << e;
+    EXPECT_TRUE(has(e, "more than the memory budget of 256 MiB")) << e;
+    // A JPEG whose frame header claims 65000 x 65000 pixels (4 GB decoded).
+    std::string jpeg = small_file(path("big.jpg"));
+    const std::size_t sof = jpeg.find("\xff\xc0");
+    ASSERT_NE(sof, std::string::npos);
+    jpeg[sof + 5] = jpeg[sof + 7] = char(0xfd);  // height and width high bytes: 0xfdxx
+    jpeg[sof + 6] = jpeg[sof + 8] = char(0xe8);
+    comp::test::write_text(path("big.jpg"), jpeg);
+    e = error_of([&] { comp::open_band_source(path("big.jpg")); });
+    EXPECT_EQ(e.rfind(path("big.jpg") + ": ", 0), 0u) << e;
+    EXPECT_TRUE(has(e, "more than the memory budget of 256 MiB")) << e;
 }
 
 // ---- Rendering -------------------------------------------------------------------------

@@ -130,4 +130,27 @@ void convert(float* rgba, std::size_t count, const std::string& from, const std:
                       [&](const tbb::blocked_range<std::size_t>& r) { apply(r.begin(), r.end()); });
 }
 
+std::optional<ExponentCurve> exponent_curve(const std::string& space) {
+    std::lock_guard lock(cache_mutex);
+    const OCIO::ConstConfigRcPtr& config = active_locked().config;
+    OCIO::ConstColorSpaceRcPtr cs = space.empty() ? nullptr : config->getColorSpace(space.c_str());
+    OCIO::ConstColorSpaceRcPtr work = config->getColorSpace(OCIO::ROLE_SCENE_LINEAR);
+    if (!cs || !work) return std::nullopt;
+    // The working space must be the reference itself, and `space` one curve away from it.
+    if (work->getTransform(OCIO::COLORSPACE_DIR_TO_REFERENCE) || work->getTransform(OCIO::COLORSPACE_DIR_FROM_REFERENCE) ||
+        cs->getTransform(OCIO::COLORSPACE_DIR_FROM_REFERENCE) || cs->getReferenceSpaceType() != work->getReferenceSpaceType())
+        return std::nullopt;
+    auto curve = OCIO::DynamicPtrCast<const OCIO::ExponentWithLinearTransform>(
+        cs->getTransform(OCIO::COLORSPACE_DIR_TO_REFERENCE));
+    if (!curve || curve->getDirection() != OCIO::TRANSFORM_DIR_FORWARD ||
+        curve->getNegativeStyle() != OCIO::NEGATIVE_LINEAR)
+        return std::nullopt;
+    double gamma[4], offset[4];
+    curve->getGamma(gamma);
+    curve->getOffset(offset);
+    if (gamma[0] != gamma[1] || gamma[0] != gamma[2] || offset[0] != offset[1] || offset[0] != offset[2])
+        return std::nullopt;
+    return ExponentCurve{gamma[0], offset[0]};
+}
+
 }  // namespace comp::color

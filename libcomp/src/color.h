@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,5 +30,17 @@ bool is_identity(const std::string& from, const std::string& to);
 // float CPU processor optimized only losslessly (no fast pow/log approximations), and
 // splits large spans across threads.
 void convert(float* rgba, std::size_t count, const std::string& from, const std::string& to);
+
+// A power curve with a linear toe, OpenColorIO's ExponentWithLinearTransform (sRGB is gamma
+// 2.4, offset 0.055): decode(y) = ((y + offset) / (1 + offset))^gamma above the break
+// offset / (gamma - 1), the tangent line through 0 below it.
+struct ExponentCurve {
+    double gamma = 1, offset = 0;
+};
+
+// The curve when `space` is the working space encoded by one ExponentWithLinearTransform,
+// the same for R, G and B (the built-in sRGB is): the I/O edge then converts 8-bit values
+// by exact tables instead of through OpenColorIO's float processor. nullopt otherwise.
+std::optional<ExponentCurve> exponent_curve(const std::string& space);
 
 }  // namespace comp::color

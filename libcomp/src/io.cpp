@@ -4,6 +4,7 @@
 //   output_plan.h   the checks and decisions about an output, shared with the band sink
 //   atomic_file.h   temporary beside the target, renamed on success, removed on failure
 //   exr_io.h        comp's fast EXR decoder and writer
+//   codec8.h        PNG (libspng) and JPEG (TurboJPEG), comp's own
 //   oiio_module.h   the OpenImageIO module, for every other format
 //   exr_band.cpp    the same EXR path band by band (comp/stream.h)
 #include "comp/io.h"
@@ -12,6 +13,7 @@
 #include <optional>
 
 #include "atomic_file.h"
+#include "codec8.h"
 #include "color.h"
 #include "comp/error.h"
 #include "comp/files.h"
@@ -43,6 +45,7 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
             return std::move(*img);
         }
     }
+    if (std::optional<Image> img = read_codec(path, options, report)) return std::move(*img);
     return oiio().read(path, options, report);
 }
 
@@ -82,6 +85,7 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     AtomicFile file(path);
     try {
         if (plan.exr) write_exr(image, plan, file);
+        else if (codec_writes(plan.ext)) write_codec(image, plan, file);
         else oiio().write(image, plan, file);
         file.commit();
     } catch (const IoError&) {

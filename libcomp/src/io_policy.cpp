@@ -2,8 +2,11 @@
 #include "io_policy.h"
 
 #include <algorithm>
+#include <bit>
 #include <cfloat>
+#include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "color.h"
 #include "comp/error.h"
@@ -76,6 +79,120 @@ std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channel
         color::convert(rgba.get(), count, working_space(), colorspace);
     }
     return rgba;
+}
+
+namespace {
+
+template <class T>
+void decode_samples(const T* in, int channels, std::size_t count, float scale, const float* colour, float* rgba) {
+    // Grey feeds R, G and B; without alpha the pixel is opaque.
+    const bool grey = channels <= 2, alpha = channels == 2 || channels == 4;
+    for (std::size_t i = 0; i < count; ++i, in += channels, rgba += 4) {
+        for (int c = 0; c < 3; ++c) {
+            const T v = in[grey ? 0 : c];
+            rgba[c] = colour ? colour[v] : float(v) * scale;
+        }
+        rgba[3] = alpha ? float(in[channels - 1]) * scale : 1.f;
+    }
+}
+
+// Scales one exponent curve's exact encoding and decoding, in long double.
+struct ExactCurve {
+    long double g, o, y_break, slope;
+    ExactCurve(double gamma, double offset) : g(gamma), o(offset) {
+        y_break = o / (g - 1);
+        slope = y_break / std::pow((y_break + o) / (1 + o), g);  // the tangent through 0
+    }
+    long double decode(long double y) const { return y < y_break ? y / slope : std::pow((y + o) / (1 + o), g); }
+};
+
+}  // namespace
+
+SampleDecoder::SampleDecoder(const std::string& colorspace, int bits)
+    : colorspace_(colorspace), bits_(bits), scale_(1.0f / float((1 << bits) - 1)) {
+    if (!color::is_identity(colorspace, working_space()) && !color::exponent_curve(colorspace)) return;
+    // A channel-by-channel conversion: the table holds exactly what OpenColorIO gives.
+    colour_.resize(std::size_t(1) << bits);
+    std::vector<float> rgba(colour_.size() * 4, 0.f);
+    for (std::size_t v = 0; v < colour_.size(); ++v) rgba[v * 4] = float(v) * scale_;
+    color::convert(rgba.data(), colour_.size(), colorspace, working_space());
+    for (std::size_t v = 0; v < colour_.size(); ++v) colour_[v] = rgba[v * 4];
+}
+
+void SampleDecoder::decode(const void* samples, int channels, std::size_t count, float* rgba) const {
+    const float* table = colour_.empty() ? nullptr : colour_.data();
+    if (bits_ == 8) decode_samples(static_cast<const std::uint8_t*>(samples), channels, count, scale_, table, rgba);
+    else decode_samples(static_cast<const std::uint16_t*>(samples), channels, count, scale_, table, rgba);
+    if (!table) color::convert(rgba, count, colorspace_, working_space());
+    // The same premultiply as the whole-image path, so the bits match.
+    for (std::size_t i = 0; i < count; ++i) {
+        float* p = rgba + i * 4;
+        p[0] *= p[3];
+        p[1] *= p[3];
+        p[2] *= p[3];
+    }
+}
+
+std::vector<float> exponent_thresholds(double gamma, double offset) {
+    const ExactCurve curve(gamma, offset);
+    std::vector<float> t(255);
+    for (int k = 0; k < 255; ++k) {
+        const long double x = curve.decode((k + 0.5L) / 255.L);  // where 255 e(x) = k + 1/2
+        float f = float(x);
+        if ((long double)f < x) f = std::nextafter(f, 2.f);
+        while (f > 0 && (long double)std::nextafter(f, 0.f) >= x) f = std::nextafter(f, 0.f);
+        t[std::size_t(k)] = f;
+    }
+    return t;
+}
+
+SampleEncoder::SampleEncoder(const std::string& colorspace, DataType type, int channels)
+    : colorspace_(colorspace), type_(type), channels_(channels) {
+    identity_ = color::is_identity(working_space(), colorspace);
+    const std::optional<color::ExponentCurve> curve = color::exponent_curve(colorspace);
+    if (identity_ || type != DataType::UInt8 || !curve) return;
+    thresholds_ = exponent_thresholds(curve->gamma, curve->offset);
+    thresholds_.push_back(std::numeric_limits<float>::infinity());
+    // Buckets of 2^15 consecutive floats in [0, 1): at most one threshold falls in each
+    // (thresholds are >= 0.4 % apart, a bucket spans 0.4 % at most), so code() steps once.
+    bucket_.resize((std::bit_cast<std::uint32_t>(1.f) >> 15) + 1);
+    std::uint8_t k = 0;
+    for (std::size_t b = 0; b < bucket_.size(); ++b) {
+        const float first = std::bit_cast<float>(std::uint32_t(b << 15));
+        while (first >= thresholds_[k]) ++k;
+        bucket_[b] = k;
+    }
+}
+
+std::uint8_t SampleEncoder::code(float v) const {
+    if (!(v > 0.f)) return 0;  // also NaN
+    if (v >= 1.f) return 255;
+    std::uint8_t k = bucket_[std::bit_cast<std::uint32_t>(v) >> 15];
+    while (v >= thresholds_[k]) ++k;
+    return k;
+}
+
+void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples) {
+    scratch_.assign(rgba, rgba + count * 4);
+    float* p = scratch_.data();
+    if (channels_ == 4) unpremultiply(p, count, true);
+    const std::size_t n = count * std::size_t(channels_);
+    if (!identity_ && thresholds_.empty()) color::convert(p, count, working_space(), colorspace_);
+    if (channels_ == 3)  // pack RGBA to RGB in place, front to back
+        for (std::size_t i = 0; i < count; ++i)
+            for (int c = 0; c < 3; ++c) p[i * 3 + c] = p[i * 4 + c];
+    if (type_ == DataType::UInt16) {
+        auto* out = static_cast<std::uint16_t*>(samples);
+        for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint16_t>(p[i], 65535.0);
+        return;
+    }
+    auto* out = static_cast<std::uint8_t*>(samples);
+    if (thresholds_.empty()) {
+        for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint8_t>(p[i], 255.0);
+        return;
+    }
+    for (std::size_t i = 0; i < n; ++i)  // alpha (every fourth value of RGBA) is never encoded
+        out[i] = channels_ == 4 && i % 4 == 3 ? quantize<std::uint8_t>(p[i], 255.0) : code(p[i]);
 }
 
 }  // namespace detail

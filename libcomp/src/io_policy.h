@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "comp/image.h"
 
@@ -84,5 +85,51 @@ void convert_associated(float* rgba, std::size_t count, const std::string& from,
 // data window. `associated`: the format holds premultiplied colour (float files do).
 std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channels, bool associated,
                                  const std::string& colorspace);
+
+// Integer samples (8- or 16-bit, the layout a PNG or JPEG row holds: 1 grey, 2 grey + alpha,
+// 3 RGB, 4 RGBA) to premultiplied linear RGBA floats, by the rule above: v * (1/max) in float
+// (what OpenImageIO does), linearized, then premultiplied. Where the file's colour space is
+// the working space or one curve from it (color::exponent_curve) the colour goes through a
+// table of the very floats OpenColorIO gives for each code value (so the result is the same,
+// bit for bit, as converting the image through OpenColorIO), else through OpenColorIO by row.
+class SampleDecoder {
+  public:
+    SampleDecoder(const std::string& colorspace, int bits);
+    void decode(const void* samples, int channels, std::size_t count, float* rgba) const;
+
+  private:
+    std::string colorspace_;
+    int bits_;
+    float scale_;
+    std::vector<float> colour_;  // code value -> linear colour; empty: OpenColorIO by row
+};
+
+// Premultiplied linear RGBA floats to the integer samples a file stores, by the writing rule
+// above: channels 4 (unassociated RGBA): unpremultiply with alpha above 1 as 1, encode,
+// quantize; channels 3: the colour over black, encoded, quantized. Every 8-bit value is the
+// correctly rounded code of the exact encoding of the float it comes from: for the working
+// space (quantize) and for a space one exponent curve away, by thresholds computed in long
+// double (the smallest float whose exact encoding reaches each half code); other spaces and
+// 16 bits go through OpenColorIO, then quantize. Not thread safe (one scratch row).
+class SampleEncoder {
+  public:
+    SampleEncoder(const std::string& colorspace, DataType type, int channels);
+    void encode(const float* rgba, std::size_t count, void* samples);
+
+  private:
+    std::uint8_t code(float v) const;
+    std::string colorspace_;
+    DataType type_;
+    int channels_;
+    bool identity_ = false;
+    std::vector<float> scratch_;
+    std::vector<float> thresholds_;     // 256: the smallest float that stores as k + 1; +inf last
+    std::vector<std::uint8_t> bucket_;  // the code of the first float of each 2^15-float bucket
+};
+
+// The thresholds of an exponent curve (tests check them against the curve's exact values):
+// thresholds[k] is the smallest float x whose exact encoding e(x) has 255 * e(x) >= k + 0.5,
+// for k = 0 .. 254.
+std::vector<float> exponent_thresholds(double gamma, double offset);
 
 }  // namespace comp::detail

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <filesystem>
 
+#include "codec8.h"
 #include "color.h"
 #include "comp/error.h"
 #include "oiio_module.h"
@@ -61,7 +62,8 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
             throw IoError(path, e.what());
         }
     } else {
-        plan.channels = oiio().writer_channels(path, plan.ext);
+        // PNG and JPEG are comp's own (codec8.h): no OpenImageIO module to load for them.
+        plan.channels = codec_writes(plan.ext) ? codec_channels(plan.ext) : oiio().writer_channels(path, plan.ext);
         if ((plan.ext == "png" || plan.ext == "jpg" || plan.ext == "jpeg") && is_float(plan.type))
             throw IoError(path, "." + plan.ext + " files store integers; use data type uint8 or uint16");
         plan.associated = is_float(plan.type);
@@ -69,6 +71,8 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     plan.colorspace = colorspace_for(path, options.colorspace, is_float(plan.type));
     plan.compression = options.compression;
     plan.quality = options.quality;
+    plan.subsampling = options.subsampling;
+    plan.png_filter = options.png_filter;
     return plan;
 }
 

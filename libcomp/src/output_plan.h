@@ -29,6 +29,8 @@ struct OutputPlan {
     bool associated = true;
     std::string compression;  // checked here for EXR; passed on to OpenImageIO otherwise
     int quality = 95;         // JPEG
+    std::string subsampling;  // JPEG: "444", "422", "420"; empty: 420
+    std::string png_filter;   // PNG: "none", "sub", "up", "avg", "paeth", "all"; empty: up
 
     // The stored values are in another colour space than the working space.
     bool converts_colour() const;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstring>
 
+#include "codec8.h"
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
@@ -78,6 +79,7 @@ std::unique_ptr<BandSource> open_band_source(const std::string& path, const Read
     require_regular_file(path, "image");
     try {
         if (auto exr = open_exr_band_source(path, options)) return exr;
+        if (auto codec = detail::open_codec_source(path, options)) return codec;
     } catch (const LimitError& e) {
         throw IoError(path, e.what());
     }
@@ -92,6 +94,7 @@ std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& dis
         throw IoError(path, e.what());
     }
     if (auto exr = open_exr_band_sink(path, display, data, options)) return exr;
+    if (auto codec = detail::open_codec_sink(path, display, data, options)) return codec;
     return std::make_unique<ImageSink>(path, display, data, options);
 }
 

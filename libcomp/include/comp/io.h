@@ -35,8 +35,12 @@ struct WriteOptions {
     // HDR: float, anything else: uint8).
     std::string data_type;
     // OpenImageIO compression name, e.g. "zip", "piz", "none"; empty: the format's default.
+    // PNG: "zip:N", N the zlib level 0-9 (empty: 2, chosen for speed; 6 is zlib's default).
     std::string compression;
-    int quality = 95;         // JPEG
+    int quality = 95;          // JPEG, 1-100
+    std::string subsampling;   // JPEG chroma subsampling: "444", "422", "420"; empty: 420
+    std::string png_filter;    // PNG row filter: "none", "sub", "up", "avg", "paeth", "all"
+                               // (libspng picks per row); empty: up
 };
 
 // Reads any file OpenImageIO reads into premultiplied linear RGBA (alpha 1 if absent).

@@ -1,0 +1,323 @@
+// PNG and JPEG without OpenImageIO (libcomp/src/codec8.h): comp's own readers give the very
+// floats the OpenImageIO path gave, bit for bit; the writers store what it stored except
+// where the new encoder is correctly rounded and the old one was not; the sRGB encoder is
+// correctly rounded for every float; options are honoured and bad ones named; and a PNG job
+// never loads the OpenImageIO module.
+#include <gtest/gtest.h>
+#include <OpenImageIO/imageio.h>
+#include <turbojpeg.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "comp/error.h"
+#include "comp/io.h"
+#include "comp/stream.h"
+// private: the old (OpenImageIO) path itself, the encoder's thresholds and the codecs, to
+// compare one with the other
+#include "src/atomic_file.h"
+#include "src/codec8.h"
+#include "src/color.h"
+#include "src/io_policy.h"
+#include "src/oiio_module.h"
+#include "src/output_plan.h"
+#include "support/compare.h"
+#include "support/files.h"
+#include "support/images.h"
+
+namespace fs = std::filesystem;
+using comp::Box;
+using comp::Image;
+using comp::test::same_bits;
+
+namespace {
+
+class CodecTest : public ::testing::Test {
+  protected:
+    std::string file(const std::string& name) const { return folder.file(name); }
+    const comp::test::TempDir folder{"comp-codec-test"};
+};
+
+// Writes raw stored values through OpenImageIO (unassociated alpha as given).
+template <class T>
+void write_oiio_raw(const std::string& path, int w, int h, int nch, const std::vector<T>& v) {
+    OIIO::ImageSpec spec(w, h, nch, OIIO::BaseTypeFromC<T>::value);
+    spec.attribute("oiio:UnassociatedAlpha", 1);
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out && out->open(path, spec)) << OIIO::geterror();
+    ASSERT_TRUE(out->write_image(OIIO::BaseTypeFromC<T>::value, v.data()));
+    ASSERT_TRUE(out->close());
+}
+
+template <class T>
+std::vector<T> noise(std::size_t n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::vector<T> v(n);
+    for (T& x : v) x = T(rng() >> 8);
+    return v;
+}
+
+Image read_old(const std::string& path, comp::ReadReport& report) {
+    return comp::detail::oiio().read(path, {}, report);
+}
+
+void expect_new_equals_old(const std::string& path) {
+    comp::ReadReport old_report, new_report;
+    const Image old_img = read_old(path, old_report);
+    std::optional<Image> new_img = comp::detail::read_codec(path, {}, new_report);
+    ASSERT_TRUE(new_img) << path << " was left to OpenImageIO";
+    EXPECT_TRUE(same_bits(old_img, *new_img)) << path;
+    EXPECT_EQ(old_report.channels, new_report.channels) << path;
+    EXPECT_EQ(old_report.had_alpha, new_report.had_alpha) << path;
+    EXPECT_EQ(old_report.unassociated, new_report.unassociated) << path;
+    EXPECT_EQ(old_report.colorspace, new_report.colorspace) << path;
+}
+
+TEST_F(CodecTest, PngReadsAreTheOpenImageIOPathBitForBit) {
+    // Every layout the fast path takes, 8 and 16 bits, with every code value present.
+    const int w = 300, h = 233;  // odd sizes: rows that are not a multiple of anything
+    for (int nch : {1, 2, 3, 4}) {
+        const std::string p8 = file("n8_" + std::to_string(nch) + ".png");
+        write_oiio_raw(p8, w, h, nch, noise<std::uint8_t>(std::size_t(w) * h * nch, 7u + nch));
+        expect_new_equals_old(p8);
+        const std::string p16 = file("n16_" + std::to_string(nch) + ".png");
+        write_oiio_raw(p16, w, h, nch, noise<std::uint16_t>(std::size_t(w) * h * nch, 11u + nch));
+        expect_new_equals_old(p16);
+    }
+    // The examples' pictures, as comp wrote them.
+    int examples = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(COMP_SOURCE_DIR) / "docs" / "images"))
+        if (e.path().extension() == ".png") expect_new_equals_old(e.path().string()), ++examples;
+    EXPECT_GE(examples, 5);
+}
+
+TEST_F(CodecTest, PngReadsInOtherColourSpacesToo) {
+    const std::string p = file("raw.png");
+    write_oiio_raw(p, 64, 16, 4, noise<std::uint8_t>(64 * 16 * 4, 3));
+    for (const char* cs : {"raw", "linear", "sRGB"}) {
+        comp::ReadOptions o;
+        o.colorspace = cs;
+        comp::ReadReport r1, r2;
+        const Image old_img = comp::detail::oiio().read(p, o, r1);
+        std::optional<Image> new_img = comp::detail::read_codec(p, o, r2);
+        ASSERT_TRUE(new_img);
+        EXPECT_TRUE(same_bits(old_img, *new_img)) << cs;
+    }
+}
+
+TEST_F(CodecTest, JpegReadsAreTheOpenImageIOPathBitForBit) {
+    const int w = 257, h = 131;
+    for (int nch : {1, 3}) {
+        const std::string p = file("n" + std::to_string(nch) + ".jpg");
+        // Smooth-ish content so the codec has something to keep.
+        std::vector<std::uint8_t> v(std::size_t(w) * h * nch);
+        for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::uint8_t((i * 7 / nch + (i % 13) * 5) & 255);
+        write_oiio_raw(p, w, h, nch, v);
+        expect_new_equals_old(p);
+    }
+}
+
+TEST_F(CodecTest, VariantsLeftToOpenImageIOStillRead) {
+    // Interlaced PNG: the fast path declines it, comp::read still reads it (OpenImageIO).
+    const std::string p = file("interlaced.png");
+    OIIO::ImageSpec spec(16, 8, 4, OIIO::TypeDesc::UINT8);
+    spec.attribute("png:interlace", 1);  // not honoured by every OpenImageIO; either way it reads
+    auto out = OIIO::ImageOutput::create(p);
+    ASSERT_TRUE(out && out->open(p, spec));
+    auto v = noise<std::uint8_t>(16 * 8 * 4, 5);
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, v.data()) && out->close());
+    comp::ReadReport r;
+    EXPECT_TRUE(same_bits(comp::read(p), read_old(p, r)));
+}
+
+// The float image through both writers, decoded back to stored bytes.
+std::vector<std::uint8_t> stored(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    EXPECT_TRUE(in);
+    std::vector<std::uint8_t> v(std::size_t(in->spec().image_pixels()) * in->spec().nchannels);
+    EXPECT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::UINT8, v.data()));
+    return v;
+}
+
+TEST_F(CodecTest, PngWritesStoreWhatTheOpenImageIOPathStoredOrTheCorrectlyRoundedByte) {
+    std::mt19937 rng(1);
+    const Image img = comp::test::random_image(rng, Box{0, 0, 301, 97}, Box{-3, 5, 250, 120});
+    comp::write(img, file("new.png"));
+    const comp::detail::OutputPlan plan = comp::detail::plan_output(file("old.png"), {});
+    {
+        comp::detail::AtomicFile f(file("old.png"));
+        comp::detail::oiio().write(img, plan, f);
+        f.commit();
+    }
+    const auto a = stored(file("new.png")), b = stored(file("old.png"));
+    ASSERT_EQ(a.size(), b.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_LE(std::abs(int(a[i]) - int(b[i])), 1) << i;
+        differ += a[i] != b[i];
+    }
+    EXPECT_LT(differ, a.size() / 10000 + 2);  // only values within float rounding of a tie
+}
+
+// The exact sRGB encoding of x (the curve OpenColorIO's built-in sRGB uses), in long double.
+long double srgb_encode_exact(long double x) {
+    const long double g = 2.4L, o = 0.055L, yb = o / (g - 1);
+    const long double slope = yb / std::pow((yb + o) / (1 + o), g);
+    const long double xb = yb / slope;
+    return x < xb ? x * slope : (1 + o) * std::pow(x, 1 / g) - o;
+}
+
+TEST(SrgbEncoder, EveryFloatNearEveryTieIsCorrectlyRounded) {
+    const std::vector<float> t = comp::detail::exponent_thresholds(2.4, 0.055);
+    ASSERT_EQ(t.size(), 255u);
+    comp::detail::SampleEncoder enc("sRGB", comp::detail::DataType::UInt8, 4);
+    std::vector<float> px;
+    std::vector<float> refs;
+    for (int k = 0; k < 255; ++k) {
+        // Each threshold is the exact boundary: its float reaches the half code, the one
+        // below does not (so, the step function being monotone, every float is right).
+        EXPECT_GE(255 * srgb_encode_exact(t[k]), k + 0.5L) << k;
+        EXPECT_LT(255 * srgb_encode_exact(std::nextafter(t[k], 0.f)), k + 0.5L) << k;
+        float x = t[k];
+        for (int i = 0; i < 512; ++i) x = std::nextafter(x, 0.f);
+        for (int i = 0; i < 1024; ++i, x = std::nextafter(x, 2.f)) px.insert(px.end(), {x, x, x, 1.f});
+    }
+    std::vector<std::uint8_t> out(px.size());
+    enc.encode(px.data(), px.size() / 4, out.data());
+    std::size_t wrong = 0;
+    for (std::size_t i = 0; i < px.size(); i += 4) {
+        const long double e = 255 * srgb_encode_exact(px[i]);
+        wrong += out[i] != std::uint8_t(std::floor(e + 0.5L));
+    }
+    EXPECT_EQ(wrong, 0u) << "of " << px.size() / 4 << " floats within 512 ulps of a tie";
+}
+
+TEST(SrgbEncoder, EdgesAndAlpha) {
+    comp::detail::SampleEncoder enc("sRGB", comp::detail::DataType::UInt8, 4);
+    const float nan = std::nanf(""), inf = INFINITY;
+    const float px[] = {0.f, -1.f, nan, 1.f, 1.f, 2.f, inf, 0.5f, 0.25f, 0.25f, 0.25f, 2.f, 1e-30f, 0.f, 0.f, 1e-30f};
+    std::uint8_t out[16];
+    enc.encode(px, 4, out);
+    EXPECT_EQ(std::vector<int>(out, out + 4), (std::vector<int>{0, 0, 0, 255}));  // negative, NaN: 0
+    EXPECT_EQ(std::vector<int>(out + 4, out + 8), (std::vector<int>{255, 255, 255, 128}));  // c/a = 2, 4, inf
+    // alpha 2 divides as 1: colour 0.25 over black, alpha stored as 255
+    EXPECT_EQ(out[11], 255);
+    EXPECT_EQ(out[8], std::uint8_t(std::floor(255 * srgb_encode_exact(0.25L) + 0.5L)));
+    EXPECT_EQ(out[12], 255);  // 1e-30 / 1e-30 = 1
+}
+
+TEST(SrgbDecoder, TableIsWhatOpenColorIOGivesForEveryCode) {
+    // The table path (8-bit, sRGB) against OpenColorIO applied to v * (1/255) directly.
+    std::vector<std::uint8_t> codes(256 * 4);
+    for (int v = 0; v < 256; ++v) codes[v * 4] = codes[v * 4 + 1] = codes[v * 4 + 2] = std::uint8_t(v), codes[v * 4 + 3] = 255;
+    std::vector<float> got(256 * 4), want(256 * 4);
+    comp::detail::SampleDecoder("sRGB", 8).decode(codes.data(), 4, 256, got.data());
+    for (int i = 0; i < 256 * 4; ++i) want[i] = float(codes[i]) * (1.0f / 255);
+    comp::color::convert(want.data(), 256, "sRGB", "linear");
+    EXPECT_EQ(0, std::memcmp(got.data(), want.data(), got.size() * 4));
+}
+
+TEST_F(CodecTest, PngOptionsAreHonouredAndBadOnesNamed) {
+    Image img(Box{0, 0, 128, 64}, Box{0, 0, 128, 64});  // smooth: something to compress
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 128; ++x) {
+            float* p = img.pixel(x, y);
+            p[0] = x / 128.f, p[1] = y / 64.f, p[2] = 0.25f, p[3] = 1.f;
+        }
+    comp::WriteOptions fast, small;
+    fast.compression = "zip:0";
+    small.compression = "zip:9";
+    small.png_filter = "all";
+    comp::write(img, file("fast.png"), fast);
+    comp::write(img, file("small.png"), small);
+    EXPECT_GT(fs::file_size(file("fast.png")), fs::file_size(file("small.png")));
+    EXPECT_TRUE(same_bits(comp::read(file("fast.png")), comp::read(file("small.png"))));
+    comp::WriteOptions bad;
+    bad.compression = "zip:12";
+    EXPECT_THROW(comp::write(img, file("bad.png"), bad), comp::IoError);
+    bad = {};
+    bad.png_filter = "diagonal";
+    try {
+        comp::write(img, file("bad.png"), bad);
+        FAIL();
+    } catch (const comp::IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("bad.png"), std::string::npos);
+        EXPECT_NE(std::string(e.what()).find("diagonal"), std::string::npos);
+    }
+    EXPECT_FALSE(fs::exists(file("bad.png")));
+}
+
+int jpeg_subsampling(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::vector<unsigned char> b((std::istreambuf_iterator<char>(in)), {});
+    tjhandle h = tjInitDecompress();
+    int w, hh, s, cs;
+    tjDecompressHeader3(h, b.data(), b.size(), &w, &hh, &s, &cs);
+    tjDestroy(h);
+    return s;
+}
+
+TEST_F(CodecTest, JpegQualityAndSubsamplingAreHonoured) {
+    std::mt19937 rng(3);
+    const Image img = comp::test::random_image(rng, Box{0, 0, 96, 64}, Box{0, 0, 96, 64});
+    comp::WriteOptions lo, hi;
+    lo.quality = 20;
+    hi.quality = 100;
+    hi.subsampling = "444";
+    comp::write(img, file("lo.jpg"), lo);
+    comp::write(img, file("hi.jpg"), hi);
+    EXPECT_LT(fs::file_size(file("lo.jpg")), fs::file_size(file("hi.jpg")));
+    EXPECT_EQ(jpeg_subsampling(file("lo.jpg")), TJSAMP_420);
+    EXPECT_EQ(jpeg_subsampling(file("hi.jpg")), TJSAMP_444);
+    comp::WriteOptions bad;
+    bad.quality = 0;
+    EXPECT_THROW(comp::write(img, file("bad.jpg"), bad), comp::IoError);
+    bad = {};
+    bad.subsampling = "411";
+    EXPECT_THROW(comp::write(img, file("bad.jpg"), bad), comp::IoError);
+    EXPECT_FALSE(fs::exists(file("bad.jpg")));
+}
+
+TEST_F(CodecTest, BandSinkWritesWhatWriteWrites) {
+    std::mt19937 rng(4);
+    const Box display{0, 0, 90, 70}, data{-5, 3, 80, 77};
+    const Image img = comp::test::random_image(rng, display, data);
+    comp::write(img, file("whole.png"));
+    auto sink = comp::open_band_sink(file("bands.png"), display, data);
+    for (int y = data.y0; y < data.y1; y += 16) {
+        Image band(display, Box{data.x0, y, data.x1, std::min(y + 16, data.y1)});
+        for (int r = band.data().y0; r < band.data().y1; ++r)
+            std::memcpy(band.row(r), img.row(r), std::size_t(data.width()) * 16);
+        sink->write(band);
+    }
+    EXPECT_FALSE(fs::exists(file("bands.png")));  // only on commit
+    sink->commit();
+    EXPECT_EQ(comp::test::slurp(file("whole.png")), comp::test::slurp(file("bands.png")));
+}
+
+bool oiio_module_loaded() {
+    std::ifstream maps("/proc/self/maps");
+    std::string text((std::istreambuf_iterator<char>(maps)), {});
+    return text.find("libcomp_oiio") != std::string::npos;
+}
+
+TEST_F(CodecTest, APngJobNeverLoadsTheOpenImageIOModule) {
+    // CTest runs each case in a process of its own; run with the others, one may have loaded it.
+    if (oiio_module_loaded()) GTEST_SKIP() << "an earlier test in this process loaded the module";
+    std::mt19937 rng(5);
+    comp::write(comp::test::random_image(rng, Box{0, 0, 32, 32}, Box{0, 0, 32, 32}), file("a.png"));
+    auto src = comp::open_band_source(file("a.png"));
+    Image band(src->display(), src->data());
+    src->read(band);
+    comp::write(comp::read(file("a.png")), file("b.jpg"));
+    comp::read(file("b.jpg"));
+    EXPECT_FALSE(oiio_module_loaded());
+}
+
+}  // namespace

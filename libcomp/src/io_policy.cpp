@@ -6,7 +6,11 @@
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <cstdlib>
 #include <limits>
+#include <map>
+#include <mutex>
+#include <tuple>
 
 #include "color.h"
 #include "comp/error.h"
@@ -108,19 +112,39 @@ struct ExactCurve {
 
 }  // namespace
 
+namespace {
+
+// The decode tables made so far, by ($OCIO, colour space, bits): eight inputs of one kind
+// build one table, and a 16-bit one (65536 values through OpenColorIO) only once.
+std::shared_ptr<const std::vector<float>> decode_table(const std::string& colorspace, int bits, float scale) {
+    static std::mutex mutex;
+    static std::map<std::tuple<std::string, std::string, int>, std::shared_ptr<const std::vector<float>>> tables;
+    const char* ocio = std::getenv("OCIO");
+    const auto key = std::make_tuple(std::string(ocio ? ocio : ""), colorspace, bits);
+    {
+        std::lock_guard lock(mutex);
+        if (auto it = tables.find(key); it != tables.end()) return it->second;
+    }
+    // A channel-by-channel conversion: the table holds exactly what OpenColorIO gives.
+    auto table = std::make_shared<std::vector<float>>(std::size_t(1) << bits);
+    std::vector<float> rgba(table->size() * 4, 0.f);
+    for (std::size_t v = 0; v < table->size(); ++v) rgba[v * 4] = float(v) * scale;
+    color::convert(rgba.data(), table->size(), colorspace, working_space());
+    for (std::size_t v = 0; v < table->size(); ++v) (*table)[v] = rgba[v * 4];
+    std::lock_guard lock(mutex);
+    return tables.emplace(key, std::move(table)).first->second;
+}
+
+}  // namespace
+
 SampleDecoder::SampleDecoder(const std::string& colorspace, int bits)
     : colorspace_(colorspace), bits_(bits), scale_(1.0f / float((1 << bits) - 1)) {
-    if (!color::is_identity(colorspace, working_space()) && !color::exponent_curve(colorspace)) return;
-    // A channel-by-channel conversion: the table holds exactly what OpenColorIO gives.
-    colour_.resize(std::size_t(1) << bits);
-    std::vector<float> rgba(colour_.size() * 4, 0.f);
-    for (std::size_t v = 0; v < colour_.size(); ++v) rgba[v * 4] = float(v) * scale_;
-    color::convert(rgba.data(), colour_.size(), colorspace, working_space());
-    for (std::size_t v = 0; v < colour_.size(); ++v) colour_[v] = rgba[v * 4];
+    if (color::is_identity(colorspace, working_space()) || color::exponent_curve(colorspace))
+        colour_ = decode_table(colorspace, bits, scale_);
 }
 
 void SampleDecoder::decode(const void* samples, int channels, std::size_t count, float* rgba) const {
-    const float* table = colour_.empty() ? nullptr : colour_.data();
+    const float* table = colour_ ? colour_->data() : nullptr;
     if (bits_ == 8) decode_samples(static_cast<const std::uint8_t*>(samples), channels, count, scale_, table, rgba);
     else decode_samples(static_cast<const std::uint16_t*>(samples), channels, count, scale_, table, rgba);
     if (!table) color::convert(rgba, count, colorspace_, working_space());

@@ -101,7 +101,7 @@ class SampleDecoder {
     std::string colorspace_;
     int bits_;
     float scale_;
-    std::vector<float> colour_;  // code value -> linear colour; empty: OpenColorIO by row
+    std::shared_ptr<const std::vector<float>> colour_;  // code -> linear colour; null: OpenColorIO by row
 };
 
 // Premultiplied linear RGBA floats to the integer samples a file stores, by the writing rule

@@ -1,6 +1,8 @@
 // comp — the band loop of streaming evaluation, and the generic sources and sinks.
 #include "comp/stream.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -120,9 +122,11 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         for (const StreamInput& in : inputs) {
             const Box rows = intersect(in.source->data(), Box{in.source->data().x0, y0, in.source->data().x1, y1});
             in.band->reset_data_window(rows);
-            in.source->read(*in.band);
             band_bytes += std::size_t(in.source->data().width()) * std::size_t(band_rows) * 16;
         }
+        // Sources are independent, and a PNG decodes serially within its file: several at
+        // once keep every core busy (eight PNG inputs on two cores decode two at a time).
+        tbb::parallel_for(std::size_t(0), inputs.size(), [&](std::size_t i) { inputs[i].source->read(*inputs[i].band); });
         stats.read_seconds += seconds_since(t0);
 
         t0 = std::chrono::steady_clock::now();

@@ -967,6 +967,170 @@ void rounding(const std::vector<std::uint8_t>& got, const std::vector<D4>& exact
     e.mean_abs = sum / double(std::max<std::int64_t>(n, 1));
 }
 
+// End-to-end rows by name (--only e2e runs them all): exrchain, exrzip, exrhalf, pngchain,
+// logo, pngdissolve.
+const char* const e2e_rows[] = {"exrchain", "exrzip", "exrhalf", "pngchain", "logo", "pngdissolve"};
+bool e2e_wanted(const std::string& row) {
+    const std::string list = "," + S.only + ",";
+    return S.only.empty() || list.find(",e2e,") != std::string::npos || list.find("," + row + ",") != std::string::npos;
+}
+
+// One end-to-end workload: each command run S.e2e_reps times, interleaved pair by pair with
+// the others; `check` gives each command's error once its output exists.
+struct CodecCmd {
+    std::string run;
+    std::vector<std::string> argv;
+};
+void run_codec_case(const std::string& workload, const std::vector<CodecCmd>& cmds, double mpix,
+                    const std::function<void(std::size_t, Row&)>& check) {
+    const std::string log = S.work + "/commands.log";
+    std::vector<std::function<void()>> fns;
+    std::vector<std::vector<double>> rss(cmds.size());
+    std::vector<int> status(cmds.size(), 0);
+    for (std::size_t i = 0; i < cmds.size(); ++i)
+        fns.push_back([&, i] {
+            const RunResult r = run_command(cmds[i].argv, log);
+            rss[i].push_back(r.rss_mb);
+            status[i] = status[i] ? status[i] : r.status;
+        });
+    auto t = measure(S.e2e_reps, fns);
+    for (std::size_t i = 0; i < cmds.size(); ++i) {
+        Row r;
+        r.workload = workload;
+        r.run = cmds[i].run;
+        r.median_s = median(t[i]);
+        r.ratio = pair_ratio(t[i], t[0]);
+        r.rss_mb = median(rss[i]);
+        r.mpix = mpix;
+        if (status[i]) r.note = "FAILED (exit status " + std::to_string(status[i]) + ", see commands.log)";
+        else check(i, r);
+        add(r);
+    }
+}
+
+// Straight 8-bit RGB of a file as OpenImageIO decodes it (a JPEG).
+std::vector<std::uint8_t> read_rgb8(const std::string& path, int& w, int& h) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in || in->spec().nchannels != 3) return {};
+    w = in->spec().width, h = in->spec().height;
+    std::vector<std::uint8_t> v(std::size_t(w) * h * 3);
+    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, v.data());
+    return v;
+}
+
+// A 512² PNG logo (the top-left of layer 1, in a transparent frame of the plate's size) over
+// a 4K JPEG plate (layer 8 over black), to JPEG, against vips composite2 (its default:
+// compositing in sRGB) and oiiotool. Error: of the decoded output against the exact linear composite, over black,
+// sRGB-encoded (JPEG's own loss included, the same quality 95 for everyone).
+void bench_logo_jpeg(const std::vector<U8Layer>& u8, int w, int h) {
+    const std::string W = S.work;
+    const int lw = std::min(512, w), lh = std::min(512, h);
+    {
+        // The logo file is a frame of the plate's size, transparent outside its 512² corner:
+        // a PNG has no data window, and comp composites images of one frame.
+        std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3), logo(std::size_t(w) * h * 4, 0);
+        for (std::size_t i = 0; i < std::size_t(w) * h; ++i)  // over black: colour times alpha, in sRGB bytes
+            for (int k = 0; k < 3; ++k)
+                rgb[i * 3 + k] = std::uint8_t(std::lround(srgb_encode(u8.back().decoded[i][std::size_t(k)]) * 255));
+        for (int y = 0; y < lh; ++y)
+            std::memcpy(&logo[std::size_t(y) * w * 4], &u8[0].bytes[std::size_t(y) * w * 4], std::size_t(lw) * 4);
+        auto out = OIIO::ImageOutput::create(W + "/plate.jpg");
+        OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
+        spec.attribute("CompressionQuality", 95);
+        out->open(W + "/plate.jpg", spec);
+        out->write_image(OIIO::TypeDesc::UINT8, rgb.data());
+        out->close();
+        write_u8(logo, w, h, W + "/logo.png");
+    }
+    int pw = 0, ph = 0;
+    const std::vector<std::uint8_t> plate = read_rgb8(W + "/plate.jpg", pw, ph);
+    std::vector<double> exact(std::size_t(w) * h * 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y) * w + x;
+            D4 b{srgb_decode(plate[i * 3] / 255.0), srgb_decode(plate[i * 3 + 1] / 255.0),
+                 srgb_decode(plate[i * 3 + 2] / 255.0), 1};
+            if (x < lw && y < lh) b = ref_over(u8[0].decoded[std::size_t(y) * w + x], b);
+            for (int k = 0; k < 3; ++k) exact[i * 3 + k] = srgb_encode(clamp01(b[std::size_t(k)]));
+        }
+    const std::vector<std::string> outs{W + "/o_logo_comp.jpg", W + "/o_logo_vips.jpg", W + "/o_logo_oiio.jpg"};
+    const std::vector<CodecCmd> cmds{
+        {"comp", {S.comp_exe, "--threads", std::to_string(S.threads), "-o", outs[0], "-e", "Logo over Plate",
+                  "Logo=" + W + "/logo.png", "Plate=" + W + "/plate.jpg"}},
+        {"vips composite2 (compositing in sRGB, its default)",
+         {"vips", "composite2", W + "/plate.jpg", W + "/logo.png", outs[1] + "[Q=95]", "over"}},
+        {"oiiotool (linearized)",
+         {"oiiotool", "--threads", std::to_string(S.threads), W + "/logo.png", "--colorconvert:unpremult=1", "sRGB",
+          "linear", W + "/plate.jpg", "--ch", "R,G,B,A=1.0", "--colorconvert", "sRGB", "linear", "--over", "--colorconvert", "linear", "sRGB",
+          "--attrib", "CompressionQuality", "95", "-d", "uint8", "-o", outs[2]}}};
+    run_codec_case("512² logo over a " + std::to_string(w) + "×" + std::to_string(h) + " JPEG, JPEG out", cmds,
+                   double(lw) * lh / 1e6, [&](std::size_t i, Row& r) {
+                       int gw = 0, gh = 0;
+                       const std::vector<std::uint8_t> got = read_rgb8(outs[i], gw, gh);
+                       if (gw != w || gh != h) {
+                           r.note = "unreadable output";
+                           return;
+                       }
+                       double mx = 0, sum = 0;
+                       for (std::size_t k = 0; k < got.size(); ++k) {
+                           const double d = std::fabs(got[k] / 255.0 - exact[k]);
+                           mx = std::max(mx, d), sum += d;
+                       }
+                       r.err.valid = true, r.err.max_abs = mx, r.err.mean_abs = sum / double(got.size());
+                       r.note = "lossy: JPEG q95 in every output";
+                   });
+}
+
+// 48 frames of dissolve(S, t) plus dissolve(D, 1-t) at 1920×1080 (or the quick size's half),
+// 8-bit PNG sequences in and out; oiiotool one process per frame, as a shell loop. Error:
+// frame 24 against the exact result.
+void bench_dissolve_png(const std::vector<U8Layer>& u8, int w, int h) {
+    const std::string W = S.work + "/dissolve";
+    fs::create_directories(W);
+    const int dw = std::min(1920, w), dh = std::min(1080, h);
+    auto crop = [&](const U8Layer& L, std::vector<D4>* dec) {
+        std::vector<std::uint8_t> v(std::size_t(dw) * dh * 4);
+        for (int y = 0; y < dh; ++y) {
+            std::memcpy(&v[std::size_t(y) * dw * 4], &L.bytes[std::size_t(y) * w * 4], std::size_t(dw) * 4);
+            for (int x = 0; x < dw; ++x) dec->push_back(L.decoded[std::size_t(y) * w + x]);
+        }
+        return v;
+    };
+    std::vector<D4> ds, dd;
+    write_u8(crop(u8[0], &ds), dw, dh, W + "/S.png");
+    write_u8(crop(u8[1], &dd), dw, dh, W + "/D.png");
+    char name[64];
+    for (int f = 1; f <= 48; ++f)
+        for (const char* c : {"S", "D"}) {  // a sequence of hard links: every frame is decoded
+            std::snprintf(name, sizeof name, "/%s.%04d.png", c, f);
+            std::error_code ec;
+            fs::remove(W + name, ec);
+            fs::create_hard_link(W + "/" + c + ".png", W + name);
+        }
+    std::string loop = "for f in $(seq -w 1 48); do t=$(awk \"BEGIN{print ($f-1)/47}\"); u=$(awk \"BEGIN{print 1-$t}\"); "
+                       "oiiotool --threads " + std::to_string(S.threads) + " " + W + "/S.00$f.png "
+                       "--colorconvert:unpremult=1 sRGB linear --mulc $t " + W + "/D.00$f.png "
+                       "--colorconvert:unpremult=1 sRGB linear --mulc $u --add --colorconvert:unpremult=1 linear sRGB "
+                       "-d uint8 -o " + W + "/o_oiio.00$f.png || exit 1; done";
+    const std::vector<CodecCmd> cmds{
+        {"comp --frames 1-48",
+         {S.comp_exe, "--threads", std::to_string(S.threads), "--frames", "1-48", "-e",
+          "t = (frame-1)/47; dissolve(S, t) plus dissolve(D, 1-t)", "S=" + W + "/S.####.png", "D=" + W + "/D.####.png",
+          "-o", W + "/o_comp.####.png"}},
+        {"oiiotool, one process per frame (linearized)", {"sh", "-c", loop}}};
+    const double t24 = 23.0 / 47;
+    std::vector<D4> exact(ds.size());
+    for (std::size_t i = 0; i < ds.size(); ++i)
+        for (int k = 0; k < 4; ++k) exact[i][std::size_t(k)] = t24 * ds[i][std::size_t(k)] + (1 - t24) * dd[i][std::size_t(k)];
+    run_codec_case("48-frame dissolve " + std::to_string(dw) + "×" + std::to_string(dh) + ", 8-bit PNG in/out", cmds,
+                   48.0 * dw * dh / 1e6, [&](std::size_t i, Row& r) {
+                       int gw = 0, gh = 0;
+                       const auto bytes = read_u8(W + (i == 0 ? "/o_comp.0024.png" : "/o_oiio.0024.png"), gw, gh);
+                       if (gw == dw && gh == dh) rounding(bytes, exact, r.err, r.run);
+                       else r.note = "unreadable output";
+                   });
+}
+
 void bench_e2e(const std::vector<Image>& L) {
     const int w = L[0].data().width(), h = L[0].data().height(), n = int(L.size());
     const Box frame = L[0].display();
@@ -1101,6 +1265,14 @@ void bench_e2e(const std::vector<Image>& L) {
         for (int k = n - 2; k >= 0; --k) acc = ref_over(u8[std::size_t(k)].decoded[i], acc);
         exact8[i] = acc;
     });
+    if (e2e_wanted("logo")) bench_logo_jpeg(u8, w, h);
+    if (e2e_wanted("pngdissolve")) bench_dissolve_png(u8, w, h);
+    std::vector<Case> chosen;
+    for (const Case& c : cases) {
+        const char* row = c.tag == "EXR" ? "exrchain" : c.tag == "EXR zip" ? "exrzip" : c.tag == "PNG 8-bit" ? "pngchain" : "exrhalf";
+        if (e2e_wanted(row)) chosen.push_back(c);
+    }
+    cases = chosen;
     for (Case& c : cases) {
         std::vector<std::function<void()>> fns;
         std::vector<std::vector<RunResult>> res(c.cmds.size());
@@ -1230,7 +1402,9 @@ int main(int argc, char** argv) {
         return list.find("," + n + ",") != std::string::npos || (mem && n != "e2e");
     };
     std::vector<Image> L;
-    if (want("over2") || want("chain8") || want("e2e"))
+    bool e2e = want("e2e");
+    for (const char* row : e2e_rows) e2e |= !S.only.empty() && ("," + S.only + ",").find(std::string(",") + row + ",") != std::string::npos;
+    if (want("over2") || want("chain8") || e2e)
         for (int k = 0; k < 8; ++k) L.push_back(chain_layer(S.width, S.height, k + 1));
     if (want("over2")) bench_over2(L);
     if (want("chain8")) bench_chain(L, "8-layer over chain");
@@ -1238,7 +1412,7 @@ int main(int argc, char** argv) {
     if (want("sprites")) bench_sprites();
     if (want("dissolve")) bench_dissolve();
     if (want("longchain")) bench_long_chain();
-    if (want("e2e")) {
+    if (e2e) {
         if (fs::exists(S.comp_exe)) bench_e2e(L);
         else std::fprintf(stderr, "comp_bench: no comp command at %s: end-to-end part skipped\n", S.comp_exe.c_str());
     }

@@ -82,7 +82,7 @@ std::unique_ptr<RowWriter> open_writer(const OutputPlan& plan, const Box& frame,
 class CodecSink : public BandSink {
   public:
     CodecSink(const OutputPlan& plan, const Box& frame)
-        : file_(plan.path), rows_(plan, frame, open_writer(plan, frame, file_)), plan_(plan) {}
+        : file_(plan.path), rows_(plan, frame, open_writer(plan, frame, file_)) {}
     void write(const Image& band) override { rows_.write(band); }
     void commit() override {
         rows_.finish();
@@ -92,7 +92,6 @@ class CodecSink : public BandSink {
   private:
     AtomicFile file_;  // declared first: the writer is destroyed (and stops writing) first
     FrameRows rows_;
-    OutputPlan plan_;
 };
 
 std::string lower_extension(const std::string& path) {

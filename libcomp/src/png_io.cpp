@@ -96,13 +96,13 @@ int channels_of(int color_type) {
     }
 }
 
-void describe(const spng_ihdr& ihdr, int channels, const std::string& colorspace, ReadReport& report) {
+// What comp::read reports: OpenImageIO's channel names for the layout.
+void describe(int channels, const std::string& colorspace, ReadReport& report) {
     static const char* const names[5][4] = {{}, {"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
     report = ReadReport{};
     report.channels.assign(names[channels], names[channels] + channels);
     report.had_alpha = report.unassociated = channels == 2 || channels == 4;
     report.colorspace = colorspace;
-    (void)ihdr;
 }
 
 }  // namespace
@@ -133,7 +133,7 @@ std::unique_ptr<BandSource> open_png_source(const std::string& path, const ReadO
         throw IoError(path, what + ": comp's images have at most 2^30 pixels a side");
     reserve_memory(checked_mul(std::size_t(ihdr.width), std::size_t(24), what), what);
     const std::string colorspace = colorspace_for(path, options.colorspace, false);
-    if (report) describe(ihdr, channels, colorspace, *report);
+    if (report) describe(channels, colorspace, *report);
     return std::make_unique<PngSource>(path, std::move(file), std::move(ctx), ihdr, channels, colorspace);
 }
 

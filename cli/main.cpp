@@ -81,6 +81,7 @@ struct Options {
     std::vector<std::string> positional, saves, colorspaces, layers, parts;
     int threads = 0;
     bool strict = false, rgba = false;
+    comp::WriteOptions encoding;  // --quality, --subsampling, --png-filter (PNG and JPEG writers)
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
     // Sequences (cli/frames.h, cli/sequence.h, docs/farm.md)
     std::string task;         // --task I/N
@@ -591,7 +592,7 @@ int run(const Options& given) {
     eo.render_threads = o.threads;
     auto evaluator = std::make_unique<expr::Evaluator>(script, eo);
     const std::vector<int> skipped = check_before_writing(o, job, script, *evaluator);
-    comp::WriteOptions wo;
+    comp::WriteOptions wo = o.encoding;
     wo.colorspace = o.output_colorspace;
     wo.data_type = o.data_type;
     wo.compression = o.compression;
@@ -638,7 +639,12 @@ int main(int argc, char** argv) {
     app.add_option("--output-colorspace", o.output_colorspace, "colour space of the written files");
     app.add_option("--data-type", o.data_type, "pixel type of the written files (default: the inputs', where the format stores it)")
         ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
-    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none)");
+    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none; PNG: zip:0-9, default zip:2)");
+    app.add_option("--quality", o.encoding.quality, "JPEG quality, 1-100 (default 95)")->check(CLI::Range(1, 100));
+    app.add_option("--subsampling", o.encoding.subsampling, "JPEG chroma subsampling (default 420)")
+        ->check(CLI::IsMember({"444", "422", "420"}));
+    app.add_option("--png-filter", o.encoding.png_filter, "PNG row filter (default up; with --compression zip:N)")
+        ->check(CLI::IsMember({"none", "sub", "up", "avg", "paeth", "all"}));
     app.add_flag("--strict", o.strict,
                  "refuse to write what would lose values (clamped, half overflow, NaN/Inf inputs) instead of warning");
     app.add_flag("--rgba", o.rgba, "always write R, G, B, A (default: grey or RGB inputs give grey or RGB files)");

@@ -4,6 +4,7 @@
 //   output_plan.h   the checks and decisions about an output, shared with the band sink
 //   atomic_file.h   temporary beside the target, renamed on success, removed on failure
 //   exr_io.h        comp's fast EXR decoder and writer
+//   codec8.h        PNG (libspng) and JPEG (TurboJPEG), comp's own
 //   oiio_module.h   the OpenImageIO module, for every other format
 //   exr_band.cpp    the same EXR path band by band (comp/stream.h)
 #include "comp/io.h"
@@ -12,6 +13,7 @@
 #include <optional>
 
 #include "atomic_file.h"
+#include "codec8.h"
 #include "color.h"
 #include "comp/depth.h"
 #include "comp/error.h"
@@ -45,6 +47,7 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
             return std::move(*img);
         }
     }
+    if (std::optional<Image> img = read_codec(path, options, report)) return std::move(*img);
     Image img = oiio().read(path, options, report);
     // The general path reads EXRs the fast path declines (uint channels, ...): their
     // header's picture attributes are read here, where OpenEXR is at hand.
@@ -110,6 +113,7 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     AtomicFile file(path);
     try {
         if (plan.exr) write_exr(image, plan, file, report);
+        else if (codec_writes(plan.ext) && !plan.grey) write_codec(image, plan, file, report);
         else oiio().write(image, plan, file, report);
         refuse_losses(plan, report);  // --strict: the temporary is removed, nothing published
         file.commit();

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <filesystem>
 
+#include "codec8.h"
 #include "color.h"
 #include "comp/error.h"
 #include "oiio_module.h"
@@ -76,7 +77,8 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
             throw OptionError(path, e.what());
         }
     } else {
-        plan.channels = oiio().writer_channels(path, plan.ext);  // OptionError: no writer for ext
+        // PNG and JPEG are comp's own (codec8.h): no OpenImageIO module to load for them.
+        plan.channels = codec_writes(plan.ext) ? codec_channels(plan.ext) : oiio().writer_channels(path, plan.ext);
         if ((plan.ext == "png" || plan.ext == "jpg" || plan.ext == "jpeg") && is_float(plan.type))
             throw OptionError(path, "." + plan.ext + " files store integers; use data type uint8 or uint16");
         plan.associated = is_float(plan.type);
@@ -92,6 +94,8 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     plan.strict = options.strict;
     plan.metadata = options.metadata;
     if (plan.strict && !plan.type_note.empty()) throw IoError(path, plan.type_note + " (--strict)");
+    plan.subsampling = options.subsampling;
+    plan.png_filter = options.png_filter;
     return plan;
 }
 

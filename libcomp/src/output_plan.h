@@ -35,6 +35,8 @@ struct OutputPlan {
     std::string type_note;    // a data type asked for that the format cannot store (WriteReport)
     bool strict = false;      // WriteOptions::strict
     Metadata metadata;        // WriteOptions::metadata, written by the EXR writer
+    std::string subsampling;  // JPEG: "444", "422", "420"; empty: 420
+    std::string png_filter;   // PNG: "none", "sub", "up", "avg", "paeth", "all"; empty: up
 
     // The stored values are in another colour space than the working space.
     bool converts_colour() const;

@@ -1,10 +1,13 @@
 // comp — the band loop of streaming evaluation, and the generic sources and sinks.
 #include "comp/stream.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
 
+#include "codec8.h"
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
@@ -90,12 +93,36 @@ void ImageSource::read(Image& band) {
         std::memcpy(band.row(y), image_.pixel(b.x0, y), std::size_t(b.width()) * 16);
 }
 
+namespace {
+
+// A PNG or JPEG source with what its header said (8-bit files hold no NaN or Inf, so the
+// report is complete when the file is opened): the output's defaults follow it.
+class DescribedSource : public BandSource {
+  public:
+    DescribedSource(std::unique_ptr<BandSource> source, ReadReport report)
+        : source_(std::move(source)), report_(std::move(report)) {}
+    Box display() const override { return source_->display(); }
+    Box data() const override { return source_->data(); }
+    void read(Image& band) override { source_->read(band); }
+    std::size_t resident_bytes() const override { return source_->resident_bytes(); }
+    ReadReport report() const override { return report_; }
+
+  private:
+    std::unique_ptr<BandSource> source_;
+    ReadReport report_;
+};
+
+}  // namespace
+
 std::unique_ptr<BandSource> open_band_source(const std::string& path, const ReadOptions& options) {
     // Before anything opens it (a FIFO would block the EXR probe); comp::read checks the
     // same for the files it reads whole.
     require_regular_file(path, "image");
     try {
         if (auto exr = open_exr_band_source(path, options)) return exr;
+        ReadReport described;
+        if (auto codec = detail::open_codec_source(path, options, &described))
+            return std::make_unique<DescribedSource>(std::move(codec), std::move(described));
     } catch (const LimitError& e) {
         throw IoError(path, e.what());
     }
@@ -112,6 +139,7 @@ std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& dis
         throw IoError(path, e.what());
     }
     if (auto exr = open_exr_band_sink(path, display, data, options)) return exr;
+    if (auto codec = detail::open_codec_sink(path, display, data, options)) return codec;
     return std::make_unique<ImageSink>(path, display, data, options);
 }
 
@@ -137,9 +165,11 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         for (const StreamInput& in : inputs) {
             const Box rows = band_rows_read(graph, root, in, e, y0, y1);
             in.band->reset_data_window(rows);
-            in.source->read(*in.band);
             band_bytes += std::size_t(rows.width()) * std::size_t(rows.height()) * 16;
         }
+        // Sources are independent, and a PNG decodes serially within its file: several at
+        // once keep every core busy (eight PNG inputs on two cores decode two at a time).
+        tbb::parallel_for(std::size_t(0), inputs.size(), [&](std::size_t i) { inputs[i].source->read(*inputs[i].band); });
         stats.read_seconds += seconds_since(t0);
 
         t0 = std::chrono::steady_clock::now();

@@ -84,13 +84,13 @@ class FileErrors(TempDirTest):
 
 
 class WindowAndArgumentErrors(unittest.TestCase):
-    def test_display_windows_differ(self):
-        with self.assertRaisesRegex(comp.Error, "display windows differ"):
-            comp.over(comp.Image(2, 2), comp.Image(3, 2))
+    def test_display_windows_that_differ_take_bs_frame(self):
+        # As Nuke's Merge: the result has the frame of B, the right operand (docs/language.md).
+        out = comp.over(comp.Image(2, 2), comp.Image(3, 2))
+        self.assertEqual(out.display, comp.Image(3, 2).display)
         g = comp.Graph()
-        g.input(comp.Image(2, 2))
-        with self.assertRaises(comp.Error):
-            g.input(comp.Image(4, 4))
+        a, b = g.input(comp.Image(2, 2)), g.input(comp.Image(4, 4))
+        self.assertEqual(g.evaluate(g.over(a, b)).display, comp.Image(4, 4).display)
 
     def test_bad_node_threads_and_parameters(self):
         g = comp.Graph()

@@ -73,8 +73,12 @@ struct WriteOptions {
     // command passes the one pass_through_input() names). Other formats do not store them.
     Metadata metadata;
     // OpenImageIO compression name, e.g. "zip", "piz", "none"; empty: the format's default.
+    // PNG: "zip:N", N the zlib level 0-9 (empty: 2, chosen for speed; 6 is zlib's default).
     std::string compression;
-    int quality = 95;         // JPEG
+    int quality = 95;          // JPEG, 1-100
+    std::string subsampling;   // JPEG chroma subsampling: "444", "422", "420"; empty: 420
+    std::string png_filter;    // PNG row filter: "none", "sub", "up", "avg", "paeth", "all"
+                               // (libspng picks per row); empty: up
 };
 
 // What write() had to give up, for callers that warn (the CLI does, once per output).

@@ -54,8 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!write_input(data, size)) return 0;
     try {
         comp::ReadReport report;
-        if (auto reader = comp::exr::Reader::open(scratch_path(), &report)) read_in_bands(*reader);
-        if (auto img = comp::exr::read(scratch_path(), report)) {
+        if (auto reader = comp::exr::Reader::open(scratch_path(), {}, &report)) read_in_bands(*reader);
+        if (auto img = comp::exr::read(scratch_path(), {}, report)) {
             if (!img->display().empty() && img->pixel_count() != std::size_t(img->data().area())) __builtin_trap();
             if (report.nonfinite < 0) __builtin_trap();
         }

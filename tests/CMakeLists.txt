@@ -54,11 +54,16 @@ foreach(src ${COMP_TEST_SOURCES})
   endif()
   # The Slurm test starts a cluster and waits on it: bounded here too, besides its own
   # timeouts on every command, so that it can never hang CI.
+  # It also runs alone (RUN_SERIAL): under a parallel ctest's load the requeued task once
+  # exited 1 without output (twice in five runs; never alone), a timing fault not yet found.
   set(test_timeout 1500)
+  set(test_serial FALSE)
   if(name STREQUAL "slurm_test")
     set(test_timeout 300)
+    set(test_serial TRUE)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=" TIMEOUT ${test_timeout})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OCIO=" TIMEOUT ${test_timeout}
+    RUN_SERIAL ${test_serial})
 endforeach()
 
 if(TARGET comp_python)

@@ -283,6 +283,24 @@ TEST_F(Channels, OutputTypeFollowsTheInputs) {
     EXPECT_EQ(o.input_data_type, "float");
 }
 
+// The PNG codec (libspng) and the OpenImageIO writer (TIFF) count losses by one rule
+// (count_clamped on the straight values stored), on the cases where the rule matters:
+// emissive colour at alpha 0 (stored as 0, not clamped), alpha above 1, NaN.
+TEST_F(Channels, TheCodecAndOpenImageIOWritersCountClampedValuesAlike) {
+    Image img = comp::test::solid_image(4, 2, {0.5f, 0.5f, 0.5f, 1.f});
+    img.pixel(0, 0)[0] = 2.f, img.pixel(0, 0)[3] = 0.f;  // emissive, alpha 0
+    img.pixel(1, 0)[3] = 1.5f;                            // alpha above 1
+    img.pixel(2, 0)[1] = std::numeric_limits<float>::quiet_NaN();
+    img.pixel(3, 0)[2] = -0.5f;
+    comp::WriteOptions wo;
+    wo.data_type = "uint8";
+    comp::WriteReport png, tif;
+    comp::write(img, file("c.png"), wo, png);
+    comp::write(img, file("c.tif"), wo, tif);
+    EXPECT_EQ(png.clamped, 3);  // alpha 1.5, the NaN, -0.5 / 1
+    EXPECT_EQ(png.clamped, tif.clamped);
+}
+
 TEST_F(Channels, WhatAnOutputLosesIsCountedAndStrictRefusesIt) {
     Image img = comp::test::solid_image(4, 2, {1e5f, 0.5f, -0.25f, 1.f});
     comp::WriteOptions wo;

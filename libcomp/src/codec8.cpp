@@ -45,6 +45,7 @@ class FrameRows {
         empty_rows_until(frame_.y1);
         writer_->finish();
     }
+    std::int64_t clamped() const { return encoder_.clamped(); }
 
   private:
     void empty_rows_until(int y) {
@@ -148,30 +149,13 @@ std::unique_ptr<BandSink> open_codec_sink(const std::string& path, const Box& di
     return std::make_unique<CodecSink>(plan_output(path, options), stored_frame(display, data));
 }
 
-// Straight (unpremultiplied) values outside [0, 1] or NaN: what an 8- or 16-bit file clamps. The
-// encoding curves map 0 to 0 and 1 to 1 and are monotonic, so these are the encoded values
-// outside [0, 1] that the OpenImageIO path counts.
-std::int64_t clamped_values(const Image& image, int channels) {
-    std::int64_t n = 0;
-    const float* p = image.pixels();
-    for (std::size_t i = 0; i < image.pixel_count(); ++i, p += 4) {
-        const float a = p[3];
-        for (int c = 0; c < 3; ++c) {
-            const float v = a > 0.f ? p[c] / a : p[c];
-            n += !(v >= 0.f && v <= 1.f);
-        }
-        if (channels == 4) n += !(a >= 0.f && a <= 1.f);
-    }
-    return n;
-}
-
 void write_codec(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {
     report.channels = plan.channels;
-    report.clamped = clamped_values(image, plan.channels);
     FrameRows rows(plan, stored_frame(image.display(), image.data()),
                    open_writer(plan, stored_frame(image.display(), image.data()), file));
     rows.write(image);
     rows.finish();
+    report.clamped = rows.clamped();
 }
 
 }  // namespace comp::detail

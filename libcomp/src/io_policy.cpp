@@ -202,6 +202,7 @@ void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples) 
     if (channels_ == 3)  // pack RGBA to RGB in place, front to back
         for (std::size_t i = 0; i < count; ++i)
             for (int c = 0; c < 3; ++c) p[i * 3 + c] = p[i * 4 + c];
+    clamped_ += count_clamped(p, n);
     if (type_ == DataType::UInt16) {
         auto* out = static_cast<std::uint16_t*>(samples);
         for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint16_t>(p[i], 65535.0);

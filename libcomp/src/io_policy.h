@@ -136,9 +136,13 @@ class SampleEncoder {
   public:
     SampleEncoder(const std::string& colorspace, DataType type, int channels);
     void encode(const float* rgba, std::size_t count, void* samples);
+    // Values encode() clamped so far (count_clamped on the straight, encoded-domain values:
+    // the rule the OpenImageIO writer applies), for WriteReport::clamped.
+    std::int64_t clamped() const { return clamped_; }
 
   private:
     std::uint8_t code(float v) const;
+    std::int64_t clamped_ = 0;
     std::string colorspace_;
     DataType type_;
     int channels_;

@@ -6,17 +6,15 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libopenimageio-dev libopencolorio-dev libopenexr-dev libimath-dev
-  libspng-dev libturbojpeg0-dev
+  libspng-dev libturbojpeg0-dev libdeflate-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
   clang libclang-rt-14-dev  # tests/fuzz/smoke.sh: the libFuzzer targets need clang
   python3-dev pybind11-dev python3-numpy
 )
-# Extra packages for a caller who wants them, e.g. the benchmark's peers:
-#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox python3-openimageio
 # Extra packages for a caller who wants them, e.g. the benchmark's peers (libosmesa6-dev:
 # Mesa's llvmpipe, raster_bench's OpenGL peer, never linked by libcomp):
-#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox libosmesa6-dev
+#   scripts/deps.sh openimageio-tools libvips-tools gnuplot-nox libosmesa6-dev python3-openimageio
 packages+=("$@")
 
 missing=()

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <ImfRgbaFile.h>
+#include <libdeflate.h>
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
 #include <sys/resource.h>
@@ -25,6 +26,7 @@
 #include "comp/io.h"
 #include "comp/stream.h"
 #include "src/exr_io.h"  // private: the fast EXR decoder (comp::exr::read) is checked on its own against OpenImageIO
+#include "src/exr_zip.h"  // private: comp's ZIP inflate step, checked against OpenEXR's encoding of the chunk
 #include "support/compare.h"
 #include "support/files.h"
 #include "support/images.h"
@@ -895,6 +897,46 @@ TEST_F(IoTest, MissingInputIsAClearError) {
         EXPECT_EQ(e.path(), file("nothing.exr"));
         EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos);
     }
+}
+
+// OpenEXR's ZIP encoding of a chunk's bytes (ImfZip.cpp): even-indexed bytes to the first
+// half, odd to the second, then each byte stored as its difference from the one before
+// (+128), then zlib.
+std::vector<std::uint8_t> exr_zip_encode(const std::vector<std::uint8_t>& raw) {
+    const std::size_t n = raw.size();
+    std::vector<std::uint8_t> split(n);
+    for (std::size_t i = 0; i < n; ++i) split[i % 2 ? (n + 1) / 2 + i / 2 : i / 2] = raw[i];
+    for (std::size_t i = n; i-- > 1;) split[i] = std::uint8_t(split[i] - split[i - 1] + 128);
+    libdeflate_compressor* c = libdeflate_alloc_compressor(4);
+    std::vector<std::uint8_t> packed(libdeflate_zlib_compress_bound(c, n));
+    packed.resize(libdeflate_zlib_compress(c, split.data(), n, packed.data(), packed.size()));
+    libdeflate_free_compressor(c);
+    return packed;
+}
+
+// Sizes around the SSE blocks (16 bytes for the running sum, 32 for the interleave), odd
+// and even, and a chunk's worth.
+TEST(ExrZip, InflateUndoesOpenEXRsEncodingAtEverySize) {
+    comp::detail::ZipInflater zip;
+    std::uint32_t seed = 7;
+    for (std::size_t n : {1u, 2u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 47u, 64u, 1001u, 4096u, 61441u}) {
+        std::vector<std::uint8_t> raw(n);
+        for (auto& b : raw) b = std::uint8_t((seed = seed * 1664525u + 1013904223u) >> 24);
+        const std::vector<std::uint8_t> packed = exr_zip_encode(raw);
+        std::vector<std::uint8_t> out(n, 0xee);
+        ASSERT_TRUE(zip.inflate(packed.data(), packed.size(), out.data(), n)) << n;
+        EXPECT_EQ(out, raw) << n;
+    }
+}
+
+TEST(ExrZip, ACorruptOrWrongSizedStreamIsRefused) {
+    comp::detail::ZipInflater zip;
+    std::vector<std::uint8_t> raw(1000, 42);
+    std::vector<std::uint8_t> packed = exr_zip_encode(raw), out(1000);
+    EXPECT_FALSE(zip.inflate(packed.data(), packed.size(), out.data(), 999));   // inflates to more
+    EXPECT_FALSE(zip.inflate(packed.data(), packed.size() - 3, out.data(), 1000));  // truncated
+    packed[packed.size() - 1] ^= 1;  // the Adler-32 no longer matches
+    EXPECT_FALSE(zip.inflate(packed.data(), packed.size(), out.data(), 1000));
 }
 
 }  // namespace

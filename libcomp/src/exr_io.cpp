@@ -1,6 +1,7 @@
 // comp — the fast OpenEXR path: OpenEXRCore chunk decoding for reading, OpenEXR's
 // FrameBuffer API for writing, both straight to/from the Image's interleaved buffer.
 #include "exr_io.h"
+#include "exr_zip.h"
 #include "exr_stream.h"
 
 #include <ImfChannelList.h>
@@ -103,6 +104,7 @@ struct Decoder {
         std::size_t offset;  // into halves
     };
     std::vector<HalfPlane> planes;
+    detail::ZipInflater zip;  // ZIP and ZIPS chunks inflate through libdeflate (exr_zip.h)
     exr_const_context_t ctx;
     explicit Decoder(exr_const_context_t c) : ctx(c) {}
     ~Decoder() {
@@ -279,6 +281,7 @@ struct Reader::State {
     int part = 0;  // the part read (ReadOptions::part, exr_layers.h)
     bool float_colour = false;  // some colour channel (R, G, B, A or Y) is float, not half
     exr_storage_t storage = EXR_STORAGE_SCANLINE;
+    exr_compression_t compression = EXR_COMPRESSION_NONE;
     Layout layout;
     Box data, display;
     int lines = 1;                // scanlines per chunk
@@ -371,7 +374,9 @@ exr_result_t Reader::State::bind_channels(Decoder& d, const ChunkBox& cb, Image&
             info.decode_to_ptr = reinterpret_cast<uint8_t*>(d.halves.data() + d.planes[p++].offset);
     }
     // The unpack routine is chosen from the pointer pattern, so choose per chunk.
-    return exr_decoding_choose_default_routines(c.ctx, part, &d.pipe);
+    const exr_result_t rv = exr_decoding_choose_default_routines(c.ctx, part, &d.pipe);
+    if (rv == EXR_ERR_SUCCESS) d.zip.install(d.pipe, compression);
+    return rv;
 }
 
 // Widens the chunk's half planes into the image (exactly: every half is a float).
@@ -528,7 +533,7 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
     s->data = window_box(path, "data", dw);
     s->display = window_box(path, "display", disp);
     if (!s->list_chunks()) return nullptr;
-    exr_compression_t compression = EXR_COMPRESSION_NONE;
+    exr_compression_t& compression = s->compression;
     if (exr_get_compression(ctx, s->part, &compression) != EXR_ERR_SUCCESS) return nullptr;
     bool wide = false;
     for (int i = 0; i < chlist->num_channels; ++i) wide = wide || chlist->entries[i].pixel_type != EXR_PIXEL_HALF;

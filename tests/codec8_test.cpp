@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "comp/composite.h"
 #include "comp/error.h"
 #include "comp/io.h"
 #include "comp/stream.h"
@@ -197,6 +198,42 @@ TEST(SrgbEncoder, EveryFloatNearEveryTieIsCorrectlyRounded) {
         wrong += out[i] != std::uint8_t(std::floor(e + 0.5L));
     }
     EXPECT_EQ(wrong, 0u) << "of " << px.size() / 4 << " floats within 512 ulps of a tie";
+}
+
+// The raw 8-bit path (no transfer curve, premultiplied codes; a TIFF with associated alpha
+// read and written in the working space): every code c decodes to c * (1/255) in float, as
+// SampleDecoder does, comp's over composites, quantize stores. Exhaustively, for every
+// premultiplied A (colour <= alpha) and every B colour (and so every alpha pair), the byte is
+// the correctly rounded code of the exact result A + (255 - Aa) * B / 255. That value is an
+// integer over 255, never within 0.5 / 255 of a tie, and float32's error is far inside that:
+// this test is the proof that no case misses.
+TEST(EightBit, OverIsCorrectlyRoundedForEveryPremultipliedPairOnTheRawPath) {
+    std::int64_t wrong = 0, checked = 0;
+    for (int aa = 0; aa < 256; ++aa) {
+        // One image per alpha of A: x is B's code (colour = alpha = x), y is A's colour code.
+        Image a(Box{0, 0, 256, aa + 1}, Box{0, 0, 256, aa + 1}), b(a.display(), a.data());
+        for (int ac = 0; ac <= aa; ++ac)
+            for (int bc = 0; bc < 256; ++bc) {
+                const float av = float(ac) * (1.f / 255.f), aav = float(aa) * (1.f / 255.f);
+                const float bv = float(bc) * (1.f / 255.f);
+                float* pa = a.pixel(bc, ac);
+                float* pb = b.pixel(bc, ac);
+                pa[0] = pa[1] = pa[2] = av, pa[3] = aav;
+                pb[0] = pb[1] = pb[2] = pb[3] = bv;
+            }
+        const Image out = comp::over(a, b);
+        for (int ac = 0; ac <= aa; ++ac)
+            for (int bc = 0; bc < 256; ++bc) {
+                const float* p = out.pixel(bc, ac);
+                const int colour = (2 * (255 * ac + (255 - aa) * bc) + 255) / 510;
+                const int alpha = (2 * (255 * aa + (255 - aa) * bc) + 255) / 510;
+                wrong += comp::detail::quantize<std::uint8_t>(p[0], 255.0) != colour;
+                wrong += comp::detail::quantize<std::uint8_t>(p[3], 255.0) != alpha;
+                ++checked;
+            }
+    }
+    EXPECT_EQ(checked, 256 * 257 / 2 * 256);
+    EXPECT_EQ(wrong, 0) << "of " << checked << " (A, B) pairs";
 }
 
 TEST(SrgbEncoder, EdgesAndAlpha) {

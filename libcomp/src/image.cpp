@@ -13,6 +13,7 @@
 
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "pages.h"
 
 namespace comp {
 
@@ -62,21 +63,27 @@ void Image::FreeDeleter::operator()(float* p) const {
     if (owned) std::free(p);
 }
 
-// 64-byte aligned (a cache line, an AVX-512 vector). Large buffers are advised as huge
-// pages: first-touching fresh memory costs a page fault per 4 KiB otherwise.
-Image::Buffer Image::allocate(std::size_t floats) {
-    if (floats == 0) return Buffer{};
+namespace detail {
+
+void* allocate_pages(std::size_t bytes) {
     constexpr std::size_t align = 64, huge = std::size_t(2) << 20;
-    std::size_t bytes = floats * sizeof(float);
-    bool big = bytes >= huge;
-    std::size_t a = big ? huge : align;
+    const bool big = bytes >= huge;
+    const std::size_t a = big ? huge : align;
     bytes = (bytes + a - 1) / a * a;
     void* p = std::aligned_alloc(a, bytes);
     if (!p) throw std::bad_alloc();
 #ifdef MADV_HUGEPAGE
     if (big) madvise(p, bytes, MADV_HUGEPAGE);
 #endif
-    return Buffer(static_cast<float*>(p));
+    return p;
+}
+
+}  // namespace detail
+
+// Pixels come from allocate_pages (pages.h): aligned, and huge pages when large.
+Image::Buffer Image::allocate(std::size_t floats) {
+    if (floats == 0) return Buffer{};
+    return Buffer(static_cast<float*>(detail::allocate_pages(floats * sizeof(float))));
 }
 
 Image::Image(const Box& display, const Box& data, Init init, bool with_depth)

@@ -16,6 +16,7 @@
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
+#include "pages.h"
 
 namespace comp::detail {
 namespace {
@@ -29,12 +30,12 @@ using TjPtr = std::unique_ptr<void, TjFree>;
     throw IoError(path, "JPEG: " + what + ": " + tjGetErrorStr2(h));
 }
 
-std::vector<unsigned char> file_bytes(const std::string& path) {
+PageBytes file_bytes(const std::string& path) {
     std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in) throw IoError(path, "cannot open: " + std::string(std::strerror(errno)));
     const std::streamoff size = in.tellg();
     reserve_memory(std::size_t(size), "the JPEG file " + path);
-    std::vector<unsigned char> bytes(static_cast<std::size_t>(size));
+    PageBytes bytes(static_cast<std::size_t>(size));
     in.seekg(0);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) throw IoError(path, "cannot read the file");
     return bytes;
@@ -42,7 +43,7 @@ std::vector<unsigned char> file_bytes(const std::string& path) {
 
 class JpegSource : public BandSource {
   public:
-    JpegSource(std::string path, std::vector<unsigned char> bytes, TjPtr tj, int width, int height, int channels,
+    JpegSource(std::string path, PageBytes bytes, TjPtr tj, int width, int height, int channels,
                const std::string& colorspace)
         : path_(std::move(path)),
           bytes_(std::move(bytes)),
@@ -63,7 +64,7 @@ class JpegSource : public BandSource {
 
   private:
     void decode() {
-        pixels_.resize(std::size_t(data_.area()) * channels_);
+        pixels_ = PageBytes(std::size_t(data_.area()) * channels_);
         // Flags 0: accurate integer DCT and smooth upsampling, libjpeg's defaults, as
         // OpenImageIO reads. A warning (a truncated file) fails too: no made-up pixels.
         if (tjDecompress2(tj_.get(), bytes_.data(), bytes_.size(), pixels_.data(), data_.width(), 0, data_.height(),
@@ -73,7 +74,7 @@ class JpegSource : public BandSource {
     }
 
     std::string path_;
-    std::vector<unsigned char> bytes_, pixels_;
+    PageBytes bytes_, pixels_;  // the file, then the decoded frame (pages.h: huge pages)
     TjPtr tj_;
     Box data_;
     int channels_;
@@ -98,13 +99,16 @@ class JpegWriter : public RowWriter {
         const std::string what = "a " + std::to_string(width_) + " x " + std::to_string(height_) + " JPEG";
         reserve_memory(checked_mul(checked_mul(std::size_t(width_), std::size_t(height_), what), std::size_t(3), what),
                        what);
-        pixels_.reserve(std::size_t(width_) * height_ * 3);
+        pixels_ = PageBytes(std::size_t(width_) * height_ * 3);
     }
     void write_row(const void* samples) override {
-        const auto* p = static_cast<const unsigned char*>(samples);
-        pixels_.insert(pixels_.end(), p, p + std::size_t(width_) * 3);
+        const std::size_t row = std::size_t(width_) * 3;
+        if (filled_ + row > pixels_.size()) throw IoError(path_, "JPEG writer: more rows than the frame has");
+        std::memcpy(pixels_.data() + filled_, samples, row);
+        filled_ += row;
     }
     void finish() override {
+        if (filled_ != pixels_.size()) throw IoError(path_, "JPEG writer: the frame's rows were not all written");
         TjPtr tj(tjInitCompress());
         if (!tj) throw IoError(path_, "JPEG: cannot start the encoder");
         unsigned char* jpeg = nullptr;
@@ -122,14 +126,15 @@ class JpegWriter : public RowWriter {
     std::string path_;
     AtomicFile& file_;
     int width_, height_, quality_, subsampling_;
-    std::vector<unsigned char> pixels_;
+    PageBytes pixels_;  // the whole frame, as TurboJPEG encodes it (pages.h: huge pages)
+    std::size_t filled_ = 0;
 };
 
 }  // namespace
 
 std::unique_ptr<BandSource> open_jpeg_source(const std::string& path, const ReadOptions& options,
                                              ReadReport* report) {
-    std::vector<unsigned char> bytes = file_bytes(path);
+    PageBytes bytes = file_bytes(path);
     TjPtr tj(tjInitDecompress());
     if (!tj) throw IoError(path, "JPEG: cannot start the decoder");
     int width = 0, height = 0, subsamp = 0, space = 0;

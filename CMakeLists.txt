@@ -48,6 +48,8 @@ pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
 # PNG and JPEG without OpenImageIO on the hot path (libcomp/src/codec8.h).
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
+pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
+# TurboJPEG only makes test inputs (tests/codec8_test.cpp); libcomp streams through libjpeg.
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 # ZIP EXR chunks inflated by libdeflate, 2-3x zlib (libcomp/src/exr_zip.h).
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)

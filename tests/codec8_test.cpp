@@ -301,6 +301,26 @@ int jpeg_subsampling(const std::string& path) {
     return s;
 }
 
+// A JPEG input holds its file and one row of samples, not its decoded frame; the rows come
+// out as a whole-image read gives them.
+TEST_F(CodecTest, JpegSourcesStreamByRows) {
+    const int w = 512, h = 384;
+    std::vector<std::uint8_t> v(std::size_t(w) * h * 3);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::uint8_t((i / 3 % w + i / (3 * w)) & 255);
+    write_oiio_raw(file("s.jpg"), w, h, 3, v);
+    comp::ReadReport report;
+    std::unique_ptr<comp::BandSource> source = comp::detail::open_codec_source(file("s.jpg"), {}, &report);
+    ASSERT_TRUE(source);
+    EXPECT_LT(source->resident_bytes(), fs::file_size(file("s.jpg")) + std::size_t(w) * 3 * 2);
+    const Image whole = comp::read(file("s.jpg"));
+    for (int y0 = 0; y0 < h; y0 += 100) {
+        Image band(source->display(), Box{0, y0, w, std::min(h, y0 + 100)});
+        source->read(band);
+        for (int y = band.data().y0; y < band.data().y1; ++y)
+            ASSERT_EQ(std::memcmp(band.row(y), whole.row(y), std::size_t(w) * 16), 0) << y;
+    }
+}
+
 TEST_F(CodecTest, JpegQualityAndSubsamplingAreHonoured) {
     std::mt19937 rng(3);
     const Image img = comp::test::random_image(rng, Box{0, 0, 96, 64}, Box{0, 0, 96, 64});

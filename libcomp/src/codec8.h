@@ -1,6 +1,6 @@
 // comp — PNG and JPEG without OpenImageIO (internal to libcomp).
 //
-// 8- and 16-bit PNG through libspng and JPEG through libjpeg-turbo's TurboJPEG API, behind
+// 8- and 16-bit PNG through libspng and JPEG through libjpeg-turbo's libjpeg API, behind
 // comp's band source and sink (comp/stream.h) and under the policy of io_policy.h, so a
 // PNG or JPEG job streams by rows and never loads the OpenImageIO module (about a second
 // and 120 MB per process). Untrusted bytes go only through those libraries' decoders; what

@@ -4,7 +4,7 @@
 //   output_plan.h   the checks and decisions about an output, shared with the band sink
 //   atomic_file.h   temporary beside the target, renamed on success, removed on failure
 //   exr_io.h        comp's fast EXR decoder and writer
-//   codec8.h        PNG (libspng) and JPEG (TurboJPEG), comp's own
+//   codec8.h        PNG (libspng) and JPEG (libjpeg-turbo), comp's own
 //   oiio_module.h   the OpenImageIO module, for every other format
 //   exr_band.cpp    the same EXR path band by band (comp/stream.h)
 #include "comp/io.h"

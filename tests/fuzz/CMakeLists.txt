@@ -57,7 +57,7 @@ target_link_libraries(exr_fuzz PRIVATE comp PkgConfig::OPENEXR TBB::tbb)
 #   build-fuzz/tests/fuzz/png_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/png tests/fuzz/seeds/png
 #   build-fuzz/tests/fuzz/jpeg_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/jpeg tests/fuzz/seeds/jpeg
 #
-# What comp adds around libspng and TurboJPEG (rows into bands, the colour and alpha policy)
+# What comp adds around libspng and libjpeg (rows into bands, the colour and alpha policy)
 # is compiled into each target; the libraries' decoders are Debian's, as comp runs them.
 set(COMP_FUZZ_CODEC_SOURCES ${PROJECT_SOURCE_DIR}/libcomp/src/codec8.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/png_io.cpp
   ${PROJECT_SOURCE_DIR}/libcomp/src/jpeg_io.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/io_policy.cpp)
@@ -66,6 +66,6 @@ foreach(fuzz_target png_fuzz jpeg_fuzz)
   target_include_directories(${fuzz_target} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp/src)
   target_compile_options(${fuzz_target} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(${fuzz_target} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${fuzz_target} PRIVATE comp PkgConfig::SPNG PkgConfig::TURBOJPEG TBB::tbb)
+  target_link_libraries(${fuzz_target} PRIVATE comp PkgConfig::SPNG PkgConfig::JPEG TBB::tbb)
 endforeach()
 target_compile_definitions(jpeg_fuzz PRIVATE COMP_FUZZ_JPEG)

@@ -64,6 +64,32 @@ void guarded(ErrorManager& e, const std::string& path, const char* what, F&& f) 
     throw IoError(path, std::string("JPEG: ") + what + ": " + e.message);
 }
 
+// libjpeg's decoder and encoder state, destroyed with their holder, so that a constructor
+// that throws after them (a bad header) leaks nothing.
+struct Decompress {
+    ErrorManager errors;
+    jpeg_decompress_struct info{};
+    explicit Decompress(const std::string& path) {
+        info.err = install_errors(errors);
+        guarded(errors, path, "cannot start the decoder", [&] { jpeg_create_decompress(&info); });
+    }
+    ~Decompress() { jpeg_destroy_decompress(&info); }
+    Decompress(const Decompress&) = delete;
+    Decompress& operator=(const Decompress&) = delete;
+};
+
+struct Compress {
+    ErrorManager errors;
+    jpeg_compress_struct info{};
+    explicit Compress(const std::string& path) {
+        info.err = install_errors(errors);
+        guarded(errors, path, "cannot start the encoder", [&] { jpeg_create_compress(&info); });
+    }
+    ~Compress() { jpeg_destroy_compress(&info); }
+    Compress(const Compress&) = delete;
+    Compress& operator=(const Compress&) = delete;
+};
+
 PageBytes file_bytes(const std::string& path) {
     std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in) throw IoError(path, "cannot open: " + std::string(std::strerror(errno)));
@@ -78,20 +104,13 @@ PageBytes file_bytes(const std::string& path) {
 class JpegSource : public BandSource {
   public:
     // Reads the header; the pixels are decoded band by band as read() asks for them.
-    JpegSource(std::string path, PageBytes bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {
-        info_.err = install_errors(errors_);
-        jpeg_create_decompress(&info_);
-        created_ = true;
+    JpegSource(std::string path, PageBytes bytes)
+        : path_(std::move(path)), bytes_(std::move(bytes)), jpeg_(path_), errors_(jpeg_.errors), info_(jpeg_.info) {
         guarded(errors_, path_, "cannot read the header", [&] {
             jpeg_mem_src(&info_, bytes_.data(), bytes_.size());
             jpeg_read_header(&info_, TRUE);
         });
     }
-    ~JpegSource() override {
-        if (created_) jpeg_destroy_decompress(&info_);
-    }
-    JpegSource(const JpegSource&) = delete;
-    JpegSource& operator=(const JpegSource&) = delete;
 
     // CMYK and YCCK files are left to OpenImageIO.
     bool takes() const { return info_.jpeg_color_space != JCS_CMYK && info_.jpeg_color_space != JCS_YCCK; }
@@ -141,9 +160,10 @@ class JpegSource : public BandSource {
 
     std::string path_;
     PageBytes bytes_;  // the file, which libjpeg reads from memory
-    ErrorManager errors_;
-    jpeg_decompress_struct info_{};
-    bool created_ = false, started_ = false;
+    Decompress jpeg_;
+    ErrorManager& errors_;
+    jpeg_decompress_struct& info_;
+    bool started_ = false;
     Box data_;
     int next_ = 0;  // the next row libjpeg gives
     std::vector<unsigned char> row_;
@@ -185,7 +205,8 @@ extern "C" void destination_end(j_compress_ptr c) {
 
 class JpegWriter : public RowWriter {
   public:
-    JpegWriter(const OutputPlan& plan, const Box& frame, AtomicFile& file) : path_(plan.path) {
+    JpegWriter(const OutputPlan& plan, const Box& frame, AtomicFile& file)
+        : path_(plan.path), jpeg_(path_), errors_(jpeg_.errors), info_(jpeg_.info) {
         if (plan.type != DataType::UInt8) throw IoError(path_, "JPEG stores 8-bit values; use data type uint8");
         if (plan.quality < 1 || plan.quality > 100)
             throw IoError(path_, "JPEG quality " + std::to_string(plan.quality) + " is not between 1 and 100");
@@ -195,9 +216,6 @@ class JpegWriter : public RowWriter {
         dest_->mgr.empty_output_buffer = &destination_flush;
         dest_->mgr.term_destination = &destination_end;
         dest_->file = &file;
-        info_.err = install_errors(errors_);
-        jpeg_create_compress(&info_);
-        created_ = true;
         guarded(errors_, path_, "cannot start the encoder", [&] {
             info_.dest = &dest_->mgr;
             info_.image_width = JDIMENSION(frame.width());
@@ -214,12 +232,6 @@ class JpegWriter : public RowWriter {
             jpeg_start_compress(&info_, TRUE);
         });
     }
-    ~JpegWriter() override {
-        if (created_) jpeg_destroy_compress(&info_);
-    }
-    JpegWriter(const JpegWriter&) = delete;
-    JpegWriter& operator=(const JpegWriter&) = delete;
-
     void write_row(const void* samples) override {
         guarded(errors_, path_, "cannot encode", [&] {
             JSAMPROW row = static_cast<JSAMPROW>(const_cast<void*>(samples));
@@ -234,10 +246,10 @@ class JpegWriter : public RowWriter {
 
   private:
     std::string path_;
-    ErrorManager errors_;
+    Compress jpeg_;
+    ErrorManager& errors_;
+    jpeg_compress_struct& info_;
     std::unique_ptr<Destination> dest_;
-    jpeg_compress_struct info_{};
-    bool created_ = false;
 };
 
 }  // namespace

@@ -55,7 +55,7 @@ foreach(src ${COMP_TEST_SOURCES})
   # The Slurm test starts a cluster and waits on it: bounded here too, besides its own
   # timeouts on every command, so that it can never hang CI.
   # It also runs alone (RUN_SERIAL), so that its timeouts measure Slurm and not the other
-  # tests (its kill-and-requeue case is skipped for now: see tests/slurm_test.cpp).
+  # tests.
   set(test_timeout 1500)
   set(test_serial FALSE)
   if(name STREQUAL "slurm_test")

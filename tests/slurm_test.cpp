@@ -6,11 +6,11 @@
 // cluster stops at the end, on failure, and (by its watchdog) if this process is killed.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <random>
 #include <string>
@@ -43,6 +43,8 @@ class Slurm : public ::testing::Test {
         started_ = true;
     }
     void TearDown() override {
+        if (started_ && HasFailure() && sh("timeout 20 " + quote(cluster_script) + " logs " + quote(file("cluster"))) == 0)
+            std::cerr << "The cluster's logs (kept in " << file("cluster/log") << "):\n" << out();
         if (started_) sh("timeout 60 " + quote(cluster_script) + " stop " + quote(file("cluster")));
         if (HasFailure()) folder_->keep();
     }
@@ -71,6 +73,11 @@ class Slurm : public ::testing::Test {
             std::this_thread::sleep_for(std::chrono::milliseconds(100));
         }
         return false;
+    }
+    // Sleeps until the wall clock (the one Slurm stamps credentials with) is in its next second.
+    static void wait_for_next_second() {
+        const auto now = std::chrono::system_clock::now();
+        std::this_thread::sleep_until(std::chrono::floor<std::chrono::seconds>(now) + std::chrono::seconds(1));
     }
     std::string frame_file(const std::string& pattern, int f) const { return file(comp::expr::expand_frame(pattern, f)); }
 
@@ -106,18 +113,13 @@ class Slurm : public ::testing::Test {
 };
 
 TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForBit) {
-    // Skipped, not passed: in fresh-clone CI runs the requeued task exits 1 with no output of
-    // its own (Slurm's JobState=FAILED, ExitCode=1:0) and its frames are missing, while the same
-    // binary passes when run by hand. The fault is open under issue 14; COMP_SLURM_REQUEUE=1
-    // runs the test anyway.
-    const char* requeue = std::getenv("COMP_SLURM_REQUEUE");
-    if (!requeue || std::string(requeue) != "1")
-        GTEST_SKIP() << "the kill-and-requeue run is flaky in CI (issue 14); COMP_SLURM_REQUEUE=1 runs it";
-    // A dissolve between two 480 x 270 shots of noise: each frame is a PNG of noise, slow
-    // enough to write that a task of 12 frames is still running when it is killed.
+    // A dissolve between two 960 x 540 shots of noise: each frame is a PNG of noise, slow
+    // enough to write (about 0.1 s of CPU) that a task of 12 frames is still running when it
+    // is killed after its first frame, even on an idle machine (at 480 x 270, 0.3 s a task,
+    // it could finish first).
     std::mt19937 rng{14};
     for (const char* shot : {"s.png", "d.png"})
-        comp::write(comp::test::random_image(rng, {0, 0, 480, 270}, {0, 0, 480, 270}), file(shot));
+        comp::write(comp::test::random_image(rng, {0, 0, 960, 540}, {0, 0, 960, 540}), file(shot));
     const std::string script = "t = (frame - 1) / 47; dissolve(S, t) plus dissolve(D, 1 - t)";
     const std::string args = "-e " + quote(script) + " S=s.png D=d.png --frames 1-48";
     ASSERT_EQ(sh("timeout 120 " + quote(COMP_EXE) + " " + args + " --threads 2 -o one.####.png"), 0) << out();
@@ -137,7 +139,12 @@ TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForB
     for (int f : {4, 5, 6, 16, 17, 18, 28, 29, 30, 40, 41, 42}) written_before_requeue += fs::exists(frame_file("farm.####.png", f));
     EXPECT_LT(written_before_requeue, 12) << "task 2 finished before it was killed: the kill was not mid-way";
     // A killed or preempted task comes back: requeued, and started now rather than after
-    // Slurm's requeue delay.
+    // Slurm's requeue delay. That delay is what keeps a requeued task clear of the killed
+    // one's revoked credential: slurmd stamps the revocation with the kill's second and
+    // refuses a launch whose credential is not of a later second ("Job N already killed, do
+    // not launch batch job"; slurmctld then fails the task, exit code 1, before anything runs).
+    // The kill is over by now, so once the clock is in the next second no launch can be refused.
+    wait_for_next_second();
     ASSERT_TRUE(wait_for([&] { return sh("timeout 20 scontrol requeue " + task2) == 0; }, 20)) << out();
     ASSERT_EQ(sh("timeout 20 scontrol update JobId=" + task2 + " StartTime=now"), 0) << out();
     ASSERT_TRUE(finished(job, 120))
@@ -147,8 +154,9 @@ TEST_F(Slurm, AnArrayOfFourTasksWithOneKilledAndRequeuedMatchesOneProcessBitForB
     EXPECT_EQ(details.find("JobState=FAILED"), std::string::npos) << details;
     EXPECT_NE(details.find("Restarts=1"), std::string::npos) << "task 2 was not requeued:\n" << details;
     const std::string log2 = comp::test::slurp(file("logs/comp-" + job + "_2.out"));
-    if (written_before_requeue > 0)
+    if (written_before_requeue > 0) {
         EXPECT_NE(log2.find("--resume: frames"), std::string::npos) << "the requeued task redid written frames:\n" << log2;
+    }
     expect_same_frames("farm.####.png", "one.####.png", 1, frames);
 }
 

@@ -4,6 +4,7 @@
 #
 #     tests/slurm/cluster.sh start DIR [PID]  # prints nothing on success; DIR/env sets SLURM_CONF
 #     tests/slurm/cluster.sh stop DIR         # stops every daemon that start left a pid file for
+#     tests/slurm/cluster.sh logs DIR         # the end of each daemon's log (debug level), for a failure
 #
 # With PID (the test's process), a watchdog stops the cluster as soon as that process is
 # gone, so a test killed by its timeout (SIGKILL: no trap runs) leaves no daemon behind.
@@ -15,7 +16,7 @@ set -euo pipefail
 
 cmd=${1:-}
 dir=${2:-}
-[ -n "$cmd" ] && [ -n "$dir" ] || { echo "usage: $0 start|stop DIR" >&2; exit 2; }
+[ -n "$cmd" ] && [ -n "$dir" ] || { echo "usage: $0 start|stop|logs DIR" >&2; exit 2; }
 
 # The slurmstepd processes of this cluster (their environment names its slurm.conf) and
 # everything they started, children before parents.
@@ -60,8 +61,24 @@ stop() {
     for pid in $(step_processes); do kill -9 "$pid" 2>/dev/null || true; done
 }
 
+# The last lines of each daemon's log; every error line of slurmd and slurmctld besides
+# (a refused launch is logged once, long before the end).
+logs() {
+    for log in "$dir"/log/*.log; do
+        [ -f "$log" ] || continue
+        echo "--- $log: errors"
+        grep -a 'error' "$log" | grep -av 'pmix' | tail -40 || true
+        echo "--- $log: the last 60 lines"
+        tail -60 "$log"
+    done
+}
+
 if [ "$cmd" = stop ]; then
     stop
+    exit 0
+fi
+if [ "$cmd" = logs ]; then
+    logs
     exit 0
 fi
 if [ "$cmd" = watch ]; then
@@ -70,7 +87,7 @@ if [ "$cmd" = watch ]; then
     exit 0
 fi
 watch=${3:-}
-[ "$cmd" = start ] || { echo "usage: $0 start|stop DIR" >&2; exit 2; }
+[ "$cmd" = start ] || { echo "usage: $0 start|stop|logs DIR" >&2; exit 2; }
 
 skip() { echo "slurm cluster: $*" >&2; exit 77; }
 [ "$(id -u)" -eq 0 ] || skip "not root (munged and slurmd are started as root)"
@@ -82,7 +99,7 @@ export PATH=$PATH:/usr/sbin
 
 fail() {
     echo "slurm cluster: $*" >&2
-    for log in "$dir"/log/*.log; do [ -f "$log" ] && { echo "--- $log" >&2; tail -20 "$log" >&2; }; done
+    logs >&2
     stop
     exit 1
 }
@@ -118,6 +135,8 @@ SlurmctldPidFile=$dir/run/slurmctld.pid
 SlurmdPidFile=$dir/run/slurmd.pid
 SlurmctldLogFile=$dir/log/slurmctld.log
 SlurmdLogFile=$dir/log/slurmd.log
+SlurmctldDebug=debug
+SlurmdDebug=debug
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 MpiDefault=none

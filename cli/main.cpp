@@ -494,6 +494,8 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
         if (s.options.strict) comp::cli::refuse_nonfinite(read);
     };
     sink = comp::cli::checked_sink(std::move(sink), all_read);
+    if (s.job.frames.size() == 1 && isatty(2) && !s.options.verbose)  // a sequence has its own line
+        sink = comp::cli::band_progress_sink(std::move(sink), data);
     const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
     std::cerr << comp::cli::input_notes(read, s.options.verbose) << comp::cli::output_note(out_path, sink->report());
     if (s.options.verbose) {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <mutex>
 #include <optional>
@@ -21,6 +22,16 @@ std::mutex log_mutex;
 
 double mib(std::size_t bytes) { return double(bytes) / (1 << 20); }
 
+double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// A progress line rewritten in place ("\r"; trailing blanks cover a longer line before it),
+// ended by a newline when `last`.
+void progress_line(const char* text, bool last) {
+    write_log(std::string("\r") + text + (last ? "   \n" : "   "));
+}
+
 // "comp: 12/48 frames, 3.1 frames/s, ETA 12 s", rewritten in place on a terminal.
 class Progress {
   public:
@@ -28,12 +39,12 @@ class Progress {
     void frame_done() {
         ++done_;
         if (!on_) return;
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double s = seconds_since(start_);
         const double rate = s > 0 ? double(done_) / s : 0;
         char line[160];
-        std::snprintf(line, sizeof line, "\rcomp: %zu/%zu frames, %.2f frames/s, ETA %.0f s   ", done_, total_, rate,
+        std::snprintf(line, sizeof line, "comp: %zu/%zu frames, %.2f frames/s, ETA %.0f s", done_, total_, rate,
                       rate > 0 ? double(total_ - done_) / rate : 0.0);
-        write_log(done_ == total_ ? std::string(line) + "\n" : line);
+        progress_line(line, done_ == total_);
     }
     void end() {
         if (on_ && done_ < total_) write_log("\n");  // a failed run: the next message starts a line
@@ -42,6 +53,62 @@ class Progress {
   private:
     bool on_;
     std::size_t total_, done_ = 0;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// The seconds before a long frame's first progress line: COMP_PROGRESS_DELAY, or 1.
+double progress_delay() {
+    const char* text = std::getenv("COMP_PROGRESS_DELAY");
+    char* end = nullptr;
+    const double d = text ? std::strtod(text, &end) : 1.0;
+    return text && (end == text || *end != '\0' || !(d >= 0)) ? 1.0 : d;
+}
+
+// band_progress_sink: counts the rows handed over; the bands follow from the first band's
+// height (stream() gives every band that height but the last).
+class BandProgressSink : public BandSink {
+  public:
+    BandProgressSink(std::unique_ptr<BandSink> sink, const Box& data)
+        : sink_(std::move(sink)), rows_(std::max(0, data.height())), delay_(progress_delay()) {}
+    ~BandProgressSink() override {
+        if (shown_ && !ended_) write_log("\n");  // an error follows: it starts a line of its own
+    }
+    void write(const Image& band) override {
+        sink_->write(band);
+        band_rows_ = band_rows_ ? band_rows_ : std::max(1, band.data().height());
+        done_rows_ += std::max(0, band.data().height());
+        ++done_bands_;
+        const double s = seconds_since(start_);
+        if (s < delay_ || (shown_ && s - last_shown_ < 0.1) || done_rows_ >= rows_) return;  // the last: on commit
+        show(s, false);
+    }
+    void commit() override {
+        sink_->commit();
+        if (shown_) show(seconds_since(start_), true);
+    }
+    std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
+    WriteReport report() const override { return sink_->report(); }
+
+  private:
+    void show(double s, bool last) {
+        const int bands = band_rows_ ? (rows_ + band_rows_ - 1) / band_rows_ : 0;
+        const double part = rows_ > 0 ? double(done_rows_) / rows_ : 1.0;
+        char line[160];
+        if (last)
+            std::snprintf(line, sizeof line, "comp: %d/%d bands (100%%), %.1f s", done_bands_, bands, s);
+        else
+            std::snprintf(line, sizeof line, "comp: %d/%d bands (%.0f%%), ETA %.0f s", done_bands_, bands,
+                          100 * part, part > 0 ? s / part - s : 0.0);
+        progress_line(line, last);
+        shown_ = true;
+        ended_ = last;
+        last_shown_ = s;
+    }
+
+    std::unique_ptr<BandSink> sink_;
+    int rows_, band_rows_ = 0, done_rows_ = 0, done_bands_ = 0;
+    double delay_, last_shown_ = 0;
+    bool shown_ = false, ended_ = false;
     std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
@@ -121,6 +188,10 @@ void write_log(const std::string& text) {
     std::lock_guard lock(log_mutex);
     std::fwrite(text.data(), 1, text.size(), stderr);
     std::fflush(stderr);
+}
+
+std::unique_ptr<BandSink> band_progress_sink(std::unique_ptr<BandSink> sink, const Box& data) {
+    return std::make_unique<BandProgressSink>(std::move(sink), data);
 }
 
 SequenceReport run_sequence(const std::vector<int>& frames, const SequenceOptions& o, const WorkerFactory& make_worker) {

@@ -1,6 +1,7 @@
 // comp (the command) — running a sequence's frames: k frames at once on one machine, k
 // chosen from the memory budget and what a frame costs, --threads shared among them, and
-// a progress line on a terminal. What one frame does is the caller's (FrameWorker).
+// a progress line on a terminal (for the frames of a sequence, or for the bands of one long
+// frame). What one frame does is the caller's (FrameWorker).
 //
 // The rule (docs/farm.md): frames are independent, so whole frames in parallel scale
 // better than threads within a frame, whose serial parts (a PNG or JPEG codec, a render's
@@ -17,6 +18,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "comp/stream.h"
 
 namespace comp::cli {
 
@@ -53,5 +56,12 @@ SequenceReport run_sequence(const std::vector<int>& frames, const SequenceOption
 
 // Writes `text` to stderr in one piece: frames in flight do not interleave their -v lines.
 void write_log(const std::string& text);
+
+// `sink`, with a progress line on stderr for one long frame: "comp: 12/40 bands (30%), ETA
+// 8 s", rewritten in place as the fused pass hands its bands over, ended by a newline once
+// committed (or abandoned by an error). It starts only once the frame has taken a second
+// (COMP_PROGRESS_DELAY=SECONDS sets that delay), so a quick command prints nothing. The
+// caller decides that stderr is a terminal and -v is off; `data` is the sink's data window.
+std::unique_ptr<BandSink> band_progress_sink(std::unique_ptr<BandSink> sink, const Box& data);
 
 }  // namespace comp::cli

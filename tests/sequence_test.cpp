@@ -1,10 +1,17 @@
 // Sequences through the `comp` command (cli/frames.cpp, cli/sequence.cpp): frame lists,
 // the hint for a pattern without --frames, every missing input reported at once,
 // --skip-missing, --resume, --task shares, and frames in parallel giving the same bytes as
-// frames one after another (a 48-frame dissolve, a 24-frame render-and-composite).
+// frames one after another (a 48-frame dissolve, a 24-frame render-and-composite), and the
+// progress lines on a terminal (a pseudo-terminal here) for a sequence and for one long frame.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <random>
@@ -65,9 +72,85 @@ class Sequence : public ::testing::Test {
         }
     }
 
+    // Runs `env comp args` in the folder with stderr on a pseudo-terminal (so comp's isatty(2)
+    // holds, as on a user's terminal); what comp wrote there (each "\n" arrives as "\r\n").
+    std::string comp_on_terminal(const std::vector<std::string>& args, const std::string& env = "") {
+        const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+        EXPECT_GE(master, 0);
+        if (master < 0 || ::grantpt(master) != 0 || ::unlockpt(master) != 0) return "no pseudo-terminal";
+        const std::string terminal = ::ptsname(master);
+        const int held = ::open(terminal.c_str(), O_RDWR | O_NOCTTY);  // so the master never reads EIO
+        std::string cmd = "cd " + comp::test::quote(dir_.string()) + " && " + env + " " + comp::test::quote(COMP_EXE);
+        for (const auto& a : args) cmd += " " + comp::test::quote(a);
+        cmd += " >stdout.txt 2>" + terminal;
+        std::atomic<bool> done = false;
+        std::thread command([&] {
+            EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+            done = true;
+        });
+        std::string got;
+        for (;;) {
+            const bool finished = done;  // before the poll: what it wrote is in the terminal by now
+            pollfd p{master, POLLIN, 0};
+            char buf[4096];
+            const ssize_t n = ::poll(&p, 1, 50) > 0 ? ::read(master, buf, sizeof buf) : 0;
+            if (n > 0) got.append(buf, std::size_t(n));
+            else if (finished) break;
+        }
+        command.join();
+        ::close(held);
+        ::close(master);
+        return got;
+    }
+    bool has(const std::string& text, const std::string& part) const { return text.find(part) != std::string::npos; }
+
     std::optional<comp::test::TempDir> folder_;
     fs::path dir_;
 };
+
+TEST_F(Sequence, ASequenceOnATerminalShowsFramesDoneAndItsRateQuietWithVerbose) {
+    write_sequence("s.####.exr", 1, 3, 20);
+    const std::string line = comp_on_terminal({"-e", "S", "S=s.####.exr", "--frames", "1-3", "-o", "o.####.exr"});
+    EXPECT_TRUE(has(line, "\rcomp: 1/3 frames, ")) << line;
+    EXPECT_TRUE(has(line, "\rcomp: 3/3 frames, ")) << line;
+    EXPECT_TRUE(has(line, " frames/s, ETA ")) << line;
+    EXPECT_FALSE(has(line, "bands")) << "a sequence's frames have no band line of their own:\n" << line;
+    const std::string verbose =
+        comp_on_terminal({"-v", "-e", "S", "S=s.####.exr", "--frames", "1-3", "-o", "v.####.exr"});
+    EXPECT_TRUE(has(verbose, "frame 3:")) << verbose;
+    EXPECT_FALSE(has(verbose, "frames/s")) << verbose;
+    // Not a terminal: nothing.
+    EXPECT_EQ(comp({"-e", "S", "S=s.####.exr", "--frames", "1-3", "-o", "n.####.exr"}).err, "");
+}
+
+TEST_F(Sequence, ALongFrameOnATerminalShowsItsBandsDone) {
+    // 256 x 1024 pixels: stream() takes bands of 256 rows (about 1 MiB), so 4 bands.
+    std::mt19937 rng{21};
+    for (const char* name : {"a.exr", "b.exr"})
+        comp::write(comp::test::random_image(rng, {0, 0, 256, 1024}, {0, 0, 256, 1024}), path(name));
+    const std::vector<std::string> args = {"-e", "A over B", "A=a.exr", "B=b.exr", "-o"};
+    auto with = [&](const std::string& out) {
+        std::vector<std::string> a = args;
+        a.push_back(out);
+        return a;
+    };
+    // COMP_PROGRESS_DELAY=0: a line from the first band on, as a frame past its first second.
+    const std::string line = comp_on_terminal(with("o.exr"), "COMP_PROGRESS_DELAY=0");
+    EXPECT_TRUE(has(line, "\rcomp: 1/4 bands (25%), ETA ")) << line;
+    EXPECT_TRUE(has(line, "\rcomp: 4/4 bands (100%), ")) << line;
+    EXPECT_TRUE(has(line, "\r\n")) << "the line is ended once the frame is written:\n" << line;
+    EXPECT_TRUE(exists("o.exr"));
+    // A frame shorter than the delay (1 s by default) shows nothing; nor does -v, nor a file.
+    EXPECT_EQ(comp_on_terminal(with("quick.exr"), "COMP_PROGRESS_DELAY=5"), "");
+    EXPECT_FALSE(has(comp_on_terminal({"-v", "-e", "A over B", "A=a.exr", "B=b.exr", "-o", "v.exr"},
+                                      "COMP_PROGRESS_DELAY=0"),
+                     "bands ("));
+    EXPECT_EQ(comp::test::run("cd " + comp::test::quote(dir_.string()) + " && COMP_PROGRESS_DELAY=0 " +
+                                  comp::test::quote(COMP_EXE) + " -e 'A over B' A=a.exr B=b.exr -o f.exr",
+                              dir_ / "log.txt"),
+              0);
+    EXPECT_EQ(comp::test::slurp(dir_ / "log.txt"), "");
+}
 
 TEST_F(Sequence, FrameListsWithStepsAndListsWriteExactlyTheirFrames) {
     write_sequence("s.####.exr", 1, 20, 1);

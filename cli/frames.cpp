@@ -187,4 +187,15 @@ bool outputs_up_to_date(const std::vector<std::string>& outputs, const std::vect
     return oldest_output.has_value();
 }
 
+std::vector<std::string> load_frame_patterns(const expr::Script& script) {
+    std::vector<std::string> out;
+    for (expr::ExprId call : script.checked.live_calls) {
+        const expr::CheckedExpr& c = script.checked.at(call);
+        if (!c.function || c.function->kind != expr::FunctionKind::Load || c.args.path < 0) continue;
+        const std::string& path = script.ast.at(c.args.path).text;
+        if (expr::has_frame_pattern(path) && std::find(out.begin(), out.end(), path) == out.end()) out.push_back(path);
+    }
+    return out;
+}
+
 }  // namespace comp::cli

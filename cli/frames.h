@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "comp/expr/script.h"
+
 namespace comp::cli {
 
 // Frame numbers are 0 to 999,999,999 (nine digits: a film at 24 fps for a day runs two
@@ -57,5 +59,9 @@ std::vector<int> frames_missing_inputs(const std::vector<int>& frames, const Fra
 // or non-regular file counts as missing. Newer: modified strictly later than every input
 // (a file system with coarse times redoes a frame rather than keep a stale one).
 bool outputs_up_to_date(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
+
+// The paths of the script's live load() calls that have a frame pattern (#### or %04d),
+// each once: without --frames such a load() reads frame 0, which the command hints at.
+std::vector<std::string> load_frame_patterns(const expr::Script& script);
 
 }  // namespace comp::cli

@@ -589,6 +589,11 @@ int run(const Options& given) {
     apply_input_choices(o, job, script);
     std::cerr << script.format_diagnostics();
     if (!script.ok()) return exit_usage;
+    if (!job.sequence)
+        for (const std::string& path : comp::cli::load_frame_patterns(script))
+            std::cerr << "comp: hint: load(\"" << path << "\") has a frame pattern (#### or %04d) but no --frames was "
+                      << "given, so it reads frame 0 (" << expr::expand_frame(path, 0)
+                      << "); give --frames (e.g. --frames 1-48) for a sequence\n";
 
     eo.eval.threads = o.threads;
     eo.render_threads = o.threads;

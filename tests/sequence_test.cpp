@@ -188,6 +188,14 @@ TEST_F(Sequence, APatternWithoutFramesGetsAHint) {
     EXPECT_NE(r.err.find("--frames"), std::string::npos) << r.err;
     Result quiet = comp({"-e", "S", "S=s.exr", "-o", "o.exr"});
     EXPECT_EQ(quiet.err, "");
+    // A load() in the script: the same hint, once for a path loaded twice, saying it reads frame 0.
+    fs::copy_file(path("s.exr"), path("p.0000.exr"));
+    Result load = comp({"-e", "load(\"p.####.exr\") over load(\"p.####.exr\")", "-o", "l.exr"});
+    EXPECT_EQ(load.status, 0) << load.err;
+    EXPECT_NE(load.err.find("hint: load(\"p.####.exr\") has a frame pattern"), std::string::npos) << load.err;
+    EXPECT_NE(load.err.find("reads frame 0 (p.0000.exr)"), std::string::npos) << load.err;
+    EXPECT_EQ(load.err.find("hint", load.err.find("hint") + 1), std::string::npos) << "said twice:\n" << load.err;
+    EXPECT_EQ(comp({"-e", "load(\"p.####.exr\")", "--frames", "0", "-o", "f.####.exr"}).err, "");
 }
 
 TEST_F(Sequence, EveryMissingInputFrameIsReportedAtOnceAndNothingIsWritten) {

@@ -56,12 +56,16 @@ class Progress {
     std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-// The seconds before a long frame's first progress line: COMP_PROGRESS_DELAY, or 1.
+// The seconds before a long frame's first progress line: COMP_PROGRESS_DELAY, or 1 (said
+// on stderr when the variable is not a number of seconds).
 double progress_delay() {
     const char* text = std::getenv("COMP_PROGRESS_DELAY");
+    if (!text) return 1.0;
     char* end = nullptr;
-    const double d = text ? std::strtod(text, &end) : 1.0;
-    return text && (end == text || *end != '\0' || !(d >= 0)) ? 1.0 : d;
+    const double d = std::strtod(text, &end);
+    if (end != text && *end == '\0' && d >= 0) return d;
+    write_log(std::string("comp: COMP_PROGRESS_DELAY='") + text + "' is not a number of seconds; 1 s it is\n");
+    return 1.0;
 }
 
 // band_progress_sink: counts the rows handed over; the bands follow from the first band's

@@ -26,6 +26,7 @@ done
 [ -x "$comp" ] || { echo "frames.sh: no comp at $comp (build comp_cli, or set COMP_EXE)" >&2; exit 1; }
 mkdir -p "$work"
 cd "$work"
+load_start=$(cut -d' ' -f1-3 /proc/loadavg)
 
 # A 1920x1080 version of example 06's scene: the plate is a dissolving render, L a sphere.
 sed -e 's/"width": 384/"width": 1920/' -e 's/"height": 256/"height": 1080/' \
@@ -63,7 +64,8 @@ section=$(mktemp)
     echo
     echo "$frames frames of 1920×1080, \`L over P\`: L rendered (example 06's sphere), P a PNG plate"
     echo "sequence, PNG out; 2 threads (\`--threads 2\`) on $(nproc) cores; medians of $reps runs, the spread"
-    echo "beside. Load average at the start: $(cut -d' ' -f1-3 /proc/loadavg) (a shared machine: read the ratio, not the seconds)."
+    echo "beside. Load average at the start: $load_start; after the timed runs: $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "(a shared machine: read the ratio, not the seconds)."
     echo
     echo "| run | median s | spread s | frames/s | ratio | peak RSS MiB (median) |"
     echo "|---|---:|---:|---:|---:|---:|"

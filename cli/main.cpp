@@ -494,6 +494,8 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
         if (s.options.strict) comp::cli::refuse_nonfinite(read);
     };
     sink = comp::cli::checked_sink(std::move(sink), all_read);
+    if (s.job.frames.size() == 1 && isatty(2) && !s.options.verbose)  // a sequence has its own line
+        sink = comp::cli::band_progress_sink(std::move(sink), data);
     const comp::StreamStats st = comp::stream(low.graph, low.result, streamed, *sink, s.eval);
     std::cerr << comp::cli::input_notes(read, s.options.verbose) << comp::cli::output_note(out_path, sink->report());
     if (s.options.verbose) {
@@ -587,6 +589,11 @@ int run(const Options& given) {
     apply_input_choices(o, job, script);
     std::cerr << script.format_diagnostics();
     if (!script.ok()) return exit_usage;
+    if (!job.sequence)
+        for (const std::string& path : comp::cli::load_frame_patterns(script))
+            std::cerr << "comp: hint: load(\"" << path << "\") has a frame pattern (#### or %04d) but no --frames was "
+                      << "given, so it reads frame 0 (" << expr::expand_frame(path, 0)
+                      << "); give --frames (e.g. --frames 1-48) for a sequence\n";
 
     eo.eval.threads = o.threads;
     eo.render_threads = o.threads;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -26,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "comp/deep.h"
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/expr/reference.h"
@@ -165,6 +167,10 @@ expr::Script compile_script(const Options& o, const Job& job) {
     for (const auto& b : job.bindings) co.inputs.push_back(b.name);
     for (const auto& s : job.saves) co.saves.push_back(s.name);
     co.frames = job.sequence;
+    // A binding to a deep EXR is a deep value (docs/deep.md), as its first frame's file is.
+    co.first_frame = job.frames.empty() ? 0 : job.frames.front();
+    for (const auto& b : job.bindings)
+        if (comp::is_deep_exr(job.at_frame(b.file, co.first_frame))) co.deep_inputs.push_back(b.name);
     return o.text_given ? expr::compile(o.text, "-e", co) : expr::compile_file(job.script_path, co);
 }
 
@@ -291,6 +297,8 @@ struct Session {
     comp::WriteOptions write;
     std::map<std::string, CachedInput> images;  // whole inputs by path: unchanged paths are read once
     bool whole = false;  // read inputs whole, not band by band: a reformat() scales (Script::scales)
+    // or a value is deep or computed by the depth library (Script::uses_depth)
+    std::vector<std::string> deep_inputs;  // bindings to deep EXRs (CompileOptions::deep_inputs)
 
     // How a bound input is read: its --colorspace, --layer and --part, if any.
     comp::ReadOptions read_options(const std::string& name) const {
@@ -350,6 +358,21 @@ double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
     return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+// A deep result is written as a deep scanline EXR (comp::write_deep: half colour by
+// default, float Z); any other output name is the user's option error, found before rendering.
+void check_deep_output(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != ".exr")
+        throw comp::OptionError(path, "the script's result is a deep image, written as a deep EXR: name the output "
+                                      ".exr, or flatten(...) the result");
+}
+
+void write_deep_result(const comp::DeepImage& d, const std::string& path, const comp::WriteOptions& wo) {
+    check_deep_output(path);
+    comp::write_deep(d, path, wo.data_type, wo.compression);
+}
+
 // A frame evaluated whole: every input read into memory, then the saves and the result
 // written (the path for --save, which needs intermediates as images, and for a scaling
 // reformat(), which filters its operand's neighbouring pixels).
@@ -357,18 +380,26 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
     const Job& job = s.job;
     auto start = std::chrono::steady_clock::now();
     expr::Inputs inputs;
+    expr::DeepInputs deep_inputs;
+    std::vector<comp::DeepImage> deep_images;
+    deep_images.reserve(job.bindings.size());
     std::vector<comp::cli::ReadInput> read;
     std::map<std::string, CachedInput> next;
     for (std::size_t i = 0; i < job.bindings.size(); ++i)
         if (s.used[i]) {
             const std::string path = job.at_frame(job.bindings[i].file, f);
+            const std::string& name = job.bindings[i].name;
+            if (std::find(s.deep_inputs.begin(), s.deep_inputs.end(), name) != s.deep_inputs.end()) {
+                deep_inputs[name] = &deep_images.emplace_back(comp::read_deep(path));
+                continue;
+            }
             const CachedInput& in = read_cached(s.images, next, path, s.read_options(job.bindings[i].name));
             inputs[job.bindings[i].name] = &in.image;
             read.push_back({job.bindings[i].name, path, in.report, &in.image});
         }
     s.images = std::move(next);
     auto read_done = std::chrono::steady_clock::now();
-    expr::Evaluation result = s.evaluator.run(inputs, f);
+    expr::Evaluation result = s.evaluator.run(inputs, f, deep_inputs);
     auto eval_done = std::chrono::steady_clock::now();
     add_script_reads(read, result.reads);
     std::cerr << comp::cli::input_notes(read, s.options.verbose);
@@ -381,7 +412,10 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
         std::cerr << comp::cli::output_note(path, report);
     }
     comp::WriteReport report;
-    comp::write(result.result, out_path, s.write_options(read, result.kept_from[""]), report);
+    if (result.deep)
+        write_deep_result(*result.deep, out_path, s.write);
+    else
+        comp::write(result.result, out_path, s.write_options(read, result.kept_from[""]), report);
     std::cerr << comp::cli::output_note(out_path, report);
     auto done = std::chrono::steady_clock::now();
     if (s.options.verbose) {
@@ -521,8 +555,9 @@ class FrameWriter : public comp::cli::FrameWorker {
   public:
     FrameWriter(const Options& o, const Job& job, const expr::Script& script, std::unique_ptr<expr::Evaluator> e,
                 const comp::EvalOptions& eval, const comp::WriteOptions& wo)
-        : evaluator_(std::move(e)), session_{o, job, script.input_used, *evaluator_, eval, wo, {}} {
-        session_.whole = script.scales();
+        : evaluator_(std::move(e)), session_{o, job, script.input_used, *evaluator_, eval, wo, {}, false, {}} {
+        session_.whole = script.scales() || script.uses_depth();
+        session_.deep_inputs = script.options.deep_inputs;
     }
     std::size_t write_frame(int f) override {
         const std::string out_path = session_.job.at_frame(session_.options.output, f);
@@ -599,6 +634,8 @@ int run(const Options& given) {
     wo.strict = o.strict;
     wo.force_rgba = o.rgba;
     check_outputs(o, job, wo);
+    if (script.deep_result() && !o.output.empty() && !job.frames.empty())
+        check_deep_output(job.at_frame(o.output, job.frames.front()));
     if (o.check) {
         if (o.verbose && skipped.empty())
             std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";

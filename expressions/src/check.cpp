@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 
+#include "comp/deep.h"
 #include "comp/expr/script.h"
 #include "comp/files.h"
 #include "comp/raster/render.h"
@@ -23,6 +24,7 @@ std::string_view type_name(Type t) {
         case Type::Image: return "an image";
         case Type::String: return "a string";
         case Type::List: return "a list";
+        case Type::Deep: return "a deep image";
     }
     return "?";
 }
@@ -61,16 +63,42 @@ bool Script::is_load_statement(std::string_view name) const {
     return fn && fn->kind == FunctionKind::Load;
 }
 
+bool Script::deep_result() const {
+    return result >= 0 && statements[std::size_t(result)].type == Type::Deep;
+}
+
+bool Script::uses_depth() const {
+    for (const StatementInfo& si : statements)
+        if (si.live && si.type == Type::Deep) return true;
+    for (ExprId call : checked.live_calls) {
+        const CheckedExpr& c = checked.at(call);
+        if (c.function && (c.function->kind == FunctionKind::Flatten || c.function->kind == FunctionKind::Zover))
+            return true;
+    }
+    return false;
+}
+
 namespace {
 
 struct Value {
     Type type = Type::Error;
     bool per_frame = false;
     double constant = 0;  // when type == Number && !per_frame
+    bool z = false;       // a flat image that keeps its depth channel (StatementInfo::has_z)
 };
 
+bool is_image(Type t) { return t == Type::Image || t == Type::Deep; }
+
+// What converts between the two kinds of image, for the notes of E206.
+constexpr const char* convert_note =
+    "convert one: flatten(D) makes a flat image of a deep one; deepen(X) a deep one of a flat image with Z "
+    "(deepen(X, z) at depth z)";
+constexpr const char* z_sources =
+    "a load() of a file with Z, a bound input, render(pass=\"depth\"), flatten() or zover(); a composite carries "
+    "colour and alpha only";
+
 Lifetime lifetime(const Value& v) {
-    if (v.type == Type::Image) return Lifetime::Image;
+    if (is_image(v.type)) return Lifetime::Image;
     return v.per_frame ? Lifetime::PerFrame : Lifetime::Constant;
 }
 
@@ -140,6 +168,7 @@ class Checker {
             si.type = v.type;
             si.per_frame = v.per_frame;
             si.value = v.constant;
+            si.has_z = v.z;
             if (v.type == Type::String || v.type == Type::List) {
                 error(Code::TypeMismatch, s_.ast.at(st.expr).range,
                       "a statement's value must be an image or a number, found " + std::string(type_name(v.type)),
@@ -197,10 +226,10 @@ class Checker {
                 checked(id).function = Function{FunctionKind::Binary, e.op};
                 checked(id).args.a = e.children[0];
                 checked(id).args.b = e.children[1];
-                Value a = image_operand(e.children[0], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its left");
-                Value b = image_operand(e.children[1], "'" + std::string(s_.source.slice(e.op_range)) + "'", " on its right");
-                if (a.type != Type::Image || b.type != Type::Image) return {};
-                return {Type::Image};
+                const std::string what = "'" + std::string(s_.source.slice(e.op_range)) + "'";
+                Value a = any_image_operand(e.children[0], what, " on its left");
+                Value b = any_image_operand(e.children[1], what, " on its right");
+                return binary_value(e, e.op, what, a, b);
             }
             case ExprKind::Call: return call(id, e);
         }
@@ -222,12 +251,14 @@ class Checker {
             refers = {Reference::Kind::Statement, it->second};
             refs_[std::size_t(current_)].push_back(it->second);
             const StatementInfo& si = s_.statements[std::size_t(it->second)];
-            return {si.type, si.per_frame, si.value};
+            return {si.type, si.per_frame, si.value, si.has_z};
         }
         if (auto it = inputs_.find(e.text); it != inputs_.end()) {
             refers = {Reference::Kind::Input, it->second};
             input_refs_[std::size_t(current_)].push_back(it->second);
-            return {Type::Image};
+            const auto& deep = s_.options.deep_inputs;
+            if (std::find(deep.begin(), deep.end(), e.text) != deep.end()) return {Type::Deep};
+            return {Type::Image, false, 0, true};
         }
         if (auto it = s_.names.find(e.text); it != s_.names.end()) {
             auto [line, col] = s_.source.line_column(s_.ast.statements[std::size_t(it->second)].name_range.begin);
@@ -257,11 +288,62 @@ class Checker {
         return {};
     }
 
+    // A flat image (a deep one is E206, with how to flatten it).
     Value image_operand(ExprId id, const std::string& what, const std::string& side) {
         Value v = expr(id);
         if (v.type == Type::Image || v.type == Type::Error) return v;
+        if (v.type == Type::Deep)
+            error(Code::TypeMismatch, s_.ast.at(id).range, what + " needs a flat image" + side + ", found a deep image",
+                  "flatten(...) makes a flat image of a deep one");
+        else
+            error(Code::TypeMismatch, s_.ast.at(id).range,
+                  what + " needs an image" + side + ", found " + std::string(type_name(v.type)));
+        return {};
+    }
+
+    Value deep_operand(ExprId id, const std::string& what, const std::string& side) {
+        Value v = expr(id);
+        if (v.type == Type::Deep || v.type == Type::Error) return v;
+        error(Code::TypeMismatch, s_.ast.at(id).range,
+              what + " needs a deep image" + side + ", found " + std::string(type_name(v.type)),
+              v.type == Type::Image ? "deepen(X) makes a deep image of a flat one with Z (deepen(X, z) at depth z)" : "");
+        return {};
+    }
+
+    // A flat or a deep image: a binary operator's operand, matched against the other by binary_value.
+    Value any_image_operand(ExprId id, const std::string& what, const std::string& side) {
+        Value v = expr(id);
+        if (is_image(v.type) || v.type == Type::Error) return v;
         error(Code::TypeMismatch, s_.ast.at(id).range,
               what + " needs an image" + side + ", found " + std::string(type_name(v.type)));
+        return {};
+    }
+
+    // A flat image that keeps its Z, for zover() and deepen(X).
+    Value z_operand(ExprId id, const std::string& what, const std::string& side) {
+        Value v = image_operand(id, what, side);
+        if (v.type != Type::Image || v.z) return v;
+        error(Code::TypeMismatch, s_.ast.at(id).range, what + " needs an image with Z" + side + ", found one without",
+              std::string("images with Z: ") + z_sources);
+        return {};
+    }
+
+    // Two image operands of `op`: both flat (a flat result), or both deep for over (deep
+    // merge) and out (deep holdout); any other mix is E206 saying how to convert.
+    Value binary_value(const Expr& e, BinaryOp op, const std::string& what, const Value& a, const Value& b) {
+        if (!is_image(a.type) || !is_image(b.type)) return {};
+        if (a.type == Type::Image && b.type == Type::Image) return {Type::Image};
+        if (a.type != b.type) {
+            error(Code::TypeMismatch, e.range,
+                  what + " mixes a " + (a.type == Type::Deep ? "deep" : "flat") + " image on its left with a " +
+                      (b.type == Type::Deep ? "deep" : "flat") + " one on its right",
+                  convert_note);
+            return {};
+        }
+        if (op == BinaryOp::Over || op == BinaryOp::Out) return {Type::Deep};
+        error(Code::TypeMismatch, e.range,
+              what + " has no deep form: deep images combine with over (deep merge) and out (deep holdout)",
+              "flatten(...) both operands to composite them flat");
         return {};
     }
 
@@ -340,8 +422,45 @@ class Checker {
             case FunctionKind::Translate:
             case FunctionKind::Crop:
             case FunctionKind::Reformat: return place_call(e, args, fn->kind, slots);
+            case FunctionKind::Flatten:
+            case FunctionKind::Tidy:
+            case FunctionKind::Deepen:
+            case FunctionKind::Zover: return depth_call(e, args, fn->kind, slots);
         }
         return {};
+    }
+
+    // flatten(D), tidy(D), deepen(X) or deepen(X, z), zover(A, B).
+    Value depth_call(const Expr& e, const detail::WrittenArguments& args, FunctionKind kind, Arguments& slots) {
+        const std::string what = e.text + "()";
+        if (kind == FunctionKind::Zover) {
+            if (!count(e, args, 2, "zover(A, B): per pixel the nearer of A and B over the farther")) return {};
+            slots.a = args.positional[0];
+            slots.b = args.positional[1];
+            Value a = z_operand(slots.a, what, " as its first argument");
+            Value b = z_operand(slots.b, what, " as its second argument");
+            if (a.type != Type::Image || b.type != Type::Image) return {};
+            return {Type::Image, false, 0, true};
+        }
+        if (kind != FunctionKind::Deepen) {
+            if (!count(e, args, 1, e.text + "(D)")) return {};
+            slots.x = args.positional[0];
+            if (deep_operand(slots.x, what, "").type != Type::Deep) return {};
+            return kind == FunctionKind::Flatten ? Value{Type::Image, false, 0, true} : Value{Type::Deep};
+        }
+        if (args.positional.size() != 1 && !count(e, args, 2, "deepen(X) or deepen(X, z)")) return {};
+        slots.x = args.positional[0];
+        if (args.positional.size() == 1)
+            return z_operand(slots.x, what, "").type == Type::Image ? Value{Type::Deep} : Value{};
+        slots.parameter = args.positional[1];
+        Value x = image_operand(slots.x, what, " as its first argument");
+        Value z = number_operand(slots.parameter, what, " as its second argument (z)");
+        if (z.type == Type::Number && !z.per_frame && !(std::isfinite(z.constant) && z.constant >= 0)) {
+            error(Code::OutOfRange, s_.ast.at(slots.parameter).range,
+                  "deepen's z must be a finite depth >= 0, got " + std::to_string(z.constant));
+            return {};
+        }
+        return x.type == Type::Image && z.type == Type::Number ? Value{Type::Deep} : Value{};
     }
 
     // translate(X, dx, dy), crop(X, x0, y0, x1, y1), reformat(X, width, height, filter=, resize=).
@@ -413,10 +532,9 @@ class Checker {
         slots.a = args.positional[0];
         slots.b = args.positional[1];
         std::string what = e.text + "()";
-        Value a = image_operand(args.positional[0], what, " as its first argument");
-        Value b = image_operand(args.positional[1], what, " as its second argument");
-        if (a.type != Type::Image || b.type != Type::Image) return {};
-        return {Type::Image};
+        Value a = any_image_operand(args.positional[0], what, " as its first argument");
+        Value b = any_image_operand(args.positional[1], what, " as its second argument");
+        return binary_value(e, op, what, a, b);
     }
 
     Value unary_call(const Expr& e, const detail::WrittenArguments& args, UnaryOp op, Arguments& slots) {
@@ -457,7 +575,24 @@ class Checker {
             ok = keyword_value(e, kw.first, spec->kind, kw.second) && ok;
             slots.*spec->slot = kw.second;
         }
-        return ok ? Value{Type::Image} : Value{};
+        if (!ok) return {};
+        if (kind == FunctionKind::Render) {
+            const std::string pass = slots.pass >= 0 ? s_.ast.at(slots.pass).text : "color";
+            if (pass == "deep") return {Type::Deep};
+            return {Type::Image, false, 0, pass == "depth"};
+        }
+        return deep_file(slots.path) ? Value{Type::Deep} : Value{Type::Image, false, 0, true};
+    }
+
+    // Whether load()'s file is a deep EXR, looked at now (frame-numbered: the first frame's);
+    // a file not there yet is taken as flat, and reading it says so if it is not.
+    bool deep_file(ExprId path) const {
+        if (path < 0 || s_.ast.at(path).kind != ExprKind::String) return false;
+        std::string file = s_.ast.at(path).text;
+        if (s_.options.frames) file = expand_frame(file, s_.options.first_frame);
+        if (!s_.base_dir.empty() && !std::filesystem::path(file).is_absolute())
+            file = (std::filesystem::path(s_.base_dir) / file).string();
+        return comp::is_deep_exr(file);
     }
 
     bool keyword_value(const Expr& call, const std::string& k, detail::KeywordSpec::Kind kind, ExprId id) {
@@ -472,7 +607,8 @@ class Checker {
                 }
                 if (k == "pass" && !raster::find_pass(v.text)) {
                     std::vector<std::string> passes;
-                    for (auto p : {raster::Pass::Color, raster::Pass::Shadow, raster::Pass::Matte, raster::Pass::Depth})
+                    for (auto p : {raster::Pass::Color, raster::Pass::Shadow, raster::Pass::Matte, raster::Pass::Depth,
+                                   raster::Pass::Deep})
                         passes.emplace_back(raster::pass_name(p));
                     std::string note = did_you_mean(v.text, passes);
                     if (note.empty()) {
@@ -532,6 +668,10 @@ class Checker {
                 saved = {Reference::Kind::Statement, i};
                 if (s_.statements[std::size_t(i)].type == Type::Number)
                     command_line(Code::ResultNotImage, "--save " + name + ": '" + name + "' is a number, not an image");
+                if (s_.statements[std::size_t(i)].type == Type::Deep)
+                    command_line(Code::TypeMismatch, "--save " + name + ": '" + name + "' is a deep image",
+                                 "--save writes flat images: save a statement that is flatten(" + name +
+                                     "), or make the deep value the result");
                 continue;
             }
             if (auto it = inputs_.find(name); it != inputs_.end()) {
@@ -564,7 +704,7 @@ class Checker {
     // The calls the evaluator reads files, renders and checks ranges for, in source order.
     void collect_live_calls() {
         for (std::size_t i = 0; i < s_.ast.statements.size(); ++i)
-            if (s_.statements[i].live && s_.statements[i].type == Type::Image)
+            if (s_.statements[i].live && is_image(s_.statements[i].type))
                 collect_calls(s_.ast.statements[i].expr);
     }
     void collect_calls(ExprId id) {

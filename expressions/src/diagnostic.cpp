@@ -28,7 +28,8 @@ const std::vector<CodeInfo>& codes() {
         {Code::ReservedName, "E204", S::Error, "an operator or function name used as a variable"},
         {Code::ArgumentCount, "E205", S::Error, "a call with the wrong number of arguments"},
         {Code::TypeMismatch, "E206", S::Error,
-         "an image where a number is needed, or the reverse (or a misplaced string or list)"},
+         "an image where a number is needed, or the reverse (or a misplaced string or list; deep and flat images "
+         "mixed)"},
         {Code::UnknownKeyword, "E207", S::Error, "a keyword argument the function does not take"},
         {Code::DuplicateKeyword, "E208", S::Error, "a keyword argument given twice"},
         {Code::OutOfRange, "E209", S::Error, "a parameter outside its range, or not finite"},

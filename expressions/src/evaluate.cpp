@@ -50,8 +50,11 @@ struct Evaluator::Impl {
     }
 
     Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands) {
+        if (script.deep_result())
+            throw Error("the script's result is a deep image: it is evaluated whole (Evaluator::run), not as a Graph");
         detail::FrameNumbers n = numbers(frame);
-        detail::Bindings bindings{inputs, bands, resources};
+        const DeepInputs no_deep;
+        detail::Bindings bindings{inputs, bands, resources, no_deep};
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();
@@ -62,23 +65,24 @@ struct Evaluator::Impl {
         return out;
     }
 
-    Evaluation run(const Inputs& inputs, int frame) {
+    Evaluation run(const Inputs& inputs, int frame, const DeepInputs& deep) {
         detail::FrameNumbers n = numbers(frame);
         auto start = std::chrono::steady_clock::now();
         const BandExtents whole;  // every input is a whole image
-        detail::Bindings bindings{inputs, whole, resources};
+        detail::Bindings bindings{inputs, whole, resources, deep};
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();
         Evaluation out;
         // The numbers as folded for this frame, then the DAG of each value evaluated.
         out.description = number_lines(script, n.values);
-        NodeId root = l.result();
-        std::vector<NodeId> wanted{root};
+        NodeId root = l.result();  // -1 for a deep result
+        std::vector<NodeId> wanted;
+        if (root >= 0) wanted.push_back(root);
         for (std::size_t k = 0; k < script.options.saves.size(); ++k) wanted.push_back(l.saved(k));
         resources.draw_needed(l.graph(), wanted);
         out.reads = resources.frame_reads();
-        out.kept_from[""] = pass_through_input(l.graph(), root);
+        out.kept_from[""] = root >= 0 ? pass_through_input(l.graph(), root) : nullptr;
         for (std::size_t k = 0; k < script.options.saves.size(); ++k)
             out.kept_from[script.options.saves[k]] = pass_through_input(l.graph(), l.saved(k));
         auto lowered = std::chrono::steady_clock::now();
@@ -109,7 +113,16 @@ struct Evaluator::Impl {
             out.description += "# " + name + "\n" + g.describe(n);
         }
         NodeId root = l.result();
+        if (script.deep_result()) {
+            out.deep = l.take_deep_result();
+            out.description += "# result: a deep image, " + std::to_string(out.deep->sample_count()) + " samples\n";
+            return;
+        }
         out.description += "# result\n" + g.describe(root);
+        if (const Image* z = l.depth_result()) {  // computed already, with its Z
+            out.result = *z;
+            return;
+        }
         bool reuse = options.eval.precision == Precision::Float32 && !done.empty();
         if (auto d = done.find(root); d != done.end()) {
             out.result = *d->second;
@@ -147,7 +160,9 @@ double Evaluator::number(int index, int frame) const {
 
 std::vector<std::string> Evaluator::files(int frame) const { return impl_->resources.files(frame); }
 
-Evaluation Evaluator::run(const Inputs& inputs, int frame) { return impl_->run(inputs, frame); }
+Evaluation Evaluator::run(const Inputs& inputs, int frame, const DeepInputs& deep) {
+    return impl_->run(inputs, frame, deep);
+}
 
 Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands) & {
     return impl_->lower(inputs, frame, bands);

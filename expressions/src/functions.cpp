@@ -8,6 +8,12 @@
 
 namespace comp::expr::detail {
 
+namespace {
+// The functions that are not operators of the table, for suggestions.
+constexpr const char* other_functions[] = {"load",   "render",  "translate", "crop", "reformat",
+                                           "flatten", "deepen", "tidy",      "zover"};
+}  // namespace
+
 std::optional<Function> find_function(std::string_view name) {
     if (auto op = binary_function(name)) return Function{FunctionKind::Binary, *op};
     for (const auto& row : unary_ops())
@@ -17,6 +23,10 @@ std::optional<Function> find_function(std::string_view name) {
     if (name == "translate") return Function{FunctionKind::Translate};
     if (name == "crop") return Function{FunctionKind::Crop};
     if (name == "reformat") return Function{FunctionKind::Reformat};
+    if (name == "flatten") return Function{FunctionKind::Flatten};
+    if (name == "deepen") return Function{FunctionKind::Deepen};
+    if (name == "tidy") return Function{FunctionKind::Tidy};
+    if (name == "zover") return Function{FunctionKind::Zover};
     return std::nullopt;
 }
 
@@ -24,7 +34,7 @@ std::vector<std::string> callable_names() {
     std::vector<std::string> out;
     for (const auto& row : binary_ops()) out.emplace_back(row.name);
     for (const auto& row : unary_ops()) out.emplace_back(row.name);
-    for (const char* f : {"load", "render", "translate", "crop", "reformat"}) out.emplace_back(f);
+    for (const char* f : other_functions) out.emplace_back(f);
     return out;
 }
 
@@ -71,7 +81,7 @@ std::vector<std::string> function_names() {
     for (const auto& row : binary_ops()) out.emplace_back(row.name);
     for (const auto& w : infix_keywords()) out.push_back(w);
     for (const auto& row : unary_ops()) out.emplace_back(row.name);
-    for (const char* f : {"load", "render", "translate", "crop", "reformat"}) out.emplace_back(f);
+    for (const char* f : other_functions) out.emplace_back(f);
     return out;
 }
 

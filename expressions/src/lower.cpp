@@ -3,6 +3,10 @@
 // render() calls the images the Resources read or plan.
 #include "lower.h"
 
+#include <algorithm>
+
+#include "comp/deep.h"
+#include "comp/depth.h"
 #include "comp/io.h"
 #include "numbers.h"
 
@@ -29,10 +33,13 @@ Lowering::Lowering(const Script& script, const Bindings& bindings, const FrameNu
 void Lowering::lower_statements() {
     for (std::size_t i = 0; i < script_.statements.size(); ++i) {
         const StatementInfo& si = script_.statements[i];
-        if (!si.live || si.type != Type::Image) continue;
+        if (!si.live || (si.type != Type::Image && si.type != Type::Deep)) continue;
         const Statement& st = script_.ast.statements[i];
         try {
-            statements_[i] = lower(st.expr, st.name);
+            if (si.type == Type::Image)
+                statements_[i] = lower(st.expr, st.name);
+            else if (int(i) == script_.result)
+                deep_result_ = deep(st.expr);  // other deep statements when something reads them
         } catch (const ScriptError&) {
             throw;
         } catch (const IoError& e) {
@@ -51,18 +58,115 @@ NodeId Lowering::saved(std::size_t save) {
     return statement(r.index);
 }
 
-NodeId Lowering::input(int index, bool bind_hint) {
-    NodeId& node = inputs_.at(std::size_t(index));
-    if (node >= 0) return node;
+const Image& Lowering::bound_image(int index, bool bind_hint) const {
     const std::string& name = script_.options.inputs[std::size_t(index)];
     auto in = bindings_.images.find(name);
     if (in == bindings_.images.end() || !in->second)
         throw Error("input '" + name + "' has no image" + (bind_hint ? " (bind it: " + name + "=FILE)" : ""));
+    return *in->second;
+}
+
+NodeId Lowering::input(int index, bool bind_hint) {
+    NodeId& node = inputs_.at(std::size_t(index));
+    if (node >= 0) return node;
+    const std::string& name = script_.options.inputs[std::size_t(index)];
+    const Image& image = bound_image(index, bind_hint);
     if (auto b = bindings_.bands.find(name); b != bindings_.bands.end())
-        node = graph_.input_band(*in->second, b->second, name);
+        node = graph_.input_band(image, b->second, name);
     else
-        node = graph_.input(*in->second, name);
+        node = graph_.input(image, name);
     return node;
+}
+
+const DeepImage& Lowering::deep(ExprId id) {
+    const CheckedExpr& c = script_.checked.at(id);
+    if (c.refers.kind == Reference::Kind::Statement) {
+        auto it = deep_statements_.find(c.refers.index);
+        if (it == deep_statements_.end())
+            it = deep_statements_.emplace(c.refers.index, &deep(script_.ast.statements[std::size_t(c.refers.index)].expr))
+                     .first;
+        return *it->second;
+    }
+    if (c.refers.kind == Reference::Kind::Input) {
+        const std::string& name = script_.options.inputs[std::size_t(c.refers.index)];
+        auto in = bindings_.deep.find(name);
+        if (in == bindings_.deep.end() || !in->second)
+            throw Error("input '" + name + "' has no deep image (bind it to a deep EXR: " + name + "=FILE.exr)");
+        return *in->second;
+    }
+    return deep_call(id);
+}
+
+// The deep library's operations (comp/deep.h); each result is kept for the frame.
+const DeepImage& Lowering::deep_call(ExprId id) {
+    const CheckedExpr& c = script_.checked.at(id);
+    const Arguments& args = c.args;
+    Resources& r = bindings_.resources;
+    switch (c.function->kind) {
+        case FunctionKind::Binary: {
+            const DeepImage& a = deep(args.a);
+            const DeepImage& b = deep(args.b);  // the checker lets only over and out through
+            return r.keep(c.function->binary == BinaryOp::Out ? deep_holdout(a, b) : deep_merge(a, b));
+        }
+        case FunctionKind::Load: return r.load_deep(id, numbers_.frame);
+        case FunctionKind::Render: return r.render_deep(id);
+        case FunctionKind::Tidy: return r.keep(tidy(deep(args.x)));
+        case FunctionKind::Deepen: {
+            if (args.parameter < 0) return r.keep(deepen(with_z(args.x, {})));
+            // deepen(X, z): every sample at z, whatever depth X's evaluation keeps.
+            const float z = float(fold(script_, args.parameter, numbers_.frame, numbers_.values));
+            Image x = evaluated(args.x);
+            if (x.has_depth())
+                for (int y = x.data().y0; y < x.data().y1; ++y) std::fill_n(x.depth_row(y), x.data().width(), z);
+            return r.keep(deepen(x, z));
+        }
+        default: break;
+    }
+    throw Error("comp::expr: cannot evaluate " + to_string(script_.ast, id) + " as a deep image");
+}
+
+// A flat value with its depth channel: what the checker marks has_z.
+const Image& Lowering::with_z(ExprId id, const std::string& label) {
+    const CheckedExpr& c = script_.checked.at(id);
+    if (c.refers.kind == Reference::Kind::Statement) {
+        const Statement& st = script_.ast.statements[std::size_t(c.refers.index)];
+        return with_z(st.expr, st.name);
+    }
+    if (c.refers.kind == Reference::Kind::Input) return bound_image(c.refers.index, true);
+    Resources& r = bindings_.resources;
+    const Arguments& args = c.args;
+    switch (c.function ? c.function->kind : FunctionKind::Binary) {
+        case FunctionKind::Load: return r.load(id, numbers_.frame, label);
+        case FunctionKind::Render: return r.render_now(id);
+        case FunctionKind::Flatten:
+        case FunctionKind::Zover: {
+            auto it = with_z_.find(id);
+            if (it != with_z_.end()) return *it->second;
+            const Image& v = c.function->kind == FunctionKind::Flatten
+                                 ? r.keep(flatten(deep(args.x)))
+                                 : r.keep(zover(with_z(args.a, {}), with_z(args.b, {})));
+            return *with_z_.emplace(id, &v).first->second;
+        }
+        default: break;
+    }
+    throw Error("comp::expr: " + to_string(script_.ast, id) + " has no depth channel");
+}
+
+const Image* Lowering::depth_result() {
+    if (script_.result < 0) return nullptr;
+    ExprId id = script_.ast.statements[std::size_t(script_.result)].expr;
+    while (script_.checked.at(id).refers.kind == Reference::Kind::Statement)
+        id = script_.ast.statements[std::size_t(script_.checked.at(id).refers.index)].expr;
+    const auto& fn = script_.checked.at(id).function;
+    if (!fn || (fn->kind != FunctionKind::Flatten && fn->kind != FunctionKind::Zover)) return nullptr;
+    return &with_z(id, {});
+}
+
+// A flat value evaluated now through the Graph (its renders drawn first).
+Image Lowering::evaluated(ExprId id) {
+    const NodeId n = lower(id, {});
+    bindings_.resources.draw_needed(graph_, {n});
+    return graph_.evaluate(n, bindings_.resources.eval_options());
 }
 
 // `label` names the statement whose whole value `id` is (empty for a part of one): the
@@ -98,6 +202,14 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         case FunctionKind::Translate:
         case FunctionKind::Crop:
         case FunctionKind::Reformat: return place(c.function->kind, args);
+        case FunctionKind::Flatten:
+        case FunctionKind::Zover: {
+            // Computed outside the Graph, whole; an input of the fused pass from here on.
+            std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
+            return graph_.input(with_z(id, label), std::move(name));
+        }
+        case FunctionKind::Deepen:
+        case FunctionKind::Tidy: break;  // deep values: the checker keeps them out of the Graph
     }
     throw Error("comp::expr: cannot lower " + to_string(script_.ast, id));
 }

@@ -3,6 +3,7 @@
 // numbers come folded for the frame.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@ struct Bindings {
     const Inputs& images;      // the script's inputs, by name
     const BandExtents& bands;  // the inputs among them that are band buffers (streaming), with their whole data windows
     Resources& resources;      // load() images and planned render()s
+    const DeepInputs& deep;    // the deep inputs, by name
 };
 
 // The numbers of one frame: every number statement's value (fold_statements).
@@ -34,6 +36,12 @@ class Lowering {
     // The node of statement `index` (after lower_statements; -1 if it is not live).
     NodeId statement(int index) const { return statements_.at(std::size_t(index)); }
     NodeId result() const { return statement(script_.result); }
+    // The result when it is deep (Script::deep_result), computed by lower_statements; moved out.
+    DeepImage take_deep_result() { return std::move(deep_result_); }
+    // The result when it is flatten() or zover(): the image the depth library computed,
+    // with its depth channel, which the Graph (colour and alpha only) would drop. nullptr
+    // for any other result.
+    const Image* depth_result();
     // The node of the value CompileOptions::saves[save] names.
     NodeId saved(std::size_t save);
 
@@ -47,6 +55,15 @@ class Lowering {
     // The node of input `index`, added on first use. Throws if the caller bound no image to
     // it (with `bind_hint`, the message says how to bind one).
     NodeId input(int index, bool bind_hint);
+    const Image& bound_image(int index, bool bind_hint) const;
+    // Values computed outside the Graph by the deep and depth library (comp/deep.h,
+    // comp/depth.h), kept by the Resources for the frame: a deep value, a flat image that
+    // keeps its Z (a load, an input, a render drawn now, flatten(), zover()), and a flat
+    // composite evaluated through the Graph (for deepen(X, z)).
+    const DeepImage& deep(ExprId id);
+    const DeepImage& deep_call(ExprId id);
+    const Image& with_z(ExprId id, const std::string& label);
+    Image evaluated(ExprId id);
 
     const Script& script_;
     const Bindings& bindings_;
@@ -54,6 +71,9 @@ class Lowering {
     Graph graph_;
     std::vector<NodeId> statements_;  // parallel to Ast::statements; -1 where not lowered
     std::vector<NodeId> inputs_;      // parallel to CompileOptions::inputs; -1 until named
+    std::map<int, const DeepImage*> deep_statements_;  // deep statements evaluated so far
+    std::map<ExprId, const Image*> with_z_;             // flatten() and zover() evaluated so far
+    DeepImage deep_result_;
 };
 
 }  // namespace comp::expr::detail

@@ -1,6 +1,8 @@
 // comp::expr (internal) — the language's numbers: arithmetic, folding per frame, ranges.
 #include "numbers.h"
 
+#include <cmath>
+
 #include "functions.h"
 
 namespace comp::expr::detail {
@@ -54,6 +56,15 @@ void check_ranges(const Script& script, int frame, const std::vector<double>& st
                     problems.push_back(make_diagnostic(script.source, Code::OutOfRange, script.ast.at(n).range,
                                                        problem + " at frame " + std::to_string(frame)));
             }
+            continue;
+        }
+        if (c.function && c.function->kind == FunctionKind::Deepen && c.args.parameter >= 0) {
+            const double z = fold(script, c.args.parameter, frame, statement_values);
+            if (!(std::isfinite(z) && z >= 0))
+                problems.push_back(make_diagnostic(script.source, Code::OutOfRange,
+                                                   script.ast.at(c.args.parameter).range,
+                                                   "deepen's z must be a finite depth >= 0, got " + std::to_string(z) +
+                                                       " at frame " + std::to_string(frame)));
             continue;
         }
         if (!c.function || c.function->kind != FunctionKind::Unary) continue;

@@ -79,7 +79,7 @@ std::string operator_reference(bool markdown) {
           << std::string(formula.size() < 44 ? 44 - formula.size() : 1, ' ') << row.parameter << " "
           << detail::range_text(row.op) << "\n";
     }
-    s << placement_reference();
+    s << placement_reference() << depth_reference();
     return s.str();
 }
 
@@ -91,6 +91,19 @@ std::string placement_reference() {
            "                            \"mitchell\"; resize=\"none\" sets the frame only (oiiotool --resize)\n"
            "Operands whose frames differ composite in B's frame (Nuke's Merge); the data is the\n"
            "extent rule's (for over, the union of both).\n";
+}
+
+std::string depth_reference() {
+    return "Depth and deep images (docs/deep.md):\n"
+           "  zover(A, B)               per pixel the nearer of A and B over the farther, by their Z (Nuke's\n"
+           "                            ZMerge, oiiotool --zover); A and B keep Z: load(), bound inputs,\n"
+           "                            render(pass=\"depth\"), flatten(), zover()\n"
+           "  A over B, A out B         of deep images: deep merge, deep holdout (--deepmerge, --deepholdout)\n"
+           "  flatten(D)                a deep image composited front to back: a flat image with Z (--flatten)\n"
+           "  deepen(X), deepen(X, z)   a flat image as one sample a pixel, at its Z or at z (--deepen)\n"
+           "  tidy(D)                   sorted, overlaps split, coincident samples merged\n"
+           "Deep images come from deep EXRs (load() or NAME=FILE) and render(..., pass=\"deep\"); mixing\n"
+           "deep and flat operands is error E206. A deep result is written as a deep EXR.\n";
 }
 
 }  // namespace comp::expr

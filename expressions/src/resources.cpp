@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <set>
 
+#include "comp/deep.h"
 #include "comp/io.h"
 #include "comp/suggest.h"
 
@@ -67,7 +68,11 @@ std::vector<std::string> Resources::strings(ExprId list) const {
 
 void Resources::start_frame() {
     reports_.clear();
+    kept_.clear();
+    kept_deep_.clear();
     for (auto it = loads_.begin(); it != loads_.end();) it = it->second.per_frame ? loads_.erase(it) : std::next(it);
+    for (auto it = deep_loads_.begin(); it != deep_loads_.end();)
+        it = it->second.per_frame ? deep_loads_.erase(it) : std::next(it);
 }
 
 const Image& Resources::load(ExprId call, int frame, const std::string& statement) {
@@ -93,6 +98,40 @@ const Image& Resources::load(ExprId call, int frame, const std::string& statemen
     }
     reports_.push_back(it->second.report);
     return it->second.image;
+}
+
+const DeepImage& Resources::load_deep(ExprId call, int frame) {
+    const std::string& pattern = text(script_.checked.at(call).args.path);
+    const std::string path = resolve(expand_frame(pattern, frame));
+    auto it = deep_loads_.find(path);
+    if (it == deep_loads_.end()) {
+        it = deep_loads_.emplace(path, LoadedDeep{read_deep(path), has_frame_pattern(pattern)}).first;
+        ++stats_.files_read;
+    }
+    return it->second.image;
+}
+
+const Image& Resources::keep(Image image) { return kept_.emplace_back(std::move(image)); }
+const DeepImage& Resources::keep(DeepImage image) { return kept_deep_.emplace_back(std::move(image)); }
+
+const Image& Resources::render_now(ExprId call) {
+    PlannedRender& r = plan_render(call);
+    if (!r.drawn) {
+        r.image = r.plan.draw();
+        r.drawn = true;
+        ++stats_.renders;
+    }
+    return r.image;
+}
+
+const DeepImage& Resources::render_deep(ExprId call) {
+    PlannedRender& r = plan_render(call);
+    if (!r.deep_drawn) {
+        r.deep = r.plan.draw_deep();
+        r.deep_drawn = true;
+        ++stats_.renders;
+    }
+    return r.deep;
 }
 
 const raster::Scene& Resources::scene(const std::string& path) {
@@ -155,7 +194,7 @@ PlannedRender& Resources::plan_render(ExprId call) {
     check_names(call);
     raster::RenderPlan plan = raster::plan(scene(path), request);
     Image pending(plan.display(), Box{});
-    return renders_.emplace(key, PlannedRender{std::move(plan), std::move(pending), false}).first->second;
+    return renders_.emplace(key, PlannedRender{std::move(plan), std::move(pending), false, {}, false}).first->second;
 }
 
 void Resources::draw_needed(const Graph& graph, const std::vector<NodeId>& roots) {

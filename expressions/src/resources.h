@@ -4,6 +4,7 @@
 // and still reads it, so a render that simplification removes is never shaded.
 #pragma once
 
+#include <deque>
 #include <map>
 #include <memory>
 #include <string>
@@ -22,6 +23,8 @@ struct PlannedRender {
     raster::RenderPlan plan;  // the vertex stage, done once; draw() shades
     Image image;
     bool drawn = false;
+    DeepImage deep;           // pass="deep": draw_deep(), once
+    bool deep_drawn = false;
 };
 
 class Resources {
@@ -39,6 +42,17 @@ class Resources {
     PlannedRender& plan_render(ExprId call);
     // Draws the planned renders that the values at `roots` of `graph` still read.
     void draw_needed(const Graph& graph, const std::vector<NodeId>& roots);
+    // render() call `call` drawn now, whatever the Graph reads: its depth channel is wanted
+    // (zover, deepen). render_deep: a pass="deep" call's deep image.
+    const Image& render_now(ExprId call);
+    const DeepImage& render_deep(ExprId call);
+    // The deep image of load() call `call` at `frame` (a deep EXR), read once per path.
+    const DeepImage& load_deep(ExprId call, int frame);
+    // Keeps a value computed outside the Graph (flatten(), zover(), deep operations) until
+    // the next frame starts: the Graph and the caller point into it.
+    const Image& keep(Image image);
+    const DeepImage& keep(DeepImage image);
+    const EvalOptions& eval_options() const { return options_.eval; }
 
     // Loads the scene of every live render() call and checks its objects= and lights=.
     void check_scenes();
@@ -69,6 +83,13 @@ class Resources {
     };
     // (path, colour space + layer + part)
     std::map<std::pair<std::string, std::string>, Loaded> loads_;
+    struct LoadedDeep {
+        DeepImage image;
+        bool per_frame;
+    };
+    std::map<std::string, LoadedDeep> deep_loads_;
+    std::deque<Image> kept_;          // this frame's values computed outside the Graph
+    std::deque<DeepImage> kept_deep_;
     std::vector<ReadReport> reports_;  // of this frame's load() calls, in lowering order
     Evaluator::Stats stats_;
 };

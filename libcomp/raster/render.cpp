@@ -44,6 +44,7 @@ std::optional<Pass> find_pass(std::string_view name) {
     if (name == "shadow") return Pass::Shadow;
     if (name == "matte") return Pass::Matte;
     if (name == "depth") return Pass::Depth;
+    if (name == "deep") return Pass::Deep;
     return std::nullopt;
 }
 
@@ -53,6 +54,7 @@ std::string_view pass_name(Pass pass) {
         case Pass::Shadow: return "shadow";
         case Pass::Matte: return "matte";
         case Pass::Depth: return "depth";
+        case Pass::Deep: return "deep";
     }
     return "color";
 }
@@ -113,8 +115,8 @@ struct Drawing {
     std::vector<FragmentState> states;  // per frame object
 };
 
-// The colour and shadow passes light their fragments; matte and depth do not.
-bool lit_pass(Pass p) { return p == Pass::Color || p == Pass::Shadow; }
+// The colour, deep and shadow passes light their fragments; matte and depth do not.
+bool lit_pass(Pass p) { return p == Pass::Color || p == Pass::Deep || p == Pass::Shadow; }
 
 bool passes_cull(Cull c, bool front) { return c == Cull::None || (c == Cull::Back ? front : !front); }
 
@@ -123,7 +125,7 @@ Mat4 normal_matrix(const Mat4& mv) { return transpose(inverse(mv)); }
 // Gouraud and flat objects are lit per vertex in the colour pass; the lighting then travels
 // as attributes (a_amb, a_direct) and only Phong objects are lit per fragment.
 bool lit_per_vertex(const Frame& f, const Object& o) {
-    return f.pass == Pass::Color && o.lit && o.shading != Shading::Phong;
+    return (f.pass == Pass::Color || f.pass == Pass::Deep) && o.lit && o.shading != Shading::Phong;
 }
 
 // A wide line: a rectangle `width` pixels across, built in clip space (ortho: w = 1).
@@ -536,6 +538,92 @@ void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stri
     }
 }
 
+// ---- The deep pass ------------------------------------------------------------------------
+// Every fragment of every chosen object, none hiding another. In each sample pass an object's
+// fragments at a sample are numbered by depth (its layers: a closed object's near and far
+// faces); layer k of object o at a pixel gathers o's k-th fragment of every sample pass, so
+// a layer covering the whole pixel is one sample of the object's alpha, and one covering a
+// part of it (an edge) has that share as alpha.
+
+struct DeepFragment {
+    int pixel, object;
+    float eye;  // eye distance along the view axis
+    Pixel c;
+};
+
+struct LayerPart {  // one sample pass's fragment of a layer
+    int pixel, object, layer;
+    float eye;
+    Pixel c;
+};
+
+void collect_deep_fragments(const Drawing& d, Tile& tile, int ox, int oy, std::vector<DeepFragment>& frags) {
+    const Frame& f = d.frame;
+    frags.clear();
+    for (std::size_t oi = 0; oi < f.objects.size(); ++oi) {
+        const Object& o = *f.objects[oi].obj;
+        for (std::uint32_t ti : tile.bins[oi]) {
+            const Triangle& t = f.list.tris[ti];
+            if (!passes_cull(o.cull, t.front)) continue;
+            scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t, std::int64_t, std::int64_t) {
+                const std::int64_t sx = grid(px, ox), sy = grid(py, oy);
+                float z;
+                interpolate(f.list, t, {double(sx), double(sy)}, {a_pos + 2, 1}, &z);
+                if (frags.size() == frags.capacity())
+                    reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * frags.size()), sizeof(DeepFragment),
+                                      d.tiles_at_once);
+                frags.push_back({tile.index(px, py), int(oi), -z, shade(d, t, sx, sy)});
+            });
+        }
+    }
+}
+
+// One tile of the deep pass: its samples with their pixels (tile-relative), by pixel.
+std::vector<std::pair<int, DeepSample>> deep_tile(const Drawing& d, const Box& box) {
+    const Frame& f = d.frame;
+    Tile tile(f, box);
+    std::vector<DeepFragment> frags;
+    std::vector<LayerPart> parts;
+    auto by_pixel_object = [](const auto& x, const auto& y) {
+        return x.pixel != y.pixel ? x.pixel < y.pixel : x.object < y.object;
+    };
+    for (const auto& off : f.pattern) {
+        collect_deep_fragments(d, tile, off[0], off[1], frags);
+        std::sort(frags.begin(), frags.end(), [&](const DeepFragment& x, const DeepFragment& y) {
+            if (x.pixel != y.pixel || x.object != y.object) return by_pixel_object(x, y);
+            return x.eye < y.eye;
+        });
+        for (std::size_t i = 0; i < frags.size(); ++i) {
+            const bool same = i > 0 && frags[i].pixel == frags[i - 1].pixel && frags[i].object == frags[i - 1].object;
+            const int layer = same ? parts.back().layer + 1 : 0;
+            parts.push_back({frags[i].pixel, frags[i].object, layer, frags[i].eye, frags[i].c});
+        }
+    }
+    std::sort(parts.begin(), parts.end(), [&](const LayerPart& x, const LayerPart& y) {
+        if (x.pixel != y.pixel || x.object != y.object) return by_pixel_object(x, y);
+        return x.layer < y.layer;
+    });
+    // Each layer: the sum of its parts over the sample passes, divided by their number (in
+    // double, as the colour pass's average), at the parts' mean eye distance.
+    std::vector<std::pair<int, DeepSample>> out;
+    const double inv = 1.0 / double(f.pattern.size());
+    for (std::size_t i = 0; i < parts.size();) {
+        std::size_t j = i;
+        double sum[4] = {0, 0, 0, 0}, eye = 0;
+        for (; j < parts.size() && parts[j].pixel == parts[i].pixel && parts[j].object == parts[i].object &&
+               parts[j].layer == parts[i].layer;
+             ++j) {
+            for (int ch = 0; ch < 4; ++ch) sum[ch] += parts[j].c[ch];
+            eye += parts[j].eye;
+        }
+        const float z = float(eye / double(j - i));
+        out.push_back({parts[i].pixel, {float(sum[0] * inv), float(sum[1] * inv), float(sum[2] * inv),
+                                        float(sum[3] * inv), z, z}});
+        i = j;
+    }
+    return out;
+}
+
 std::vector<int> resolve_names(const std::vector<std::string>& wanted, const std::vector<std::string>& names,
                                const Scene& s, const char* what) {
     std::vector<int> r;
@@ -683,6 +771,7 @@ comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene
 
 comp::Image RenderPlan::draw() const {
     const Frame& f = impl_->frame;
+    if (f.pass == Pass::Deep) return comp::flatten(draw_deep());
     reserve_frame(*f.scene, impl_->extent, f.pass == Pass::Depth, 0);
     comp::Image out(display(), impl_->extent, Init::Uninitialized, f.pass == Pass::Depth);
     if (impl_->extent.empty()) return out;
@@ -695,6 +784,41 @@ comp::Image RenderPlan::draw() const {
     order_objects(d);
     draw_tiles(d, out, arena);
     return out;
+}
+
+comp::DeepImage RenderPlan::draw_deep() const {
+    const Frame& f = impl_->frame;
+    if (f.pass != Pass::Deep) throw Error("draw_deep: the render's pass is " + std::string(pass_name(f.pass)) + ", not deep");
+    const Box data = impl_->extent;
+    reserve_frame(*f.scene, data, false, 0);
+    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
+                                        : tbb::task_arena::automatic);
+    Drawing d(f, data);
+    d.tiles_at_once = arena.max_concurrency();
+    build_shadow_maps(d, arena);
+    const int tiles_x = (data.width() + tile_size - 1) / tile_size, tiles_y = (data.height() + tile_size - 1) / tile_size;
+    std::vector<Box> boxes;
+    for (int ty = 0; ty < tiles_y; ++ty)
+        for (int tx = 0; tx < tiles_x; ++tx)
+            boxes.push_back({data.x0 + tx * tile_size, data.y0 + ty * tile_size,
+                             std::min(data.x1, data.x0 + (tx + 1) * tile_size),
+                             std::min(data.y1, data.y0 + (ty + 1) * tile_size)});
+    std::vector<std::vector<std::pair<int, DeepSample>>> tiles(boxes.size());
+    arena.execute([&] { tbb::parallel_for(0, int(boxes.size()), [&](int i) { tiles[std::size_t(i)] = deep_tile(d, boxes[std::size_t(i)]); }); });
+    // Counts, offsets by prefix sum, then each tile's samples into place.
+    std::vector<std::uint64_t> offsets(std::size_t(data.width()) * std::size_t(data.height()) + 1, 0);
+    auto global = [&](const Box& b, int k) {
+        const int w = b.width();
+        return std::size_t(b.y0 + k / w - data.y0) * std::size_t(data.width()) + std::size_t(b.x0 + k % w - data.x0);
+    };
+    for (std::size_t t = 0; t < tiles.size(); ++t)
+        for (const auto& [k, sample] : tiles[t]) ++offsets[global(boxes[t], k) + 1];
+    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    std::vector<DeepSample> samples(offsets.back());
+    std::vector<std::uint64_t> next(offsets.begin(), offsets.end() - 1);
+    for (std::size_t t = 0; t < tiles.size(); ++t)
+        for (const auto& [k, sample] : tiles[t]) samples[next[global(boxes[t], k)]++] = sample;
+    return comp::DeepImage(display(), data, std::move(offsets), std::move(samples));
 }
 
 RenderPlan plan(const Scene& scene, const RenderRequest& request) {

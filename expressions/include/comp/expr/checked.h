@@ -19,20 +19,27 @@
 
 namespace comp::expr {
 
-enum class Type { Error, Number, Image, String, List };
-std::string_view type_name(Type t);  // "a number", "an image", ...
+// Image is a flat image (lowered into the fused Graph); Deep a deep image (comp/deep.h:
+// samples per pixel), evaluated by the deep library outside the Graph and reaching it only
+// through flatten(). The checker keeps the two apart: mixing them is E206.
+enum class Type { Error, Number, Image, String, List, Deep };
+std::string_view type_name(Type t);  // "a number", "an image", "a deep image", ...
 
 // When a value is known: which stage computes it.
 enum class Lifetime {
     Constant,  // folded at compile time (numbers; strings and lists are literal)
     PerFrame,  // a number that depends on `frame`: folded once per frame
-    Image,     // pixels: lowered into the Graph and evaluated
+    Image,     // pixels (flat or deep): lowered into the Graph, or evaluated by the deep library
 };
 
 // What a call (or an infix operator) names.
 // Translate, Crop, Reformat: placement and framing (translate(X, dx, dy), crop(X, x0, y0, x1,
 // y1), reformat(X, width, height, filter=, resize=)), with their whole-number arguments.
-enum class FunctionKind { Binary, Unary, Load, Render, Translate, Crop, Reformat };
+// Flatten, Tidy: flatten(D), tidy(D) of a deep D (`x`). Deepen: deepen(X) or deepen(X, z) (`x`,
+// `parameter`), a flat X to a deep image. Zover: zover(A, B) of flat images with Z (`a`, `b`).
+// Binary with deep operands is the deep form of its operator: over is deep merge, out deep
+// holdout (the only two the checker lets through).
+enum class FunctionKind { Binary, Unary, Load, Render, Translate, Crop, Reformat, Flatten, Deepen, Tidy, Zover };
 struct Function {
     FunctionKind kind;
     BinaryOp binary = BinaryOp::Over;  // kind == Binary

@@ -14,5 +14,7 @@ std::string operator_reference(bool markdown);
 // translate, crop and reformat, and the frame rule, in a few lines (the end of the plain-text
 // operator_reference).
 std::string placement_reference();
+// zover, flatten, deepen, tidy and the deep forms of over and out (part of operator_reference(false)).
+std::string depth_reference();
 
 }  // namespace comp::expr

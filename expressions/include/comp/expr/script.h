@@ -16,10 +16,12 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "comp/deep.h"
 #include "comp/error.h"
 #include "comp/expr/ast.h"
 #include "comp/expr/checked.h"
@@ -34,6 +36,11 @@ struct CompileOptions {
     std::vector<std::string> inputs;  // names bound outside the script (NAME=FILE)
     std::vector<std::string> saves;   // names the caller also wants (--save): they count as used
     bool frames = false;              // a sequence is processed: `frame` is defined
+    // Inputs whose files are deep EXRs (the caller looks: comp::is_deep_exr): their values
+    // are deep images. A load() is deep when its file is, looked at when compiling (a
+    // frame-numbered path at `first_frame`).
+    std::vector<std::string> deep_inputs;
+    int first_frame = 0;
 };
 
 // What the check phase learnt about one statement.
@@ -42,6 +49,10 @@ struct StatementInfo {
     bool per_frame = false;  // a number that depends on `frame` (folded per frame)
     double value = 0;        // a constant number, folded at compile time
     bool live = false;       // the result or a saved value depends on it
+    // A flat image that keeps a depth channel when evaluated (a load(), a bound input, a
+    // depth render, flatten(), zover()): what zover() and deepen(X) need. A composite
+    // through the fused Graph carries colour and alpha only.
+    bool has_z = false;
 };
 
 // A compiled script. Read-only once compile() returns; evaluation never changes it.
@@ -68,6 +79,11 @@ struct Script {
     // filtered from its operand's neighbouring pixels, so the operand is evaluated whole and
     // the command reads every input whole instead of band by band.
     bool scales() const;
+    // Whether the result is a deep image (written as a deep EXR), and whether any live value
+    // is deep or computed by the depth library (flatten(), zover()): those are evaluated
+    // whole outside the Graph, so the command then reads its inputs whole.
+    bool deep_result() const;
+    bool uses_depth() const;
 };
 
 // Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder
@@ -92,6 +108,8 @@ class ScriptError : public comp::Error {
 
 // Images bound to the script's inputs, by name. Not copied: they must outlive evaluation.
 using Inputs = std::map<std::string, const Image*, std::less<>>;
+// Deep images bound to the inputs CompileOptions::deep_inputs names. Not copied either.
+using DeepInputs = std::map<std::string, const DeepImage*, std::less<>>;
 
 struct EvaluateOptions {
     EvalOptions eval;                 // threads, span length, precision
@@ -102,7 +120,8 @@ struct EvaluateOptions {
 };
 
 struct Evaluation {
-    Image result;
+    Image result;                        // empty when the result is deep
+    std::optional<DeepImage> deep;       // the result, when it is a deep image (Script::deep_result)
     std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
     std::string description;             // the DAG (Graph::describe) of what was evaluated
     // The compiled program (Graph::describe_program) of each value evaluated, headed "# NAME"
@@ -161,8 +180,9 @@ class Evaluator {
     // fails before any frame is written, and for --check.
     void check_scenes();
 
-    Evaluation run(const Inputs& inputs, int frame = 0);
-    // The result's Graph at `frame`, not evaluated (--save values are not part of it).
+    Evaluation run(const Inputs& inputs, int frame = 0, const DeepInputs& deep = {});
+    // The result's Graph at `frame`, not evaluated (--save values are not part of it). A deep
+    // result is not a Graph: lowering it throws Error (run() evaluates it).
     // The Lowered graph points into this Evaluator's renders and loads, so a temporary
     // Evaluator cannot lower (`Evaluator(s).lower(...)` does not compile).
     Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}) &;

@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "comp/deep.h"
 #include "comp/image.h"
 
 namespace comp::raster {
@@ -29,9 +30,11 @@ namespace comp::raster {
 //            so `shadow over plate` darkens an unshadowed plate to the shadowed picture.
 //   Matte  - coverage × opacity of the chosen objects, as white premultiplied (c = a).
 //   Depth  - the matte plus Z (eye-space distance along the view axis) in the depth channel.
-enum class Pass { Color, Shadow, Matte, Depth };
+//   Deep   - every fragment of the chosen objects, shaded as Color, as a deep image
+//            (RenderPlan::draw_deep; draw() gives its flattening): docs/deep.md.
+enum class Pass { Color, Shadow, Matte, Depth, Deep };
 
-// "color", "shadow", "matte", "depth"; nullopt for anything else.
+// "color", "shadow", "matte", "depth", "deep"; nullopt for anything else.
 std::optional<Pass> find_pass(std::string_view name);
 std::string_view pass_name(Pass pass);
 
@@ -77,6 +80,13 @@ class RenderPlan {
     // Premultiplied linear RGBA over transparent (plus Z for Depth), on extent(). Each call
     // draws anew: the plan keeps only the vertex stage.
     comp::Image draw() const;
+    // The Deep pass: per pixel one sample per layer of each chosen object (its k-th fragment
+    // by depth in every anti-aliasing sample pass, averaged over the passes: coverage becomes
+    // alpha, premultiplied colour shaded as the Color pass), at the layer's mean eye distance
+    // (Z = ZBack). Opaque and transparent objects alike, none hiding another: merging the
+    // deep renders of two sets of objects and flattening is the order-independent render of
+    // both together. Throws Error for any other pass.
+    comp::DeepImage draw_deep() const;
 
   private:
     struct Impl;

@@ -47,4 +47,13 @@ mkdir -p "$tmp/transition"
 "$comp" examples/06-transition/transition.comp --frames 1-48 -o "$tmp/transition/t.####.png"
 oiiotool "$tmp"/transition/t.{0001,0016,0032,0048}.png --mosaic 4x1 --resize 1024x171 \
     -o "$images/06-transition.png"
+"$comp" examples/09-deep/deep.comp --data-type float --save FlatOver="$tmp/flat-over.exr" \
+    --save FlatUnder="$tmp/flat-under.exr" --save Merged="$tmp/merged.exr" --save Together="$tmp/together.exr" \
+    --save HeldOut="$tmp/held-out.exr" -o "$tmp/deep.exr"
+for n in flat-over flat-under merged together held-out deep; do
+    on_grey "$tmp/$n.exr" 512x512 "$tmp/$n-grey.exr"
+    oiiotool "$tmp/$n-grey.exr" --cut 300x300+150+40 -o "$tmp/$n-cut.exr"  # where the objects are
+done
+oiiotool "$tmp"/{flat-over,flat-under,merged,together,held-out,deep}-cut.exr --mosaic 6x1 --resize 1536x256 \
+    --colorconvert linear sRGB -d uint8 -o "$images/09-deep.png"
 ls -l "$images"

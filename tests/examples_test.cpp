@@ -305,6 +305,46 @@ TEST(Examples, Transition) {
     EXPECT_LE(max_abs_error(comp::read((work / "transition.0024.exr").string()), want), 1e-6f);
 }
 
+// 09: deep compositing. The result matches its reference; with one sample per pixel (so
+// that no pixel's samples see different surfaces) the deep merge of the separately rendered
+// objects is the order-independent render of both together within 1e-5, while flat over in
+// either order is far off; and the holdout removes what the plate hides, and only that.
+TEST(Examples, Deep) {
+    const fs::path work = stage("09-deep", 96);
+    run_comp(quote((work / "deep.comp").string()) + " --data-type float -o " + quote((work / "deep.exr").string()), work);
+    expect_matches_reference(work / "deep.exr", "09-deep.exr");
+
+    nlohmann::json scene = nlohmann::json::parse(slurp(work / "deep.json"));
+    scene["samples"] = 1;
+    std::ofstream(work / "deep.json") << scene.dump(1);
+    std::string saves;
+    for (const char* name : {"Together", "FlatOver", "FlatUnder", "Merged", "HeldOut"})
+        saves += std::string(" --save ") + name + "=" + quote((work / (std::string(name) + ".exr")).string());
+    run_comp(quote((work / "deep.comp").string()) + " --data-type float" + saves + " -o " +
+                 quote((work / "one-sample.exr").string()),
+             work);
+    auto saved = [&](const char* name) { return comp::read((work / (std::string(name) + ".exr")).string()); };
+    const comp::Image together = saved("Together"), merged = saved("Merged"), held = saved("HeldOut");
+    const float deep = max_abs_error(merged, together), flat_over = max_abs_error(saved("FlatOver"), together),
+                flat_under = max_abs_error(saved("FlatUnder"), together);
+    std::cout << "max |composite - rendered together|: deep merge " << deep << ", flat over " << flat_over
+              << ", flat under " << flat_under << "\n";
+    EXPECT_LE(deep, 1e-5f);
+    EXPECT_GT(flat_over, 0.1f);
+    EXPECT_GT(flat_under, 0.1f);
+    int hidden = 0, kept = 0;
+    const comp::Box frame = merged.display();
+    for (int y = frame.y0; y < frame.y1; ++y)
+        for (int x = frame.x0; x < frame.x1; ++x) {
+            const float a = merged.at(x, y)[3], h = held.at(x, y)[3];
+            EXPECT_LE(h, a + 1e-6f) << x << "," << y;
+            if (a > 0.5f && h < 1e-6f) ++hidden;
+            if (a > 0.5f && std::abs(h - a) < 1e-6f) ++kept;
+        }
+    EXPECT_GT(hidden, 50);
+    EXPECT_GT(kept, 50);
+}
+
 // 08: the Python example, run by the interpreter the module was built for with the module
 // from the build tree; and its claim: the sky made in numpy shows unchanged where no
 // rendered layer covers it (the top and bottom rows at the left edge).

@@ -181,6 +181,7 @@ TEST(DeepLanguage, EvaluatesWithTheDeepLibrary) {
     expr::Script s = expr::compile("D over E", "-e", deep_inputs({}, {"D", "E"}));
     expr::Evaluator ev(s);
     EXPECT_THROW(ev.lower(flat, 0), comp::Error);
+    EXPECT_THROW(expr::evaluate(s, flat, 0), comp::Error);
 }
 
 TEST(DeepLanguage, LoadOfADeepFileIsDeep) {

@@ -174,6 +174,8 @@ const Evaluator::Stats& Evaluator::stats() const { return impl_->resources.stats
 
 Image evaluate(const Script& script, const Inputs& inputs, int frame, const EvaluateOptions& options) {
     Evaluator e(script, options);
+    if (script.deep_result())  // an Image cannot hold it, and nothing is dropped silently
+        throw Error("the script's result is a deep image: evaluate it with Evaluator::run (Evaluation::deep)");
     return std::move(e.run(inputs, frame).result);
 }
 

@@ -201,7 +201,7 @@ class Evaluator {
     std::unique_ptr<Impl> impl_;
 };
 
-// One-shot: the script's result at `frame`.
+// One-shot: the script's result at `frame`. A deep result throws Error (Evaluator::run gives it).
 Image evaluate(const Script& script, const Inputs& inputs, int frame = 0, const EvaluateOptions& options = {});
 
 // Frame-numbered file names: "####" (any run of '#') becomes the frame number padded to as

@@ -263,6 +263,40 @@ TEST(DeepRender, DeepPassHasOneSampleALayerAtTheEyeDistance) {
     EXPECT_THROW(comp::raster::plan(*scene, {.objects = {"CrossingCube"}, .lights = {}}).draw_deep(), comp::Error);
 }
 
+// zover of two separately rendered depth passes in a script: the library's zover of the
+// same renders, with Z kept in the result; and, away from edges, the Z of rendering both
+// together (the library's claim, tests/depth_test.cpp).
+TEST(DeepRender, ZoverOfDepthPassesInAScriptKeepsZ) {
+    TempDir dir("comp-zover-script");
+    comp::test::write_text(dir.path() / "s.json", R"({"image": {"width": 48, "height": 32}, "samples": 4,
+        "camera": {"perspective": {"fovy": 40, "near": 1, "far": 50}, "lookat": {"eye": [0, 0, 10], "at": [0, 0, 0], "up": [0, 1, 0]}},
+        "objects": [
+          {"name": "P", "type": "sphere", "lit": false, "color": [1, 0, 0, 1], "transform": [{"translate": [-0.6, 0, 0]}, {"scale": 1.5}]},
+          {"name": "Q", "type": "sphere", "lit": false, "color": [0, 1, 0, 1], "transform": [{"translate": [0.6, 0.2, 0.3]}, {"scale": 1.5}]}]})");
+    expr::Script s = expr::compile(
+        "zover(render(\"s.json\", pass=\"depth\", objects=[\"P\"]), render(\"s.json\", pass=\"depth\", objects=[\"Q\"]))",
+        "t.comp", {}, dir.path().string());
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::Evaluator ev(s);
+    const Image z = ev.run({}).result;
+    ASSERT_TRUE(z.has_depth());
+    using comp::raster::Pass;
+    auto scene = comp::raster::load_scene(dir.file("s.json"));
+    auto depth = [&](std::vector<std::string> objects) {
+        return comp::raster::render(*scene, {.pass = Pass::Depth, .objects = std::move(objects), .lights = {}});
+    };
+    EXPECT_TRUE(comp::test::same_bits(z, comp::zover(depth({"P"}), depth({"Q"}))));
+    const Image both = depth({});
+    int compared = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 48; ++x)
+            if (z.at(x, y)[3] == 1 && both.at(x, y)[3] == 1) {
+                EXPECT_NEAR(z.depth_at(x, y), both.depth_at(x, y), 1e-5f * both.depth_at(x, y));
+                ++compared;
+            }
+    EXPECT_GT(compared, 100);
+}
+
 // --- the command -----------------------------------------------------------------------------
 
 TEST(DeepCommand, BindsDeepFilesAndWritesADeepResult) {

@@ -27,6 +27,7 @@
 #include <limits>
 
 #include "comp/error.h"
+#include "comp/limits.h"
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
 #include "raster/fragment_ops.h"
@@ -814,6 +815,8 @@ comp::DeepImage RenderPlan::draw_deep() const {
     for (std::size_t t = 0; t < tiles.size(); ++t)
         for (const auto& [k, sample] : tiles[t]) ++offsets[global(boxes[t], k) + 1];
     for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    reserve_memory(checked_mul<std::size_t>(offsets.back(), sizeof(DeepSample), "a deep render's samples"),
+                   f.scene->source + ": a deep render of " + std::to_string(offsets.back()) + " samples");
     std::vector<DeepSample> samples(offsets.back());
     std::vector<std::uint64_t> next(offsets.begin(), offsets.end() - 1);
     for (std::size_t t = 0; t < tiles.size(); ++t)

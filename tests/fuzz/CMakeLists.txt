@@ -42,9 +42,11 @@ endforeach()
 #   cmake --build build-fuzz --target exr_fuzz
 #   build-fuzz/tests/fuzz/exr_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/exr tests/fuzz/seeds/exr
 #
-# exr_io.cpp (and the limit and file checks it calls) carry the instrumentation; OpenEXRCore
+# exr_io.cpp, its layer and part choosers and its OpenEXR fallback (and the limit and file
+# checks they call) carry the instrumentation; OpenEXRCore
 # is linked as Debian ships it, so a fault inside it shows as a crash in its frames.
 add_executable(exr_fuzz exr_fuzz.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/exr_io.cpp
+  ${PROJECT_SOURCE_DIR}/libcomp/src/exr_layers.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/exr_fallback.cpp
   ${PROJECT_SOURCE_DIR}/libcomp/src/limits.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/files.cpp)
 target_include_directories(exr_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
 target_compile_options(exr_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
@@ -69,3 +71,17 @@ foreach(fuzz_target png_fuzz jpeg_fuzz)
   target_link_libraries(${fuzz_target} PRIVATE comp PkgConfig::SPNG PkgConfig::TURBOJPEG TBB::tbb)
 endforeach()
 target_compile_definitions(jpeg_fuzz PRIVATE COMP_FUZZ_JPEG)
+
+# --- Deep EXRs through comp's deep reader (issue 16) ------------------------------------------
+#
+#   cmake --build build-fuzz --target deep_fuzz
+#   build-fuzz/tests/fuzz/deep_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/deep tests/fuzz/seeds/deep
+#
+# The deep reader and the deep operations it feeds (flatten) carry the instrumentation;
+# OpenEXR's deep API is Debian's, as comp runs it.
+add_executable(deep_fuzz deep_fuzz.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/deep_exr.cpp
+  ${PROJECT_SOURCE_DIR}/libcomp/src/deep.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/limits.cpp)
+target_include_directories(deep_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
+target_compile_options(deep_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+target_link_options(deep_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(deep_fuzz PRIVATE comp PkgConfig::OPENEXR TBB::tbb)

@@ -4,7 +4,9 @@
 // bounds, an overflow, or an allocation past the budget that a header asked for.
 // The bytes are written to a file because OpenEXRCore reads through the path as comp
 // does; the file lives in the fuzzer's temporary folder and is rewritten each input.
-// Build and run: tests/fuzz/README.md.
+// Each file is also read as its part 1 and as its first AOV layers (the layer and part
+// choosers), and files OpenEXRCore cannot decode (DWA, float B44) reach OpenEXR's C++
+// reader through the fast path's fallback (exr_fallback.cpp). Build and run: tests/fuzz/README.md.
 #include <unistd.h>
 
 #include <cmath>
@@ -17,6 +19,7 @@
 #include "comp/error.h"
 #include "comp/limits.h"
 #include "src/exr_io.h"
+#include "src/exr_layers.h"
 
 namespace {
 
@@ -46,6 +49,31 @@ void read_in_bands(comp::exr::Reader& reader) {
     }
 }
 
+// The fast reader with `options`, band by band; a comp::Error (an unknown part or layer,
+// say) ends only this try.
+void try_read(const comp::ReadOptions& options, comp::ReadReport& report) {
+    try {
+        if (auto reader = comp::exr::Reader::open(scratch_path(), options, &report)) read_in_bands(*reader);
+    } catch (const comp::Error&) {
+    }
+}
+
+// The layer and part choosers (exr_layers.cpp): part 1 by index, and the first two AOV
+// layers the main read found, each read as the picture.
+void read_layers_and_parts(const std::vector<std::string>& channels) {
+    comp::ReadReport report;
+    comp::ReadOptions part;
+    part.part = "1";
+    try_read(part, report);
+    int tried = 0;
+    for (const std::string& layer : comp::exr::colour_layers(channels)) {
+        if (layer.empty() || tried++ == 2) continue;
+        comp::ReadOptions options;
+        options.layer = layer;
+        try_read(options, report);
+    }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -54,7 +82,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!write_input(data, size)) return 0;
     try {
         comp::ReadReport report;
-        if (auto reader = comp::exr::Reader::open(scratch_path(), {}, &report)) read_in_bands(*reader);
+        try_read({}, report);
+        read_layers_and_parts(report.channels);
         if (auto img = comp::exr::read(scratch_path(), {}, report)) {
             if (!img->display().empty() && img->pixel_count() != std::size_t(img->data().area())) __builtin_trap();
             if (report.nonfinite < 0) __builtin_trap();

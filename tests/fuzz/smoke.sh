@@ -8,7 +8,7 @@
 # its libFuzzer runtime is missing, so a machine without them says so instead of passing.
 set -euo pipefail
 src=$1 work=$2 seconds=${3:-15}
-targets=(expr_fuzz scene_fuzz obj_fuzz exr_fuzz png_fuzz jpeg_fuzz)
+targets=(expr_fuzz scene_fuzz obj_fuzz exr_fuzz png_fuzz jpeg_fuzz deep_fuzz)
 
 cxx=$(command -v clang++ || true)
 if [ -z "$cxx" ]; then echo "fuzz smoke: skipped, clang++ is not installed (scripts/deps.sh installs it)"; exit 77; fi
@@ -34,12 +34,13 @@ seeds_of() {
     exr_fuzz) echo "$src/tests/fuzz/seeds/exr" ;;
     png_fuzz) echo "$src/tests/fuzz/seeds/png" ;;
     jpeg_fuzz) echo "$src/tests/fuzz/seeds/jpeg" ;;
+    deep_fuzz) echo "$src/tests/fuzz/seeds/deep" ;;
   esac
 }
 extra_of() {
   case $1 in
     scene_fuzz) echo "-dict=$src/tests/fuzz/scene.dict -max_len=16384" ;;
-    exr_fuzz | png_fuzz | jpeg_fuzz) echo "-max_len=65536" ;;
+    exr_fuzz | png_fuzz | jpeg_fuzz | deep_fuzz) echo "-max_len=65536" ;;
     *) echo "-max_len=8192" ;;
   esac
 }

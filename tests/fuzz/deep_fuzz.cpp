@@ -1,0 +1,61 @@
+// libFuzzer target for deep EXR files through comp's deep reader (libcomp/src/deep_exr.cpp,
+// comp/deep.h): any bytes must give bands whose windows and sample offsets are those asked
+// for, or comp::Error — never a read out of bounds, an overflow, or an allocation past the
+// budget that a header or a sample count asked for. Each band read is also flattened (the
+// deep operations take whatever values the file holds: NaN depths, zback < z, alpha > 1).
+// The bytes go through a file, as the reader takes a path. Build and run: tests/fuzz/README.md.
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "comp/deep.h"
+#include "comp/error.h"
+#include "comp/limits.h"
+
+namespace {
+
+const std::string& scratch_path() {
+    static const std::string path =
+        (std::filesystem::temp_directory_path() / ("comp-deep-fuzz-" + std::to_string(getpid()) + ".exr")).string();
+    return path;
+}
+
+bool write_input(const std::uint8_t* data, std::size_t size) {
+    std::FILE* f = std::fopen(scratch_path().c_str(), "wb");
+    if (!f) return false;
+    const bool ok = std::fwrite(data, 1, size, f) == size;
+    return std::fclose(f) == 0 && ok;
+}
+
+// Bands of 7 rows, as a streaming consumer reads them (tiles of 2 or 16 rows straddle them).
+void read_in_bands(comp::DeepReader& reader) {
+    const comp::Box data = reader.data();
+    for (std::int64_t y = data.y0; y < data.y1; y += 7) {
+        const int y1 = int(std::min<std::int64_t>(data.y1, y + 7));
+        const comp::DeepImage band = reader.read_rows(int(y), y1);
+        const comp::Box want{data.x0, int(y), data.x1, y1};
+        if (!(band.data() == want) || std::int64_t(band.pixel_count()) != want.area()) __builtin_trap();
+        if (band.offsets().back() != band.sample_count()) __builtin_trap();
+        const comp::Image flat = comp::flatten(band);
+        if (!(flat.data() == want)) __builtin_trap();
+    }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
+    (void)budget;
+    if (!write_input(data, size)) return 0;
+    try {
+        (void)comp::is_deep_exr(scratch_path());  // the sniffing the CLI does first
+        comp::DeepReader reader(scratch_path());
+        read_in_bands(reader);
+    } catch (const comp::Error&) {
+    }
+    return 0;
+}

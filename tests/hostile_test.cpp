@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "comp/deep.h"
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/image.h"
@@ -873,4 +874,48 @@ TEST_F(Hostile, TheExrBandSourceAloneNeverBlocksOnAFifo) {
     auto start = std::chrono::steady_clock::now();
     EXPECT_EQ(comp::open_exr_band_source(pipe), nullptr);  // not an EXR: the caller decides
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+// ---- Deep EXRs: the header and the sample counts held to the file's size (found by deep_fuzz)
+
+namespace {
+
+// A valid deep EXR of one pixel holding one sample (no compression: R, G, B, A half, Z and
+// ZBack float, so the file ends with the pixel's 4-byte count and its 16 bytes of sample).
+std::string one_sample_deep(const std::string& path) {
+    comp::DeepImage d(comp::Box{0, 0, 1, 1}, comp::Box{0, 0, 1, 1}, {1});
+    d.all_samples()[0] = comp::DeepSample{0.5f, 0.5f, 0.5f, 0.5f, 1.f, 1.f};
+    comp::write_deep(d, path, "half", "none");
+    return path;
+}
+
+}  // namespace
+
+TEST_F(Hostile, ADeepExrDeclaringMorePixelsThanItsSizeCanHoldIsRefusedBeforeItsCounts) {
+    // 300,000 x 1 pixels in one chunk: the chunk table fits, the 1.2 MB of counts cannot.
+    std::string bytes = slurp(one_sample_deep(path("wide.exr")));
+    const std::size_t at = bytes.find(data_window_attribute(0, 0, 0, 0));
+    ASSERT_NE(at, std::string::npos);
+    bytes.replace(at, data_window_attribute(0, 0, 0, 0).size(), data_window_attribute(0, 0, 299999, 0));
+    comp::test::write_text(path("wide.exr"), bytes);
+    const std::string e = error_of([&] { comp::read_deep(path("wide.exr")); });
+    EXPECT_TRUE(has(e, path("wide.exr") + ": the deep EXR's data window declares 300000 pixels, whose sample counts")) << e;
+    EXPECT_TRUE(has(e, "at its compression's best ratio (1 to 1)")) << e;
+}
+
+// The chunk's count becomes 10^8 (2.4 GB of samples in a file of a few hundred bytes), and
+// its unpacked size 1.6 GB to agree, which is all OpenEXR checks a chunk's counts against.
+TEST_F(Hostile, ADeepExrWhoseCountsDeclareMoreSamplesThanItsSizeIsRefusedBeforeTheSamples) {
+    std::string bytes = slurp(one_sample_deep(path("many.exr")));
+    // The file ends with the chunk: y, packed count table and packed and unpacked sample
+    // sizes (8 bytes each), the count table (one cumulative count), the 16 bytes of sample.
+    const std::size_t counts = bytes.size() - 20, unpacked = counts - 8;
+    ASSERT_EQ(bytes.substr(counts, 4), le32(1));
+    ASSERT_EQ(bytes.substr(unpacked, 8), le32(16) + le32(0));
+    bytes.replace(counts, 4, le32(100000000));
+    bytes.replace(unpacked, 8, le32(1600000000) + le32(0));
+    comp::test::write_text(path("many.exr"), bytes);
+    const std::string e = error_of([&] { comp::read_deep(path("many.exr")); });
+    EXPECT_TRUE(has(e, path("many.exr") + ": ")) << e;
+    EXPECT_TRUE(has(e, "100000000 samples of 16 bytes, more than a file of")) << e;
 }

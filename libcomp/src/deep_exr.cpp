@@ -87,24 +87,58 @@ struct BandPointers {
     }
 };
 
-// Before OpenEXR's C++ API opens the file: every chunk has an 8-byte entry in the offset
-// table, so a header whose windows claim more chunks than the file can list is refused
-// here (OpenEXR would allocate the table the header claims).
-void check_chunk_table(const std::string& path) {
+std::uint64_t file_size_of(const std::string& path) {
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    return ec ? 0 : std::uint64_t(size);
+}
+
+// Before OpenEXR's C++ API opens the file, the header is held to the file's size: every
+// chunk has an 8-byte entry in the offset table (OpenEXR would allocate the table the
+// header claims), and every pixel a 4-byte sample count stored in a chunk at no better
+// than the compression's best ratio (comp would allocate and read the counts the window
+// claims: a 600-byte file declaring one 8192 x 8192 tile cost 256 MB and 29 s in deep_fuzz
+// before its missing tile failed).
+void check_declared_pixels(const std::string& path) {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = [](exr_const_context_t, exr_result_t, const char*) {};  // the C++ API reports it
     exr_context_t ctx = nullptr;
     if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) {
         if (ctx) exr_finish(&ctx);
         return;  // OpenEXR's C++ API says what is wrong
     }
     int32_t chunks = 0;
+    exr_attr_box2i_t window{};
+    exr_compression_t compression = EXR_COMPRESSION_NONE;
     const bool known = exr_get_chunk_count(ctx, 0, &chunks) == EXR_ERR_SUCCESS;
+    const bool sized = exr_get_data_window(ctx, 0, &window) == EXR_ERR_SUCCESS &&
+                       exr_get_compression(ctx, 0, &compression) == EXR_ERR_SUCCESS;
     exr_finish(&ctx);
-    std::error_code ec;
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (known && !ec && std::uintmax_t(chunks) * 8 > size)
+    const std::uint64_t size = file_size_of(path);
+    if (known && std::uint64_t(chunks) * 8 > size)
         throw IoError(path, "the deep EXR's header claims " + std::to_string(chunks) +
                                 " chunks, more than a file of " + std::to_string(size) + " bytes can list");
+    const std::int64_t w = std::int64_t(window.max.x) - window.min.x + 1, h = std::int64_t(window.max.y) - window.min.y + 1;
+    if (!sized || w < 1 || h < 1) return;  // OpenEXR refuses an empty window itself
+    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h), ratio = exr::max_compression_ratio(compression);
+    if (pixels / ratio > size / sizeof(std::uint32_t))
+        throw IoError(path, "the deep EXR's data window declares " + std::to_string(pixels) +
+                                " pixels, whose sample counts (4 bytes each) a file of " + std::to_string(size) +
+                                " bytes cannot hold at its compression's best ratio (" + std::to_string(ratio) + " to 1)");
+}
+
+// After the counts are read: the samples they declare, at their channels' stored size, must
+// fit in the file at the compression's best ratio, before a band's sample array is allocated.
+void check_declared_samples(const std::string& path, const Imf::Header& h, const std::vector<std::uint32_t>& counts) {
+    std::uint64_t total = 0, bytes_per_sample = 0;
+    for (std::uint32_t c : counts) total = checked_add<std::uint64_t>(total, c, "a deep EXR's sample count");
+    for (auto it = h.channels().begin(); it != h.channels().end(); ++it)
+        bytes_per_sample += it.channel().type == Imf::HALF ? 2 : 4;
+    const std::uint64_t size = file_size_of(path), ratio = exr::max_compression_ratio(int(h.compression()));
+    if (bytes_per_sample && total / ratio > size / bytes_per_sample)
+        throw IoError(path, "the deep EXR's sample counts declare " + std::to_string(total) + " samples of " +
+                                std::to_string(bytes_per_sample) + " bytes, more than a file of " + std::to_string(size) +
+                                " bytes can hold at its compression's best ratio (" + std::to_string(ratio) + " to 1)");
 }
 
 Imf::Slice count_slice(std::uint32_t* first, const Box& rows) {
@@ -196,7 +230,7 @@ DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) 
     require_regular_file(path, "image");
     if (!exr::is_exr(path)) throw IoError(path, "not an OpenEXR file (deep images are read from deep EXRs)");
     exr::check_header_sizes(path);
-    check_chunk_table(path);
+    check_declared_pixels(path);
     naming(path, [&] {
         s.file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
         const Imf::Header& h = s.file->header(0);
@@ -218,6 +252,7 @@ DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) 
         fb.insertSampleCountSlice(count_slice(s.counts.data(), s.data));
         s.set(fb);
         s.read_counts(s.data.y0, s.data.y1);
+        check_declared_samples(path, h, s.counts);
         return 0;
     });
 }

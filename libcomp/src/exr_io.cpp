@@ -190,12 +190,13 @@ void check_chunks(const std::string& path, const Box& data, std::int64_t chunks,
     }
 }
 
-// The most raw pixel bytes one byte of a chunk can decode to, per compression: RLE runs are
-// at most 127 bytes for 2, deflate (ZIP, ZIPS, PXR24 after its 32-to-24-bit step) at most
-// 1032 to 1, B44's smallest block is 3 bytes for 32; PIZ and DWA have no simple bound and get
-// a generous one. Rounded up, so no file OpenEXR can write is refused.
-std::uint64_t max_compression_ratio(exr_compression_t c) {
-    switch (c) {
+}  // namespace
+
+// RLE runs are at most 127 bytes for 2, deflate (ZIP, ZIPS, PXR24 after its 32-to-24-bit
+// step) at most 1032 to 1, B44's smallest block is 3 bytes for 32; PIZ and DWA have no
+// simple bound and get a generous one. Rounded up, so no file OpenEXR can write is refused.
+std::uint64_t max_compression_ratio(int compression) {
+    switch (compression) {
         case EXR_COMPRESSION_NONE: return 1;
         case EXR_COMPRESSION_RLE: return 64;
         case EXR_COMPRESSION_ZIPS:
@@ -206,6 +207,8 @@ std::uint64_t max_compression_ratio(exr_compression_t c) {
         default: return 65536;
     }
 }
+
+namespace {
 
 // A tiny file cannot hold a huge image: the pixels its header declares (every full-resolution
 // channel, at its stored size) must fit in the file at the compression's best ratio. This

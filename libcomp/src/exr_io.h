@@ -97,6 +97,11 @@ void write(const Image& image, detail::AtomicFile& file, PixelType type, const s
 // Throws comp::Error listing the known names when `compression` is not one of them.
 void check_compression(const std::string& compression);
 
+// The most raw bytes one byte of a chunk stored with `compression` (an exr_compression_t)
+// can decode to: what a header's declared sizes are held to against the file's size (flat
+// pixels here, deep sample counts and samples in deep_exr.cpp).
+std::uint64_t max_compression_ratio(int compression);
+
 // Throws IoError when a header attribute of the EXR at `path` claims more bytes than the
 // file has (OpenEXR would allocate what it claims): call before OpenEXR opens a file.
 void check_header_sizes(const std::string& path);

@@ -42,6 +42,8 @@ foreach(src ${COMP_TEST_SOURCES})
   endif()
   if(name IN_LIST COMP_PRIVATE_UNIT_TESTS)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
+    # Internal headers (io_policy.h) use TBB: a Debug build calls what Release inlines.
+    target_link_libraries(${name} PRIVATE TBB::tbb)
   endif()
   target_compile_definitions(${name} PRIVATE
     COMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COMP_BINARY_DIR="${PROJECT_BINARY_DIR}"

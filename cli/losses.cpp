@@ -50,7 +50,17 @@ void refuse_nonfinite(const std::vector<ReadInput>& inputs) {
 
 std::string output_note(const std::string& path, const WriteReport& report) {
     const std::string lost = report.losses();
-    return lost.empty() ? std::string() : "comp: warning: " + path + ": " + lost + "\n";
+    std::string out = lost.empty() ? std::string() : "comp: warning: " + path + ": " + lost + "\n";
+    if (!report.dropped.empty()) out += "comp: warning: " + path + ": " + report.dropped + "\n";
+    return out;
+}
+
+std::string kept_note(const std::string& path, const WriteReport& report) {
+    if (!report.depth && report.other_channels.empty()) return {};
+    std::string names;
+    for (const auto& n : report.other_channels) names += (names.empty() ? "" : " ") + n;
+    return path + ": passed through: " + (report.depth ? "Z (float)" : "") +
+           (report.depth && !names.empty() ? ", " : "") + names + "\n";
 }
 
 std::unique_ptr<BandSink> checked_sink(std::unique_ptr<BandSink> sink, std::function<void()> check) {

@@ -30,6 +30,9 @@ void refuse_nonfinite(const std::vector<ReadInput>& inputs);
 
 // "comp: warning: PATH: ..." for what writing PATH lost; empty when nothing was.
 std::string output_note(const std::string& path, const WriteReport& report);
+// For -v: the Z and other channels an EXR output kept of the input its result passes
+// through (docs/cli.md); empty when none.
+std::string kept_note(const std::string& path, const WriteReport& report);
 
 // A band sink that, before the wrapped one commits, asks `check` (which throws to refuse):
 // --strict refuses an output whose streamed inputs held NaN/Inf, known only once every

@@ -306,13 +306,16 @@ struct Session {
     }
 
     // The options of an output whose frame read `read` (its defaults follow them) and whose
-    // value passes through `kept` (comp/pass_through.h): that input's metadata is written.
-    comp::WriteOptions write_options(const std::vector<comp::cli::ReadInput>& read, const comp::Image* kept) const {
+    // value passes through `kept` (comp/pass_through.h): that input's metadata and other
+    // channels are written.
+    comp::WriteOptions write_options(const std::vector<comp::cli::ReadInput>& read, const comp::PassThrough& kept) const {
         std::vector<comp::ReadReport> reports;
         comp::WriteOptions wo = write;
         for (const auto& r : read) {
             reports.push_back(r.report);
-            if (kept && r.image == kept) wo.metadata = r.report.metadata;
+            if (!kept.input || r.image != kept.input) continue;
+            wo.metadata = r.report.metadata;
+            wo.other_channels = comp::placed_channels(kept, r.image, r.report.other_channels);
         }
         comp::follow_inputs(wo, reports);
         return wo;
@@ -379,6 +382,7 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
         const std::string path = job.at_frame(save.file, f);
         comp::write(result.saved.at(save.name), path, s.write_options(read, result.kept_from[save.name]), report);
         std::cerr << comp::cli::output_note(path, report);
+        if (s.options.verbose) comp::cli::write_log(comp::cli::kept_note(path, report));
     }
     comp::WriteReport report;
     comp::write(result.result, out_path, s.write_options(read, result.kept_from[""]), report);
@@ -387,7 +391,7 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
     if (s.options.verbose) {
         std::ostringstream log;
         if (job.sequence) log << "frame " << f << ":\n";
-        log << result.description << result.program;
+        log << result.description << result.program << comp::cli::kept_note(out_path, report);
         log << "result: display " << comp::to_string(result.result.display()) << ", data "
             << comp::to_string(result.result.data()) << "\n";
         log << printed("time: read %.1f ms, render/load %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
@@ -486,7 +490,7 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     add_script_reads(read, low.reads);
     std::unique_ptr<comp::BandSink> sink =
         comp::open_band_sink(out_path, frame, data,
-                             s.write_options(read, comp::pass_through_input(low.graph, low.result)));
+                             s.write_options(read, comp::pass_through(low.graph, low.result)));
     // NaN/Inf in a streamed input is known only once its last band is read.
     auto all_read = [&] {
         read = in.reads();
@@ -499,7 +503,7 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     if (s.options.verbose) {
         std::ostringstream log;
         if (s.job.sequence) log << "frame " << f << ":\n";
-        log << low.description;
+        log << low.description << comp::cli::kept_note(out_path, sink->report());
         // The program each band ran (the last, shorter band compiles the same steps).
         const comp::Box band{data.x0, data.y0, data.x1, std::min(data.y1, data.y0 + st.band_rows)};
         if (st.bands > 0) log << low.graph.describe_program(low.result, band, s.eval);

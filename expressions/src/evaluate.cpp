@@ -78,9 +78,9 @@ struct Evaluator::Impl {
         for (std::size_t k = 0; k < script.options.saves.size(); ++k) wanted.push_back(l.saved(k));
         resources.draw_needed(l.graph(), wanted);
         out.reads = resources.frame_reads();
-        out.kept_from[""] = pass_through_input(l.graph(), root);
+        out.kept_from[""] = pass_through(l.graph(), root);
         for (std::size_t k = 0; k < script.options.saves.size(); ++k)
-            out.kept_from[script.options.saves[k]] = pass_through_input(l.graph(), l.saved(k));
+            out.kept_from[script.options.saves[k]] = pass_through(l.graph(), l.saved(k));
         auto lowered = std::chrono::steady_clock::now();
         evaluate_saved_and_result(l, out);
         auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };

@@ -7,6 +7,8 @@
 
 #include "atomic_file.h"
 #include "color.h"
+#include "comp/depth.h"
+#include "comp/error.h"
 #include "comp/stream.h"
 #include "exr_io.h"
 #include "io_policy.h"
@@ -19,11 +21,15 @@ using detail::AtomicFile;
 
 class ExrBandSource : public BandSource {
   public:
-    ExrBandSource(std::unique_ptr<exr::Reader> reader, ReadReport report)
-        : reader_(std::move(reader)), report_(std::move(report)) {}
+    ExrBandSource(std::unique_ptr<exr::Reader> reader, ReadReport report, DepthConvention convention)
+        : reader_(std::move(reader)), report_(std::move(report)), convention_(convention) {}
     Box display() const override { return reader_->display(); }
     Box data() const override { return reader_->data(); }
-    void read(Image& band) override { reader_->read_rows(band); }
+    bool has_depth() const override { return reader_->has_depth(); }
+    void read(Image& band) override {
+        reader_->read_rows(band);
+        depth_to_distance(band, convention_);
+    }
     ReadReport report() const override {
         ReadReport r = report_;
         r.nonfinite = reader_->nonfinite();
@@ -33,22 +39,34 @@ class ExrBandSource : public BandSource {
   private:
     std::unique_ptr<exr::Reader> reader_;
     ReadReport report_;
+    DepthConvention convention_;
 };
 
-// Writes each band into an AtomicFile, published on commit().
+// Writes each band into an AtomicFile, published on commit(). The header is written with
+// the first band, which says whether the output has Z (a band with depth: comp::stream
+// gives every band of a result that carries depth one).
 class ExrBandSink : public BandSink {
   public:
     ExrBandSink(const detail::OutputPlan& plan, const Box& display, const Box& data)
-        : plan_(plan), file_(plan.path), writer_(file_, display, data, plan.exr_pixel_type(), plan.compression, false, &plan.metadata) {
+        : plan_(plan), display_(display), data_(data), file_(plan.path) {
         report_.data_type = detail::data_type_name(plan.type);
+        report_.other_channels = plan.other_channels.names;
+        report_.dropped = detail::dropped_channels(plan.path, false, plan.other_channels);
     }
     void write(const Image& band) override {
+        if (!writer_) {
+            report_.depth = band.has_depth();
+            writer_ = std::make_unique<exr::Writer>(
+                file_, display_, data_, plan_.exr_pixel_type(), plan_.compression,
+                exr::WriterExtras{band.has_depth(), &plan_.metadata, &plan_.other_channels});
+        }
         if (plan_.type == detail::DataType::Half)
             report_.half_overflow += detail::count_half_overflow(band.pixels(), band.pixel_count() * 4);
-        writer_.write_rows(band);
+        writer_->write_rows(band);
     }
     void commit() override {
-        writer_.finish();
+        if (!writer_) throw IoError(plan_.path, "EXR writer: no rows were written");
+        writer_->finish();
         detail::refuse_losses(plan_, report_);  // --strict: the temporary is removed
         file_.commit();
     }
@@ -56,9 +74,10 @@ class ExrBandSink : public BandSink {
 
   private:
     detail::OutputPlan plan_;
+    Box display_, data_;
     WriteReport report_;
     AtomicFile file_;  // declared first: the writer is destroyed (and stops writing) first
-    exr::Writer writer_;
+    std::unique_ptr<exr::Writer> writer_;
 };
 
 }  // namespace
@@ -72,7 +91,10 @@ std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const 
     std::unique_ptr<exr::Reader> reader = exr::Reader::open(path, options, &report);
     if (!reader) return nullptr;
     report.colorspace = colorspace;
-    return std::make_unique<ExrBandSource>(std::move(reader), std::move(report));
+    const std::optional<DepthConvention> convention = parse_depth_convention(options.depth);
+    if (!convention)
+        throw IoError(path, "unknown depth convention '" + options.depth + "' (known: " + depth_convention_names() + ")");
+    return std::make_unique<ExrBandSource>(std::move(reader), std::move(report), *convention);
 }
 
 std::unique_ptr<BandSink> open_exr_band_sink(const std::string& path, const Box& display, const Box& data,

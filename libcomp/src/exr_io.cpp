@@ -38,6 +38,7 @@
 #include "comp/limits.h"
 #include "exr_fallback.h"
 #include "exr_layers.h"
+#include "exr_other_channels.h"
 #include "metadata.h"
 
 namespace comp::exr {
@@ -544,6 +545,7 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
         report->part = part_note;
         report->part_index = s->part;
         report->metadata = detail::read_exr_metadata(path, s->part);
+        report->other_channels = find_other_channels(path, s->part, options.layer);
     }
     return std::unique_ptr<Reader>(new Reader(std::move(s)));
 }
@@ -720,11 +722,13 @@ struct Writer::State {
     std::unique_ptr<Imf::OutputFile> out;
     std::unique_ptr<uint16_t[]> halves;  // one strip of half RGBA, reused
     int strip_rows = 0;
+    std::unique_ptr<OtherChannelRows> other;  // an input's other channels, read strip by strip
 };
 
 Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data, PixelType type,
-               const std::string& compression, bool depth, const Metadata* metadata)
+               const std::string& compression, const WriterExtras& extras)
     : s_(std::make_unique<State>()) {
+    const bool depth = extras.depth;
     State& s = *s_;
     const std::string& path = file.target();
     s.path = path;
@@ -750,7 +754,11 @@ Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data,
         else if (comp.value == Imf::DWAA_COMPRESSION || comp.value == Imf::DWAB_COMPRESSION)
             header.dwaCompressionLevel() = float(*comp.level);
     }
-    if (metadata) detail::add_metadata(header, *metadata);
+    if (extras.metadata) detail::add_metadata(header, *extras.metadata);
+    if (extras.other_channels && !extras.other_channels->empty()) {
+        s.other = std::make_unique<OtherChannelRows>(*extras.other_channels, path);
+        s.other->add_to(header);
+    }
     Imf::PixelType pt = type == PixelType::Half ? Imf::HALF : Imf::FLOAT;
     for (const char* n : {"R", "G", "B", "A"}) header.channels().insert(n, Imf::Channel(pt));
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
@@ -798,7 +806,7 @@ void Writer::write_rows(const Image& band) {
             }
             fb.insert("Z", Imf::Slice(Imf::FLOAT, base(z, b.y0, sizeof(float), zys), sizeof(float), zys));
         }
-        if (s.type == PixelType::Float) {
+        if (s.type == PixelType::Float && !s.other) {
             const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(w);
             for (int c = 0; c < 4; ++c)
                 fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, xs, ys), xs, ys));
@@ -809,22 +817,27 @@ void Writer::write_rows(const Image& band) {
         }
         // OpenEXR converts pixel types when reading but not when writing, so half output
         // is converted here, a strip at a time into one reused buffer (a whole-image half
-        // copy would cost its first-touch page faults). 256 rows is a whole number of
-        // every compression's line blocks, so OpenEXR still compresses blocks in parallel.
-        if (!s.halves) {
-            s.strip_rows = std::min(256, s.data.height());
-            s.halves.reset(new uint16_t[std::size_t(s.strip_rows) * w * 4]);
-        }
+        // copy would cost its first-touch page faults); an input's other channels are read
+        // a strip at a time too. 256 rows is a whole number of every compression's line
+        // blocks, so OpenEXR still compresses blocks in parallel.
+        const bool half = s.type == PixelType::Half;
+        if (!s.strip_rows) s.strip_rows = std::min(256, s.data.height());
+        if (half && !s.halves) s.halves.reset(new uint16_t[std::size_t(s.strip_rows) * w * 4]);
         const std::size_t hxs = 4 * sizeof(uint16_t), hys = hxs * std::size_t(w);
+        const std::size_t fxs = 4 * sizeof(float), fys = fxs * std::size_t(w);
         for (int y0 = b.y0; y0 < b.y1; y0 += s.strip_rows) {
             const int rows = std::min(s.strip_rows, b.y1 - y0);
             uint16_t* halves = s.halves.get();
-            tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& r) {
-                for (int y = r.begin(); y != r.end(); ++y)
-                    to_half(band.row(y0 + y), halves + std::size_t(y) * w * 4, std::size_t(w) * 4);
-            });
+            if (half) {
+                tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& r) {
+                    for (int y = r.begin(); y != r.end(); ++y)
+                        to_half(band.row(y0 + y), halves + std::size_t(y) * w * 4, std::size_t(w) * 4);
+                });
+            }
             for (int c = 0; c < 4; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::HALF, base(halves + c, y0, hxs, hys), hxs, hys));
+                fb.insert(names[c], half ? Imf::Slice(Imf::HALF, base(halves + c, y0, hxs, hys), hxs, hys)
+                                         : Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, fxs, fys), fxs, fys));
+            if (s.other) s.other->insert(fb, Box{b.x0, y0, b.x1, y0 + rows});
             s.out->setFrameBuffer(fb);
             s.out->writePixels(rows);
         }
@@ -849,7 +862,7 @@ void Writer::finish() {
 }
 
 void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression,
-           const Metadata* metadata) {
+           WriterExtras extras) {
     // OpenEXR cannot store an empty data window; one transparent pixel at the frame's
     // origin is the same picture, since everything outside a data window is (0,0,0,0).
     const Image* src = &image;
@@ -860,7 +873,8 @@ void write(const Image& image, detail::AtomicFile& file, PixelType type, const s
                       image.has_depth());
         src = &blank;
     }
-    Writer writer(file, src->display(), src->data(), type, compression, src->has_depth(), metadata);
+    extras.depth = src->has_depth();
+    Writer writer(file, src->display(), src->data(), type, compression, extras);
     writer.write_rows(*src);
     writer.finish();
 }

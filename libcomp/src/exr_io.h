@@ -69,11 +69,19 @@ enum class PixelType { Half, Float };
 // name its target): R,G,B,A in `type`, Z as float when `depth`. `compression` as for
 // write(). The file is complete only after finish(); a Writer destroyed before that leaves
 // a truncated temporary, which `file` removes unless committed.
+// What an output holds besides R, G, B, A: Z (float), the header's picture attributes
+// (comp/metadata.h) and an input's other channels, copied from its file as rows are
+// written (exr_other_channels.h).
+struct WriterExtras {
+    bool depth = false;
+    const Metadata* metadata = nullptr;
+    const OtherChannels* other_channels = nullptr;  // null or empty: none
+};
+
 class Writer {
   public:
-    // `metadata`, when given, goes into the header (comp/metadata.h).
     Writer(detail::AtomicFile& file, const Box& display, const Box& data, PixelType type,
-           const std::string& compression, bool depth, const Metadata* metadata = nullptr);
+           const std::string& compression, const WriterExtras& extras = {});
     ~Writer();
     // Writes band.data(), which must be whole rows of data() continuing where the last
     // band ended. A band without depth writes +inf depth when the file has Z.
@@ -86,13 +94,14 @@ class Writer {
     std::unique_ptr<State> s_;
 };
 
-// Writes `image` (R,G,B,A in `type`, Z as float when it has depth) with its data and
+// Writes `image` (R,G,B,A in `type`, Z as float when it has depth, `extras`) with its data and
 // display windows into `file`, which the caller commits. `compression` is an
 // OpenImageIO/OpenEXR name: none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab,
 // optionally with a level ("zip:6", "dwaa:45"); empty means zip. Throws IoError naming the
 // file's target.
+// `extras.depth` is the image's own (has_depth()).
 void write(const Image& image, detail::AtomicFile& file, PixelType type, const std::string& compression,
-           const Metadata* metadata = nullptr);
+           WriterExtras extras = {});
 
 // Throws comp::Error listing the known names when `compression` is not one of them.
 void check_compression(const std::string& compression);

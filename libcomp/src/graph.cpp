@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "comp/error.h"
+#include "comp/pass_through.h"
 #include "graph_node.h"
 #include "program.h"
 
@@ -270,7 +271,8 @@ std::string Graph::describe(NodeId root) const {
 
 Image Graph::evaluate(NodeId root, const EvalOptions& options) const {
     check_id(root);
-    Image out(display(root), extent(root), Init::Uninitialized);
+    // Z is carried, not composited: the pass-through input's (comp/pass_through.h).
+    Image out(display(root), extent(root), Init::Uninitialized, carries_depth(*this, root));
     evaluate_into(root, out, options);
     return out;
 }
@@ -280,6 +282,7 @@ void Graph::evaluate_into(NodeId root, Image& out, const EvalOptions& options) c
     if (out.empty()) return;
     materialize(root);
     detail::execute(detail::compile(*this, root, out.pixel_count(), options), options, out);
+    fill_depth(*this, root, out);
 }
 
 std::string Graph::describe_program(NodeId root, const Box& region, const EvalOptions& options) const {

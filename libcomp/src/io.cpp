@@ -20,6 +20,7 @@
 #include "comp/files.h"
 #include "comp/limits.h"
 #include "exr_io.h"
+#include "exr_other_channels.h"
 #include "io_policy.h"
 #include "metadata.h"
 #include "oiio_module.h"
@@ -51,7 +52,10 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
     Image img = oiio().read(path, options, report);
     // The general path reads EXRs the fast path declines (uint channels, ...): their
     // header's picture attributes are read here, where OpenEXR is at hand.
-    if (exr::is_exr(path)) report.metadata = read_exr_metadata(path, report.part_index);
+    if (exr::is_exr(path)) {
+        report.metadata = read_exr_metadata(path, report.part_index);
+        report.other_channels = exr::find_other_channels(path, report.part_index, options.layer);
+    }
     return img;
 }
 
@@ -60,12 +64,12 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
 void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {
     if (plan.type == DataType::Half) report.half_overflow = count_half_overflow(image.pixels(), image.pixel_count() * 4);
     if (!plan.converts_colour()) {
-        exr::write(image, file, plan.exr_pixel_type(), plan.compression, &plan.metadata);
+        exr::write(image, file, plan.exr_pixel_type(), plan.compression, {false, &plan.metadata, &plan.other_channels});
         return;
     }
     Image converted = image;
     convert_associated(converted.pixels(), converted.pixel_count(), working_space(), plan.colorspace);
-    exr::write(converted, file, plan.exr_pixel_type(), plan.compression, &plan.metadata);
+    exr::write(converted, file, plan.exr_pixel_type(), plan.compression, {false, &plan.metadata, &plan.other_channels});
 }
 
 // Every path reads Z as the file stores it; inside comp it is a distance (comp/depth.h).
@@ -109,6 +113,9 @@ void write(const Image& image, const std::string& path, const WriteOptions& opti
     report.data_type = data_type_name(plan.type);
     report.type_note = plan.type_note;
     report.channels = plan.grey ? plan.channels - 2 : plan.channels;
+    report.depth = plan.exr && image.has_depth();
+    if (plan.exr) report.other_channels = plan.other_channels.names;
+    report.dropped = dropped_channels(path, image.has_depth(), options.other_channels);
     // Nothing lost: everything goes to a temporary that replaces the target only on success.
     AtomicFile file(path);
     try {

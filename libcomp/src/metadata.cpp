@@ -8,9 +8,6 @@
 #include <cstring>
 #include <utility>
 
-#include "comp/ops.h"
-#include "comp/pass_through.h"
-#include "graph_node.h"
 
 namespace comp {
 
@@ -25,21 +22,6 @@ std::vector<std::string> Metadata::names() const {
     if (attributes)
         for (const auto& [name, value] : attributes->values) out.push_back(name);
     return out;
-}
-
-const Image* pass_through_input(const Graph& graph, NodeId root) {
-    for (NodeId id = root; id >= 0;) {
-        const detail::GraphNode& n = detail::node(graph, id);
-        switch (n.kind) {
-            case detail::NodeKind::Clear: return nullptr;
-            case detail::NodeKind::Input: return n.image;
-            case detail::NodeKind::Unary:
-            case detail::NodeKind::Resample: id = n.a; break;  // scaled, still its operand's picture
-            case detail::NodeKind::Binary: id = info(n.binary).fb == Factor::Zero ? n.a : n.b; break;
-            default: return nullptr;  // a kind added later keeps no input's metadata rather than loop
-        }
-    }
-    return nullptr;
 }
 
 namespace detail {

@@ -93,6 +93,7 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     plan.quality = options.quality;
     plan.strict = options.strict;
     plan.metadata = options.metadata;
+    if (plan.exr) plan.other_channels = options.other_channels;
     if (plan.strict && !plan.type_note.empty()) throw IoError(path, plan.type_note + " (--strict)");
     plan.subsampling = options.subsampling;
     plan.png_filter = options.png_filter;
@@ -140,6 +141,22 @@ void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& opti
     const bool grey_format = plan.ext == "png" || plan.ext == "tif" || plan.ext == "tiff" ||
                              ((plan.ext == "jpg" || plan.ext == "jpeg") && plan.channels == 3);
     plan.grey = grey_format && options.inputs_grey && grey_everywhere(image);
+}
+
+
+std::string dropped_channels(const std::string& path, bool depth, const OtherChannels& other) {
+    std::string out = other.dropped.empty() ? "" : other.dropped + " not written";
+    const std::string ext = extension_of(path);
+    if (is_exr_extension(ext) || (!depth && other.empty())) return out;
+    std::string what = depth ? "Z" : "";
+    if (!other.empty()) {
+        std::string names;
+        for (std::size_t i = 0; i < other.names.size() && i < 4; ++i) names += (i ? ", " : "") + other.names[i];
+        if (other.names.size() > 4) names += ", ...";
+        what += (depth ? " and " : "") + std::to_string(other.names.size()) + " other channel(s) of " + other.path +
+                " (" + names + ")";
+    }
+    return out + (out.empty() ? "" : "; ") + what + " not written: ." + ext + " stores colour and alpha only";
 }
 
 }  // namespace comp::detail

@@ -35,6 +35,7 @@ struct OutputPlan {
     std::string type_note;    // a data type asked for that the format cannot store (WriteReport)
     bool strict = false;      // WriteOptions::strict
     Metadata metadata;        // WriteOptions::metadata, written by the EXR writer
+    OtherChannels other_channels;  // WriteOptions::other_channels, copied by the EXR writer
     std::string subsampling;  // JPEG: "444", "422", "420"; empty: 420
     std::string png_filter;   // PNG: "none", "sub", "up", "avg", "paeth", "all"; empty: up
 
@@ -60,6 +61,11 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options);
 void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& options);
 
 const char* data_type_name(DataType t);
+
+// What output `path`, given `depth` and `other` channels, leaves out, and why, for
+// WriteReport::dropped ("" when nothing): formats other than EXR store neither; `other`'s
+// own `dropped` (channels placed_channels could not keep) is said too.
+std::string dropped_channels(const std::string& path, bool depth, const OtherChannels& other);
 
 // With plan.strict, throws IoError naming the output when `report` says values were lost
 // (before the file is committed, so nothing is published).

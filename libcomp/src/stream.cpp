@@ -11,6 +11,8 @@
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
+#include "comp/pass_through.h"
+#include "output_plan.h"
 
 namespace comp {
 namespace {
@@ -38,6 +40,31 @@ class ImageSink : public BandSink {
     Image image_;
     WriteOptions options_;
     WriteReport report_;
+};
+
+// A sink for a format that stores colour and alpha only: its report says which of the
+// result's Z and other channels the file leaves out (WriteReport::dropped).
+class ChannelNoteSink : public BandSink {
+  public:
+    ChannelNoteSink(std::unique_ptr<BandSink> sink, std::string path, OtherChannels other)
+        : sink_(std::move(sink)), path_(std::move(path)), other_(std::move(other)) {}
+    void write(const Image& band) override {
+        depth_ = depth_ || band.has_depth();
+        sink_->write(band);
+    }
+    void commit() override { sink_->commit(); }
+    std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
+    WriteReport report() const override {
+        WriteReport r = sink_->report();
+        r.dropped = detail::dropped_channels(path_, depth_, other_);
+        return r;
+    }
+
+  private:
+    std::unique_ptr<BandSink> sink_;
+    std::string path_;
+    OtherChannels other_;
+    bool depth_ = false;
 };
 
 // Throws LimitError when an output's data window has more pixels than max_output_pixels():
@@ -89,8 +116,11 @@ void ImageSource::read(Image& band) {
     const Box& b = band.data();
     if (b.empty()) return;
     if (!image_.data().contains(b)) throw Error("ImageSource: band " + to_string(b) + " is outside the image");
-    for (int y = b.y0; y < b.y1; ++y)
+    for (int y = b.y0; y < b.y1; ++y) {
         std::memcpy(band.row(y), image_.pixel(b.x0, y), std::size_t(b.width()) * 16);
+        if (band.has_depth() && image_.has_depth())
+            std::memcpy(band.depth_row(y), image_.depth_row(y) + (b.x0 - image_.data().x0), std::size_t(b.width()) * 4);
+    }
 }
 
 namespace {
@@ -139,8 +169,9 @@ std::unique_ptr<BandSink> open_band_sink(const std::string& path, const Box& dis
         throw IoError(path, e.what());
     }
     if (auto exr = open_exr_band_sink(path, display, data, options)) return exr;
-    if (auto codec = detail::open_codec_sink(path, display, data, options)) return codec;
-    return std::make_unique<ImageSink>(path, display, data, options);
+    std::unique_ptr<BandSink> sink = detail::open_codec_sink(path, display, data, options);
+    if (!sink) sink = std::make_unique<ImageSink>(path, display, data, options);
+    return std::make_unique<ChannelNoteSink>(std::move(sink), path, options.other_channels);
 }
 
 StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, BandSink& sink,
@@ -157,6 +188,13 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
     check_output_pixels(e);
     reserve_band_buffers(graph, root, inputs, band_rows);
     Image out(graph.display(root), Box{}, Init::Uninitialized);
+    // Z is carried, not composited (comp/pass_through.h): the band of the input the result
+    // passes through gets a depth channel when its source has Z, and so does the output's.
+    const PassThrough kept = pass_through(graph, root);
+    const StreamInput* depth_from = nullptr;
+    for (const StreamInput& in : inputs)
+        if (in.band == kept.input && in.source->has_depth() && !kept.resampled) depth_from = &in;
+    const bool depth = depth_from || carries_depth(graph, root);
     std::size_t peak_bands = 0;
     for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {
         const int y1 = std::min(y0 + band_rows, e.y1);
@@ -165,7 +203,8 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         for (const StreamInput& in : inputs) {
             const Box rows = band_rows_read(graph, root, in, e, y0, y1);
             in.band->reset_data_window(rows);
-            band_bytes += std::size_t(rows.width()) * std::size_t(rows.height()) * 16;
+            if (&in == depth_from) in.band->add_depth();
+            band_bytes += std::size_t(rows.width()) * std::size_t(rows.height()) * (&in == depth_from ? 20 : 16);
         }
         // Sources are independent, and a PNG decodes serially within its file: several at
         // once keep every core busy (eight PNG inputs on two cores decode two at a time).
@@ -174,6 +213,7 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
 
         t0 = std::chrono::steady_clock::now();
         out.reset_data_window(Box{e.x0, y0, e.x1, y1});
+        if (depth) out.add_depth();
         graph.evaluate_into(root, out, options);
         stats.eval_seconds += seconds_since(t0);
 

@@ -154,10 +154,13 @@ class Graph {
     // for -v, the way Skia's raster pipeline prints its stages.
     std::string describe_program(NodeId root, const Box& region, const EvalOptions& options = {}) const;
 
-    // The value of root over its whole extent.
+    // The value of root over its whole extent. Z is carried, not composited: the result has
+    // a depth channel when its pass-through input has one (comp/pass_through.h), holding
+    // that input's Z where it is present and +inf elsewhere.
     Image evaluate(NodeId root, const EvalOptions& options = {}) const;
     // The value of root over out.data() only (zero where that lies outside root's extent):
-    // a band of rows for streaming, or any region of interest. Every pixel of out is written.
+    // a band of rows for streaming, or any region of interest. Every pixel of out is written,
+    // and its depth too when out has a depth channel (as evaluate's).
     void evaluate_into(NodeId root, Image& out, const EvalOptions& options = {}) const;
 
   private:

@@ -32,6 +32,29 @@ struct ReadOptions {
     std::string depth;
 };
 
+// The channels of an EXR input besides those read as its colour, alpha and depth (AOV
+// layers: diffuse.R, specular.G, N.x, ...). Their pixels stay in the file: an EXR output
+// whose result passes through the input (comp/pass_through.h, placed_channels) is given
+// this, and its writer reads them from the file band by band as it writes, each channel in
+// its own pixel type. The rule for which channels pass is docs/cli.md's.
+struct OtherChannels {
+    std::string path;                // the input file
+    int part = 0;                    // its part
+    std::vector<std::string> names;  // in the file's order
+    Box data;                        // the part's data window
+    // Where they land in the output: the file's pixel (x, y) is the output's (x + dx, y + dy),
+    // inside `present` only; 0 elsewhere (placed_channels sets these; read() gives dx = dy = 0,
+    // present = data).
+    int dx = 0, dy = 0;
+    Box present;
+    // The file as read (size, modification time in ns): the writer refuses a file that has
+    // changed since, rather than mix one file's colour with another's layers.
+    std::int64_t file_size = 0, file_mtime = 0;
+    // Set instead of names when channels were not kept, for a warning: which and why.
+    std::string dropped;
+    bool empty() const { return names.empty(); }
+};
+
 // What read() found, for callers that want to warn (the CLI does).
 struct ReadReport {
     std::string colorspace;       // the colour space the file was decoded from
@@ -46,6 +69,7 @@ struct ReadReport {
     std::string part;             // of a multi-part file read without a choice: which part was taken
     int part_index = 0;           // the part (or subimage) read
     Metadata metadata;            // the EXR header's picture attributes (comp/metadata.h); empty for other formats
+    OtherChannels other_channels; // an EXR's channels besides those read (AOVs); empty for other formats
 };
 
 struct WriteOptions {
@@ -72,6 +96,10 @@ struct WriteOptions {
     // Attributes to write into an EXR output's header (an input's ReadReport::metadata: the
     // command passes the one pass_through_input() names). Other formats do not store them.
     Metadata metadata;
+    // Channels to copy into an EXR output beside R, G, B, A (and Z): the pass-through
+    // input's other channels, placed (comp/pass_through.h's placed_channels). Other formats
+    // do not store them: WriteReport::dropped says so.
+    OtherChannels other_channels;
     // OpenImageIO compression name, e.g. "zip", "piz", "none"; empty: the format's default.
     // PNG: "zip:N", N the zlib level 0-9 (empty: 2, chosen for speed; 6 is zlib's default).
     std::string compression;
@@ -88,6 +116,11 @@ struct WriteReport {
     std::int64_t clamped = 0;       // values outside [0, 1] (or NaN) stored by an integer type as 0 or 1
     std::int64_t half_overflow = 0; // finite values beyond half's range, stored as +-inf
     std::string type_note;          // a data type the format cannot store, and what was written instead
+    std::vector<std::string> other_channels;  // WriteOptions::other_channels written (EXR)
+    bool depth = false;             // Z written (float)
+    // Channels given that the output did not store (other channels or Z in a PNG, ...),
+    // and why: "" when none. Not a loss of values, so --strict does not refuse it.
+    std::string dropped;
     // "" when nothing was lost; else one line saying what, for a warning.
     std::string losses() const;
 };

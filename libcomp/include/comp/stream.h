@@ -32,6 +32,9 @@ class BandSource {
     // Fills band over band.data(), which the caller sets to a slice of rows of data().
     // Bands are requested in increasing y.
     virtual void read(Image& band) = 0;
+    // The source has a Z channel: read() fills band's depth too when band has one
+    // (comp::stream gives the band of the input a result passes through a depth channel).
+    virtual bool has_depth() const { return false; }
     // Bytes this source holds besides the band (decode buffers, or a whole decoded image).
     virtual std::size_t resident_bytes() const { return 0; }
     // What was found in the file (comp/io.h); nonfinite counts the values read so far.
@@ -59,7 +62,8 @@ class ImageSource : public BandSource {
     Box display() const override { return image_.display(); }
     Box data() const override { return image_.data(); }
     void read(Image& band) override;
-    std::size_t resident_bytes() const override { return image_.pixel_count() * 16; }
+    bool has_depth() const override { return image_.has_depth(); }
+    std::size_t resident_bytes() const override { return image_.pixel_count() * (image_.has_depth() ? 20 : 16); }
     ReadReport report() const override { return report_; }
 
   private:
@@ -70,7 +74,8 @@ class ImageSource : public BandSource {
 // Band-by-band EXR, under the same policy as read() and write() (comp/io.h). The source
 // decodes only the chunks a band needs (OpenEXRCore, threads across chunks); it is nullptr
 // when the file is not one the fast EXR path decodes, or when options ask for a colour
-// conversion (read the file whole with read() then). Depth is not served. ReadOptions'
+// conversion (read the file whole with read() then). Z is served (as a distance, ReadOptions::depth)
+// to a band with a depth channel. ReadOptions'
 // layer and part apply as for read().
 std::unique_ptr<BandSource> open_exr_band_source(const std::string& path, const ReadOptions& options = {});
 // The sink writes each band as it comes to a temporary beside `path`, renamed over `path`

@@ -27,6 +27,7 @@
 #include "comp/graph.h"
 #include "comp/image.h"
 #include "comp/io.h"
+#include "comp/pass_through.h"
 
 namespace comp::expr {
 
@@ -114,9 +115,9 @@ struct Evaluation {
     // What the frame's load() and render() calls read (a render counts as float RGBA), for
     // the output's defaults (WriteOptions::follow_inputs); bound inputs are the caller's.
     std::vector<ReadReport> reads;
-    // The input each value passes through (comp/pass_through.h: whose metadata its file
-    // keeps), by save name, "" for the result; nullptr for a render or clear.
-    std::map<std::string, const Image*> kept_from;
+    // The input each value passes through (comp/pass_through.h: whose metadata and other
+    // channels its file keeps), by save name, "" for the result; no input for a render or clear.
+    std::map<std::string, PassThrough> kept_from;
 };
 
 // For streaming (the CLI's band-by-band path): bound inputs whose Image is a band buffer

@@ -459,3 +459,22 @@ TEST_F(Channels, CommandWritesRgbPngForRgbPngAndRgbaOnRequest) {
 }
 
 }  // namespace
+
+namespace {
+
+// --quality is JPEG's: a low quality gives a smaller file of a noisy frame; out of range
+// is a usage error (exit 2) and writes nothing.
+TEST_F(Channels, CommandJpegQualityOption) {
+    std::mt19937 rng(5);
+    comp::write(comp::test::random_image(rng, comp::Box{0, 0, 64, 64}, comp::Box{0, 0, 64, 64}), file("noise.exr"));
+    auto r = comp({"-e", "A", "A=noise.exr", "--quality", "10", "-o", "q10.jpg"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = comp({"-e", "A", "A=noise.exr", "--quality", "95", "-o", "q95.jpg"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_LT(std::filesystem::file_size(file("q10.jpg")), std::filesystem::file_size(file("q95.jpg")));
+    r = comp({"-e", "A", "A=noise.exr", "--quality", "0", "-o", "q0.jpg"});
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(file("q0.jpg")));
+}
+
+}  // namespace

@@ -313,4 +313,23 @@ TEST_F(PassThrough, TheDepthPassWritesZ) {
     }
 }
 
+// With --layer, the layer read is the colour and the main R, G, B, A give way to the
+// output's own: the rest (specular.*, id) pass, and the main Z is the layer's.
+TEST_F(PassThrough, ALayerReadLeavesTheOtherLayersToPass) {
+    write_render(file("beauty.exr"), "render dept", 0.5f);
+    comp::ReadOptions ro;
+    ro.layer = "diffuse";
+    comp::ReadReport report;
+    const comp::Image d = comp::read(file("beauty.exr"), ro, report);
+    EXPECT_TRUE(d.has_depth());
+    EXPECT_EQ(report.other_channels.names, (std::vector<std::string>{"id", "specular.B", "specular.G", "specular.R"}));
+    auto r = comp::test::run_comp({"-e", "D", "D=beauty.exr", "--layer", "D=diffuse", "-o", "d.exr"}, dir.path());
+    ASSERT_EQ(r.status, 0) << r.err;
+    const Channels got = read_channels(file("d.exr"));
+    EXPECT_FALSE(got.values.count("diffuse.R"));
+    EXPECT_TRUE(got.values.count("specular.G"));
+    EXPECT_TRUE(got.values.count("Z"));
+    EXPECT_FLOAT_EQ(got.values.at("R")[3], aov_value(4, 3, 0));  // diffuse.R, the colour read
+}
+
 }  // namespace

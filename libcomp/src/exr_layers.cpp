@@ -45,9 +45,10 @@ RoleIndex find_roles(const std::vector<std::string>& channels, const std::string
         const Role role = layer_channel_role(channels[i], layer);
         if (role != Role::None && r.of[int(role)] < 0) r.of[int(role)] = i;
     }
-    if (!layer.empty() && r[Role::A] < 0)
-        for (int i = 0; i < int(channels.size()) && r[Role::A] < 0; ++i)
-            if (layer_channel_role(channels[i], "") == Role::A) r.of[int(Role::A)] = i;
+    for (Role shared : {Role::A, Role::Z})
+        if (!layer.empty() && r[shared] < 0)
+            for (int i = 0; i < int(channels.size()) && r[shared] < 0; ++i)
+                if (layer_channel_role(channels[i], "") == shared) r.of[int(shared)] = i;
     return r;
 }
 

@@ -25,7 +25,8 @@ std::vector<std::string> colour_layers(const std::vector<std::string>& channels)
 // For each Role (R, G, B, A, Y, Z) the index in `channels` of the first channel with that
 // role in `layer`, -1 where none. A layer without an alpha of its own takes the main
 // layer's A (an AOV is premultiplied by the beauty's alpha, as Nuke's Shuffle keeps
-// rgba.alpha); its depth is only its own.
+// rgba.alpha), and one without a Z of its own the main Z (an AOV is of the beauty's
+// surfaces, so its depth is theirs).
 struct RoleIndex {
     int of[6] = {-1, -1, -1, -1, -1, -1};
     int operator[](Role r) const { return of[int(r)]; }

@@ -117,6 +117,12 @@ void OtherChannelRows::insert(Imf::FrameBuffer& fb, const Box& rows) {
     const Box moved{c.data.x0 + c.dx, c.data.y0 + c.dy, c.data.x1 + c.dx, c.data.y1 + c.dy};
     const Box copy = intersect(intersect(c.present, moved), rows);
     const Box file_rows{c.data.x0, copy.y0 - c.dy, c.data.x1, copy.y1 - c.dy};
+    std::size_t bytes = 0;
+    for (Imf::PixelType t : s.types)
+        bytes += checked_mul(std::size_t(rows.area()) + std::size_t(file_rows.area()), type_size(t),
+                             "the rows of the other channels");
+    reserve_memory(bytes, std::to_string(c.names.size()) + " other channels of " + c.path + ", " +
+                              std::to_string(rows.height()) + " rows at a time");
     Imf::FrameBuffer from;
     for (std::size_t i = 0; i < c.names.size(); ++i) {
         const std::size_t ts = type_size(s.types[i]);

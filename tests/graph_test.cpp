@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -101,6 +102,43 @@ TEST(FusedEvaluation, SpanWidthAndThreadsDoNotChangeTheResult) {
             o.threads = threads;
             EXPECT_TRUE(same_bits(dag.graph.evaluate(dag.root, o), ref)) << "span " << span << " threads " << threads;
         }
+}
+
+// Inputs whose pixels start 16, 32 or 48 bytes into a cache line (as numpy's arrays do,
+// wrapped by the Python module) move the slots with them, and the kernels run a few pixels
+// one at a time before their line-aligned vector body: none of it may change a bit.
+TEST(FusedEvaluation, InputsAtAnyOffsetWithinALineGiveTheSameBits) {
+    std::mt19937 rng(5);
+    for (const Box frame : {Box{0, 0, 97, 61}, Box{0, 0, 128, 40}}) {
+        for (int trial = 0; trial < 40; ++trial) {
+            const std::size_t offset_floats = 4 * (1 + rng() % 3);
+            std::vector<Image> inputs, shifted;
+            std::vector<std::vector<float>> storage;
+            for (int i = 0; i < 4; ++i) {
+                inputs.push_back(random_image(rng, frame, random_box(rng, frame), hostile));
+                const std::size_t floats = inputs.back().pixel_count() * 4;
+                storage.emplace_back(floats + 32);
+                float* base = storage.back().data();
+                float* at = base + (64 - reinterpret_cast<std::uintptr_t>(base) % 64) % 64 / 4 + offset_floats;
+                std::memcpy(at, inputs.back().pixels(), floats * sizeof(float));
+                shifted.push_back(Image::borrow(frame, inputs.back().data(), at, nullptr));
+            }
+            const int ops = 1 + int(rng() % 10);
+            std::mt19937 replay = rng;
+            RandomDag aligned, moved;
+            build_random(rng, inputs, ops, aligned);
+            build_random(replay, shifted, ops, moved);
+            for (int span : {0, 7}) {
+                comp::EvalOptions o;
+                o.span_pixels = span;
+                o.threads = 1;
+                ASSERT_TRUE(same_bits(moved.graph.evaluate(moved.root, o), aligned.eager))
+                    << "offset " << offset_floats * 4 << " bytes, span " << span << ", trial " << trial << "\n"
+                    << moved.graph.describe(moved.root);
+            }
+            ASSERT_TRUE(same_bits(moved.eager, aligned.eager)) << "eager, trial " << trial;
+        }
+    }
 }
 
 TEST(FusedEvaluation, SharedSubexpressionsAreOneNode) {

@@ -18,6 +18,7 @@
 #endif
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <type_traits>
 #include <vector>
@@ -182,22 +183,56 @@ void store_root(const SpanRun<T>& r, const Value<T>& root) {
     }
 }
 
+constexpr std::size_t line_bytes = 64;
+
+// Where this span's slots start within a cache line, in floats: at the offset of the first
+// input it reads in place, pixel x of the slot and of that input sharing one. The kernels
+// then align their vector body to whole lines for both (kernels.h, pixels_to_line); a
+// numpy array's pixels start 16 bytes into a line, comp's own images at a line start.
+template <typename T>
+std::size_t slot_shift(const Program& p, int y, int cx0, int cx1) {
+    if constexpr (std::is_same_v<T, float>) {
+        for (const Step& s : p.steps) {
+            const Span at = s.kind == NodeKind::Input ? row_slice(s.extent, y, cx0, cx1) : Span{};
+            if (at.empty()) continue;
+            const auto x = reinterpret_cast<std::uintptr_t>(s.image->pixel(at.x0 - s.dx, y - s.dy)) -
+                           std::uintptr_t(at.x0 - cx0) * 16;
+            return x % 16 == 0 ? x % line_bytes / sizeof(float) : 0;
+        }
+    }
+    return 0;
+}
+
+// A thread's slot buffers: p.slots slots of slot_floats each (a whole number of lines),
+// with a line to spare so that they can start anywhere within one (slot_shift).
+template <typename T>
+struct Scratch {
+    std::vector<T> buffer;
+    T* at(std::size_t shift_floats) {
+        const auto base = reinterpret_cast<std::uintptr_t>(buffer.data());
+        return buffer.data() + ((line_bytes - base % line_bytes) % line_bytes) / sizeof(T) + shift_floats;
+    }
+};
+
 template <typename T>
 void run_rows(const Program& p, const EvalOptions& options, Image& out) {
     const Box e = out.data();
-    const std::size_t slot_floats = std::size_t(p.span) * 4;
-    tbb::enumerable_thread_specific<std::vector<T>> scratch(
-        [&] { return std::vector<T>(std::size_t(std::max(p.slots, 1)) * slot_floats); });
+    constexpr std::size_t line = line_bytes / sizeof(T);
+    const std::size_t slot_floats = (std::size_t(p.span) * 4 + line - 1) / line * line;
+    tbb::enumerable_thread_specific<Scratch<T>> scratch(
+        [&] { return Scratch<T>{std::vector<T>(std::size_t(std::max(p.slots, 1)) * slot_floats + 2 * line)}; });
     const int rows = e.height();
     const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     const int grain = std::max(1, rows / std::max(1, threads * 16));
 
     tbb::parallel_for(tbb::blocked_range<int>(e.y0, e.y1, std::size_t(grain)), [&](const tbb::blocked_range<int>& r) {
-        SpanRun<T> run{p, out, scratch.local().data(), slot_floats};
+        Scratch<T>& slots = scratch.local();
+        SpanRun<T> run{p, out, nullptr, slot_floats};
         std::vector<Value<T>> values(p.steps.size());
         for (run.y = r.begin(); run.y != r.end(); ++run.y) {
             for (run.cx0 = e.x0; run.cx0 < e.x1; run.cx0 += p.span) {
                 run.cx1 = std::min(run.cx0 + p.span, e.x1);
+                run.slots = slots.at(slot_shift<T>(p, run.y, run.cx0, run.cx1));
                 for (std::size_t i = 0; i < values.size(); ++i) run_step(run, i, values);
                 store_root(run, values.back());
             }

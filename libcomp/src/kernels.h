@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 
 #include "ops_table.h"
@@ -88,13 +89,30 @@ struct Vec<double> {
     static V alpha(V v) { return __builtin_shufflevector(v, v, 3, 3, 3, 3, 7, 7, 7, 7); }
 };
 
-// A span: the vector body over groups of pixels, then the scalar tail. Loads complete
-// before stores, so out may alias a or b exactly (the evaluator works in place).
+// Pixels to run one at a time before out + 4 * that is 64-byte aligned (0 when out is not
+// pixel-aligned, which nothing makes). The executor places its slots at the same offset
+// within a line as the inputs a span reads (numpy's arrays start 16 bytes into a line), so
+// that after these few pixels every vector load and store of the body is line-aligned:
+// one that straddles two lines costs both, about a fifth more time on the 4K chain.
+template <typename T>
+inline std::size_t pixels_to_line(const T* out, std::size_t n) {
+    const auto at = reinterpret_cast<std::uintptr_t>(out);
+    if (at % (4 * sizeof(T)) != 0) return 0;
+    const std::size_t k = (std::uintptr_t(0) - at) % 64 / (4 * sizeof(T));
+    return k < n ? k : n;
+}
+
+// A span: a few pixels one at a time up to a line boundary of out, the vector body over
+// groups of pixels, then the scalar tail (the scalar and vector arithmetic give the same
+// bits). Loads complete before stores, so out may alias a or b exactly (the evaluator
+// works in place).
 template <Factor FA, Factor FB, AlphaRule AR, typename T>
 void span_kernel(const T* a, const T* b, T* out, std::size_t n) {
     using W = Vec<T>;
     using V = typename W::V;
     std::size_t i = 0;
+    for (const std::size_t head = pixels_to_line(out, n); i < head; ++i)
+        pixel_kernel<FA, FB, AR, T>(a + 4 * i, b + 4 * i, out + 4 * i);
     const V zero = {}, one = zero + T(1);
     for (; i + W::pixels <= n; i += W::pixels) {
         V pa, pb;

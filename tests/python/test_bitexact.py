@@ -17,6 +17,15 @@ from support import TempDirTest, hard_case
 FRAME = (0, 0, 40, 30)
 
 
+def at_offset(array, offset):
+    """A copy of array whose first pixel lies `offset` bytes past a 64-byte boundary."""
+    raw = numpy.empty(array.nbytes + 128, dtype=numpy.uint8)
+    start = (-raw.ctypes.data) % 64 + offset
+    copy = raw[start : start + array.nbytes].view(numpy.float32).reshape(array.shape)
+    copy[...] = array
+    return copy
+
+
 class BitIdentical(TempDirTest):
     def setUp(self):
         super().setUp()
@@ -77,6 +86,27 @@ class BitIdentical(TempDirTest):
         out = self.path("script.exr")
         self.run_comp(script_file, *[f"{n}={f}" for n, f in self.files.items()], "--data-type", "float", "-o", out)
         self.assertBitIdentical(got, comp.read(out), "the script")
+
+    def test_arrays_at_every_offset_within_a_cache_line(self):
+        """numpy's arrays start 16 bytes into a cache line, comp's images at one; comp lines
+        its working buffers up with the inputs (docs/python.md). The bits stay the C++ ones
+        at every offset, for the inputs and for an out= array."""
+        text = "((A in C) over darken(B, 0.8)) xor dissolve(C plus A, 0.6)"
+        want = self.cpp(text, "offsets")
+        for offset in (0, 16, 32, 48):
+            with self.subTest(offset=offset):
+                images = {n: comp.Image(at_offset(numpy.asarray(self.read[n]), offset), display=FRAME,
+                                        origin=(self.read[n].data.x0, self.read[n].data.y0)) for n in "ABC"}
+                for n, img in images.items():
+                    self.assertEqual(numpy.asarray(img).ctypes.data % 64, offset, n)
+                g = comp.Graph()
+                a, b, c = (g.input(images[n], n) for n in "ABC")
+                root = g.xor(g.over(g.in_(a, c), g.darken(b, 0.8)), g.dissolve(g.plus(c, a), 0.6))
+                self.assertBitIdentical(g.evaluate(root), want, "new Image")
+                extent = g.extent(root)
+                out = comp.Image(at_offset(numpy.zeros((extent.height, extent.width, 4), numpy.float32), 48 - offset),
+                                 display=FRAME, origin=(extent.x0, extent.y0))
+                self.assertBitIdentical(g.evaluate(root, out=out), want, "out=")
 
     def test_eager_equals_fused(self):
         g = comp.Graph()

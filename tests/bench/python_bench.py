@@ -5,7 +5,7 @@ the same layers, in the same run), OpenImageIO's Python ImageBufAlgo.over, and n
 by hand; each with its max error against a float64 reference. Medians of --reps rounds.
 
     /usr/bin/python3 tests/bench/python_bench.py --build build [--reps 5] [--threads 2]
-                                                 [--size 3840x2160] [--results FILE]
+                                                 [--size 3840x2160] [--write]
 
 --build is a build folder configured with COMP_BUILD_BENCH=ON (the default) and the Python
 module (COMP_PYTHON): it needs build/python and build/bench/graph_chain_bench. OpenImageIO's
@@ -15,10 +15,13 @@ fractional between, colour gradients, premultiplied (as comp_bench's chain_layer
 
 Each output policy is compared with its own: Python writing into an out= array with C++'s
 evaluate_into a touched output, Python's new Image with C++'s evaluate (both pay for
-allocating and first touching 127 MiB). numpy by hand is also timed into two arrays made
-once, which shows how much of its time is its temporaries' allocation and page faults.
+allocating and first touching 127 MiB). Both comp sides run in processes of their own that
+hold only the layers (read from the same raw files) and the output, so neither pays for the
+other's memory or this script's. numpy by hand is also timed into two arrays made once (what
+its temporaries' allocation and page faults cost), and comp on one thread, as numpy runs.
 Every row gives wall and CPU time (the process's, all threads, user + system): on a shared
 machine the wall time of a two-thread run depends on how much of two cores it got.
+--write puts the section into tests/bench/results.md between its python_bench.py markers.
 """
 
 import argparse
@@ -37,7 +40,9 @@ def parse_args():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--size", default="3840x2160")
     p.add_argument("--layers", type=int, default=8)
-    p.add_argument("--results", default=None, help="also write the table to this Markdown file")
+    p.add_argument("--worker", nargs=2, metavar=("MODE", "DIR"), help=argparse.SUPPRESS)  # see PythonWorker
+    p.add_argument("--write", action="store_true",
+                   help="also put the section in tests/bench/results.md, between its python_bench.py markers")
     return p.parse_args()
 
 
@@ -127,31 +132,57 @@ def to_oiio(a):
     return buf
 
 
-class CppChain:
-    """graph_chain_bench on the same layers, stored once as raw floats: each call runs it in
-    `mode` (into: a touched output; new: a new Image each time), timing `reps` evaluations
-    itself (process start and reading excluded), and returns its median wall and CPU
-    seconds; .result is its output."""
+class ChainProcesses:
+    """The layers stored once as raw floats, and the two comp sides run on them, each in a
+    process of its own that holds nothing but the layers and its output (as a pipeline's
+    would): graph_chain_bench for C++ (MODE into or new) and this script's --worker for
+    Python (out or new). Each times `reps` evaluations itself after a warm-up (start and
+    reading excluded) and returns its median wall and CPU seconds; result(key) is its output."""
 
-    def __init__(self, layers, w, h, threads):
+    def __init__(self, layers, w, h):
         self.tmp = tempfile.TemporaryDirectory(prefix="comp-python-bench-")
         self.files = []
         for k, a in enumerate(layers):
             self.files.append(os.path.join(self.tmp.name, f"L{k + 1}.raw"))
             a.tofile(self.files[-1])
-        self.out = os.path.join(self.tmp.name, "out.raw")
-        self.exe = os.path.join(ARGS.build, "bench", "graph_chain_bench")
-        self.w, self.h, self.threads = w, h, threads
+        self.w, self.h = w, h
 
-    def __call__(self, mode, reps=5):
-        args = [self.exe, str(self.w), str(self.h), str(reps), str(self.threads), mode, self.out, *self.files]
+    def cpp(self, mode, threads, reps=5):
+        exe = os.path.join(ARGS.build, "bench", "graph_chain_bench")
+        out = os.path.join(self.tmp.name, f"cpp-{mode}-{threads}.raw")
+        return self._run([exe, str(self.w), str(self.h), str(reps), str(threads), mode, out, *self.files])
+
+    def python(self, mode, threads):
+        return self._run([sys.executable, os.path.abspath(__file__), "--build", ARGS.build, "--size", ARGS.size,
+                          "--layers", str(len(self.files)), "--threads", str(threads), "--worker", mode, self.tmp.name])
+
+    def _run(self, args):
         r = subprocess.run(args, capture_output=True, text=True, check=True)
         wall, cpu = (float(v) for v in r.stdout.split())
         return wall, cpu
 
-    @property
-    def result(self):
-        return numpy.fromfile(self.out, dtype=numpy.float32).reshape(self.h, self.w, 4)
+    def result(self, key):
+        path = os.path.join(self.tmp.name, key + ".raw")
+        return numpy.fromfile(path, dtype=numpy.float32).reshape(self.h, self.w, 4)
+
+
+def python_worker(mode, folder):
+    """--worker: the Python side of ChainProcesses. The layers are read into numpy arrays
+    (numpy.fromfile: numpy's own allocation), wrapped, and evaluated 5 times after a warm-up,
+    into an out= array made once (`out`) or as a new Image each time (`new`)."""
+    w, h = (int(v) for v in ARGS.size.split("x"))
+    layers = [numpy.fromfile(os.path.join(folder, f"L{k + 1}.raw"), dtype=numpy.float32).reshape(h, w, 4)
+              for k in range(ARGS.layers)]
+    out = numpy.empty((h, w, 4), dtype=numpy.float32)
+    out[...] = 0  # touched once, as graph_chain_bench's output
+    if mode == "out":
+        run = lambda: comp_chain(layers, ARGS.threads, out)  # noqa: E731
+    else:
+        run = lambda: comp_chain_new(layers, ARGS.threads)  # noqa: E731
+    run()
+    wall, cpu, result = median_of(run, 5)
+    result.tofile(os.path.join(folder, f"py-{mode}-{ARGS.threads}.raw"))
+    print(f"{wall:.6f} {cpu:.6f}")
 
 
 def timed(f):
@@ -162,9 +193,15 @@ def timed(f):
 
 
 def median_of(f, n):
-    """The median wall and CPU seconds of n calls of f, and the last result."""
-    runs = [timed(f) for _ in range(n)]
-    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs), runs[-1][2]
+    """The median wall and CPU seconds of n calls of f, and the last result. Only one result
+    is kept: each replaces the one before once made, as graph_chain_bench's new Image does
+    (holding them all would make every call fault in fresh memory)."""
+    walls, cpus, result = [], [], None
+    for _ in range(n):
+        w, c, result = timed(f)
+        walls.append(w)
+        cpus.append(c)
+    return statistics.median(walls), statistics.median(cpus), result
 
 
 def load_text():
@@ -176,14 +213,13 @@ def main():
     t_start, load_start = time.perf_counter(), load_text()
     layers = [layer(w, h, k + 1) for k in range(ARGS.layers)]
     reference = numpy_chain([a.astype(numpy.float64) for a in layers])
-    cpp = CppChain(layers, w, h, ARGS.threads)
+    procs = ChainProcesses(layers, w, h)
     t = ARGS.threads
 
-    out = numpy.zeros((h, w, 4), dtype=numpy.float32)  # touched once, as graph_chain_bench's output
-    acc, tmp = numpy.zeros_like(out), numpy.zeros((h, w, 1), dtype=numpy.float32)
-    # (name, how it runs, calls a round, rounds). comp rows (a fraction of a second each) run
-    # 5 times back to back a round and count their median, as graph_chain_bench does inside
-    # its process, in twice the rounds of numpy's (seconds) and OpenImageIO's (minutes).
+    acc, tmp = numpy.zeros((h, w, 4), dtype=numpy.float32), numpy.zeros((h, w, 1), dtype=numpy.float32)
+    # name: (how it runs, the result's file for a comp process, rounds). A comp row's round is
+    # the median of 5 runs in its process; comp rows (a fraction of a second a run) run in
+    # twice the rounds of numpy's and OpenImageIO's (seconds).
     comp_rounds = 2 * ARGS.reps
     C_INTO, PY_OUT, C_NEW, PY_NEW, PY_1, NP, NP_PRE, OIIO = (
         f"comp Graph from C++, into a touched output (evaluate_into), {t} threads",
@@ -196,44 +232,45 @@ def main():
         f"OpenImageIO ImageBufAlgo.over from Python, {t} threads",
     )
     runs = {
-        C_INTO: (lambda: cpp("into"), 1, comp_rounds),
-        PY_OUT: (lambda: comp_chain(layers, t, out), 5, comp_rounds),
-        C_NEW: (lambda: cpp("new"), 1, comp_rounds),
-        PY_NEW: (lambda: comp_chain_new(layers, t), 5, comp_rounds),
-        PY_1: (lambda: comp_chain(layers, 1, out), 5, comp_rounds),
-        NP: (lambda: numpy_chain(layers), 1, ARGS.reps),
-        NP_PRE: (lambda: numpy_chain_preallocated(layers, acc, tmp), 1, ARGS.reps),
+        C_INTO: (lambda: procs.cpp("into", t), "cpp-into-%d" % t, comp_rounds),
+        PY_OUT: (lambda: procs.python("out", t), "py-out-%d" % t, comp_rounds),
+        C_NEW: (lambda: procs.cpp("new", t), "cpp-new-%d" % t, comp_rounds),
+        PY_NEW: (lambda: procs.python("new", t), "py-new-%d" % t, comp_rounds),
+        PY_1: (lambda: procs.python("out", 1), "py-out-1", comp_rounds),
+        NP: (lambda: numpy_chain(layers), None, ARGS.reps),
+        NP_PRE: (lambda: numpy_chain_preallocated(layers, acc, tmp), None, ARGS.reps),
     }
     if oiio is not None:
         bufs = [to_oiio(a) for a in layers]
-        runs[OIIO] = (lambda: oiio_chain(bufs, t), 1, min(3, ARGS.reps))  # minutes a run under load
-    comp_chain(layers, t, out), comp_chain_new(layers, t)  # the module's code and threads warmed up
+        runs[OIIO] = (lambda: oiio_chain(bufs, t), None, ARGS.reps)
     wall, cpu, results = {n: [] for n in runs}, {n: [] for n in runs}, {}
     # Rounds, so that drift on a shared machine hits every row alike.
     for rnd in range(comp_rounds):
-        for name, (f, calls, rounds) in runs.items():
+        for name, (f, key, rounds) in runs.items():
             if rnd >= rounds:
                 continue
-            if name in (C_INTO, C_NEW):
-                (ws, cs), results[name] = f(), None
+            if key:  # a comp process: it writes its result
+                ws, cs = f()
+                results[name] = key
             else:
-                ws, cs, results[name] = median_of(f, calls)
+                ws, cs, results[name] = timed(f)
             wall[name].append(ws)
             cpu[name].append(cs)
-    # Both C++ modes run the same program; the file holds the last run's result.
-    results[C_INTO] = results[C_NEW] = cpp.result
+    results = {n: procs.result(r) if isinstance(r, str) else r for n, r in results.items()}
     med = {n: (statistics.median(wall[n]), statistics.median(cpu[n])) for n in runs}
 
     def err(a):
         return float(numpy.max(numpy.abs(a.astype(numpy.float64) - reference)))
 
-    identical = numpy.array_equal(results[PY_OUT].view(numpy.uint32), results[C_INTO].view(numpy.uint32))
-    identical_new = numpy.array_equal(results[PY_NEW].view(numpy.uint32), results[C_INTO].view(numpy.uint32))
+    def same(a, b):
+        return numpy.array_equal(results[a].view(numpy.uint32), results[b].view(numpy.uint32))
+
+    identical, identical_new = same(PY_OUT, C_INTO), same(PY_NEW, C_NEW)
     base_w, base_c = med[C_INTO]
     lines = [
         f"{ARGS.layers}-layer over chain, {w}×{h} float RGBA ({w * h * 16 / 2**20:.0f} MiB a layer); medians of "
-        f"{comp_rounds} rounds for comp (a round's figure the median of 5 runs), {ARGS.reps} for numpy, "
-        f"{min(3, ARGS.reps)} for OpenImageIO; whole run {time.perf_counter() - t_start:.0f} s; load average {load_start} at the start, "
+        f"{comp_rounds} rounds for comp (a round's figure the median of 5 runs in a process holding only the layers and "
+        f"its output, C++ and Python alike), {ARGS.reps} for numpy and OpenImageIO; whole run {time.perf_counter() - t_start:.0f} s; load average {load_start} at the start, "
         f"{load_text()} at the end (1, 5, 15 min). CPU is the process's CPU time over all its threads, user and "
         "system (page faults included): on a loaded machine the steadier figure. Python's results are bit-identical "
         f"to C++'s: out= {identical}, new Image {identical_new}.",
@@ -261,12 +298,30 @@ def main():
     ]
     if oiio is not None:
         lines.append(f"- OpenImageIO against Python (out= array): {ratio(OIIO, PY_OUT)} slower.")
-    table = "\n".join(lines) + "\n"
-    print(table)
-    if ARGS.results:
-        with open(ARGS.results, "w") as f:
-            f.write(table)
+    section = "\n".join([START, "## From Python: the 8-layer chain through `import comp` (python_bench.py)", "", *lines, END]) + "\n"
+    print(section)
+    if ARGS.write:
+        write_section(os.path.join(os.path.dirname(os.path.abspath(__file__)), "results.md"), section)
+
+
+START, END = "<!-- python_bench.py -->", "<!-- /python_bench.py -->"
+
+
+def write_section(path, section):
+    """Replaces the section between the markers in path, or appends it (as frames.sh does)."""
+    with open(path) as f:
+        text = f.read()
+    start, end = text.find(START), text.find(END)
+    if start >= 0 and end > start:
+        text = text[:start] + section + text[end + len(END) + 1 :]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section
+    with open(path, "w") as f:
+        f.write(text)
 
 
 if __name__ == "__main__":
-    main()
+    if ARGS.worker:
+        python_worker(*ARGS.worker)
+    else:
+        main()

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace comp::raster {
 
@@ -80,6 +81,7 @@ void setup(TriangleList& out, std::array<WindowVertex, 3> v, Viewport vp, Cull c
         ymin = std::min(ymin, v[i].y), ymax = std::max(ymax, v[i].y);
     }
     t.area2 = area2;
+    t.inv_area = 1.0 / double(area2);
     t.edge = edges(t);
     t.front = front;
     t.object = object;
@@ -90,7 +92,7 @@ void setup(TriangleList& out, std::array<WindowVertex, 3> v, Viewport vp, Cull c
     if (t.bounds.empty()) return;
     t.attr = std::uint32_t(out.attrs.size());
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < out.n_attr; ++k) out.attrs.push_back(v[i].attr[k] * v[i].inv_w);
+        for (int k = 0; k < out.n_attr; ++k) out.attrs.push_back(double(v[i].attr[k] * v[i].inv_w));
     out.tris.push_back(t);
     out.bounds = hull(out.bounds, t.bounds);
 }
@@ -144,23 +146,38 @@ std::array<Edge, 3> edges(const Triangle& t) {
 }
 
 void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, AttrRange range, float* out) {
-    const auto& e = t.edge;
-    double inv_area = 1.0 / double(t.area2);
+    std::int64_t e[3];
+    edge_values(t, std::int64_t(at.x), std::int64_t(at.y), e);
+    interpolate_edges(list, t, e, range, out);
+}
+
+// The edge values are exact integers, far below 2^53 inside the guard band, so converting
+// them gives the same weights as evaluating the edge functions in double. Two attributes at
+// a time in vector registers: each lane does the scalar arithmetic, so the result is the same.
+void interpolate_edges(const TriangleList& list, const Triangle& t, const std::int64_t e[3], AttrRange range, float* out) {
+    typedef double v2d __attribute__((vector_size(16)));
     double l[3], q = 0;
     for (int i = 0; i < 3; ++i) {
-        l[i] = (double(e[i].a) * at.x + double(e[i].b) * at.y + double(e[i].c)) * inv_area;
+        l[i] = double(e[i]) * t.inv_area;
         q += l[i] * t.inv_w[i];
     }
     double iq = 1.0 / q;
-    const float* a = list.attrs.data() + t.attr;
     const int stride = list.n_attr;
-    for (int k = range.first; k < range.first + range.count; ++k)
-        out[k - range.first] = float((l[0] * a[k] + l[1] * a[stride + k] + l[2] * a[2 * stride + k]) * iq);
+    const double* a0 = list.attrs.data() + t.attr + range.first;
+    const double *a1 = a0 + stride, *a2 = a1 + stride;
+    const v2d l0{l[0], l[0]}, l1{l[1], l[1]}, l2{l[2], l[2]}, vq{iq, iq};
+    int k = 0;
+    for (; k + 2 <= range.count; k += 2) {
+        v2d x0, x1, x2;
+        std::memcpy(&x0, a0 + k, sizeof x0), std::memcpy(&x1, a1 + k, sizeof x1), std::memcpy(&x2, a2 + k, sizeof x2);
+        v2d r = (l0 * x0 + l1 * x1 + l2 * x2) * vq;
+        out[k] = float(r[0]), out[k + 1] = float(r[1]);
+    }
+    for (; k < range.count; ++k) out[k] = float((l[0] * a0[k] + l[1] * a1[k] + l[2] * a2[k]) * iq);
 }
 
 float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
-    double inv_area = 1.0 / double(t.area2);
-    return float((double(e0) * t.z[0] + double(e1) * t.z[1] + double(e2) * t.z[2]) * inv_area);
+    return float((double(e0) * t.z[0] + double(e1) * t.z[1] + double(e2) * t.z[2]) * t.inv_area);
 }
 
 float depth_slope(const Triangle& t) {

@@ -45,6 +45,7 @@ struct Triangle {
     float z[3];               // window depth in [0, 1]
     float inv_w[3];           // 1/w_clip, for perspective-correct interpolation
     std::int64_t area2;       // twice the area in grid units squared, > 0
+    double inv_area;          // 1 / area2, once per triangle rather than per fragment
     std::array<Edge, 3> edge; // set up once (edges()), used by every sample
     bool front;               // counter-clockwise in GL window space (glFrontFace(GL_CCW))
     int object;               // index into the caller's object list
@@ -55,7 +56,9 @@ struct Triangle {
 struct TriangleList {
     int n_attr = 0;
     std::vector<Triangle> tris;
-    std::vector<float> attrs;
+    // Each triangle's attributes over w, rounded to float as the vertex stage computes them and
+    // kept as doubles, which interpolation reads without converting each fragment.
+    std::vector<double> attrs;
     Box bounds;  // hull of the triangles' bounds
 };
 
@@ -102,6 +105,12 @@ struct AttrRange {
 // The weights l_i = E_i / area2 are linear in the window; attributes over w are too, so
 // a = sum(l_i a_i / w_i) / sum(l_i / w_i).
 void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, AttrRange range, float* out);
+// The same from the edge functions' values there (exact integers, as scan() gives them).
+void interpolate_edges(const TriangleList& list, const Triangle& t, const std::int64_t e[3], AttrRange range, float* out);
+// The edge functions' values at grid point (sx, sy).
+inline void edge_values(const Triangle& t, std::int64_t sx, std::int64_t sy, std::int64_t e[3]) {
+    for (int i = 0; i < 3; ++i) e[i] = t.edge[i].at(sx, sy);
+}
 // Window depth at (sx, sy): linear in window space, as OpenGL interpolates it.
 float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2);
 // max(|dz/dx|, |dz/dy|) per pixel: the slope glPolygonOffset's factor multiplies.

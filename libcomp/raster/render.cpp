@@ -111,6 +111,7 @@ struct Drawing {
     bool gl_order = false;
     std::vector<Item> in_order;
     std::vector<FragmentState> states;  // per frame object
+    std::vector<LitTerms> terms;        // per frame object: its material's light products (lit passes)
 };
 
 // The colour and shadow passes light their fragments; matte and depth do not.
@@ -164,6 +165,7 @@ void build_mesh(const Frame& f, const Object& o, const Mat4& mv, int index, Tria
     const int nl = int(s.lights.size());
     const bool vertex_light = lit_per_vertex(f, o);
     const Mesh& m = *o.mesh;
+    const LitTerms terms = vertex_light ? lit_terms(s, o.material) : LitTerms{};
     std::vector<ClipVertex> verts(m.positions.size());
     for (std::size_t i = 0; i < verts.size(); ++i) {
         ClipVertex& v = verts[i];
@@ -180,7 +182,7 @@ void build_mesh(const Frame& f, const Object& o, const Mat4& mv, int index, Tria
         v.attr[a_uv] = uv.x, v.attr[a_uv + 1] = uv.y;
         for (int k = 0; k < 4; ++k) v.attr[a_col + k] = m.colors[i][k];
         if (vertex_light) {
-            Lighting l = light_fragment(s, o.material, p, n);
+            Lighting l = light_fragment(s, terms, p, n);
             for (int k = 0; k < 3; ++k) v.attr[a_amb + k] = l.ambient[k];
             for (int j = 0; j < nl; ++j)
                 for (int k = 0; k < 3; ++k) v.attr[a_direct + 3 * j + k] = l.direct[j][k];
@@ -224,12 +226,12 @@ float opacity(const Object& o, const float* a) {
 // only the measured lights' shadowed direct light: then plate * (1 - alpha), i.e. `shadow
 // over plate`, has the luminance of the shadowed picture wherever the plate is the
 // unshadowed one.
-Pixel shade_shadow(const Drawing& d, const Object& o, const float* a, Vec3 p) {
+Pixel shade_shadow(const Drawing& d, const Object& o, const LitTerms& terms, const float* a, Vec3 p) {
     const Frame& f = d.frame;
     const Scene& s = *f.scene;
     if (!o.lit || !o.receive_shadows) return {0, 0, 0, 0};
     Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-    Lighting l = light_fragment(s, o.material, p, n);
+    Lighting l = light_fragment(s, terms, p, n);
     Vec3 unshadowed = l.ambient, lost{0.f}, shadowing{0.f};
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         unshadowed += l.direct[i];
@@ -246,12 +248,12 @@ Pixel shade_shadow(const Drawing& d, const Object& o, const float* a, Vec3 p) {
 
 // A lit object's colour at a fragment: lit here (Phong) or interpolated from the vertices
 // (Gouraud, flat), each light's direct part dimmed by its shadow.
-Vec3 lit_color(const Drawing& d, const Object& o, const float* a, Vec3 p) {
+Vec3 lit_color(const Drawing& d, const Object& o, const LitTerms& terms, const float* a, Vec3 p) {
     const Scene& s = *d.frame.scene;
     Lighting l;
     if (o.shading == Shading::Phong) {
         Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-        l = light_fragment(s, o.material, p, n);
+        l = light_fragment(s, terms, p, n);
     } else {
         l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
         for (std::size_t i = 0; i < s.lights.size(); ++i)
@@ -266,13 +268,28 @@ Vec3 lit_color(const Drawing& d, const Object& o, const float* a, Vec3 p) {
     return c;
 }
 
-// The filtered texel at grid point (sx, sy), where the texture coordinates are uv (the
-// fragment's own, already interpolated there).
-Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, const float* uv, std::int64_t sx, std::int64_t sy) {
-    // Screen-space derivatives of s,t: the same rational interpolant one pixel over.
+// A sample: the edge functions' values there (which scan() gives), from which every
+// attribute is interpolated.
+struct Sample {
+    std::int64_t e[3];
+};
+
+Sample sample_at(const Triangle& t, std::int64_t sx, std::int64_t sy) {
+    Sample s;
+    edge_values(t, sx, sy, s.e);
+    return s;
+}
+
+// The filtered texel at sample s, where the texture coordinates are uv (the fragment's own,
+// already interpolated there).
+Vec4 texel(const Frame& f, const Triangle& t, const Texture& texture, const float* uv, const Sample& s) {
+    // Screen-space derivatives of s,t: the same rational interpolant one pixel over (an edge
+    // function grows by a * 256 one pixel right, b * 256 one pixel down).
     float ux[2], uy[2];
-    interpolate(f.list, t, {double(sx + subpixel), double(sy)}, {a_uv, 2}, ux);
-    interpolate(f.list, t, {double(sx), double(sy + subpixel)}, {a_uv, 2}, uy);
+    std::int64_t ex[3], ey[3];
+    for (int i = 0; i < 3; ++i) ex[i] = s.e[i] + t.edge[i].a * subpixel, ey[i] = s.e[i] + t.edge[i].b * subpixel;
+    interpolate_edges(f.list, t, ex, {a_uv, 2}, ux);
+    interpolate_edges(f.list, t, ey, {a_uv, 2}, uy);
     TexDerivs dv{ux[0] - uv[0], ux[1] - uv[1], uy[0] - uv[0], uy[1] - uv[1]};
     return sample_texture(texture, uv[0], uv[1], dv);
 }
@@ -289,8 +306,7 @@ Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 
 
 // The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied,
 // or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
-Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int64_t sx, std::int64_t sy,
-                  bool straight = false) {
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sample& sample, bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     const Scene& s = *f.scene;
@@ -298,7 +314,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     Vec3 c;
     float al;
     if (o.lit) {
-        c = lit_color(d, o, a, p);
+        c = lit_color(d, o, d.terms[std::size_t(t.object)], a, p);
         if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
         al = o.alpha;
     } else {
@@ -307,7 +323,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     }
     Pixel out;
     Vec4 tex{1, 1, 1, 1};
-    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sx, sy);
+    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sample);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];
@@ -337,22 +353,22 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, std::int6
     return out;
 }
 
-// The fragment of triangle t at grid point (sx, sy), in the frame's pass (straight: see
-// shade_color).
-Pixel shade(const Drawing& d, const Triangle& t, std::int64_t sx, std::int64_t sy, bool straight = false) {
+// The fragment of triangle t at a sample, in the frame's pass (straight: see shade_color).
+Pixel shade(const Drawing& d, const Triangle& t, const Sample& sample, bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
     // and flat objects in the colour pass.
     float a[max_attrs];
     int n = lit_per_vertex(f, o) ? f.list.n_attr : std::min(f.list.n_attr, int(a_amb));
-    interpolate(f.list, t, {double(sx), double(sy)}, {0, n}, a);
+    interpolate_edges(f.list, t, sample.e, {0, n}, a);
     if (f.pass == Pass::Matte) {
         float al = opacity(o, a);
         return {al, al, al, al};
     }
-    if (f.pass == Pass::Shadow) return shade_shadow(d, o, a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
-    return shade_color(d, t, a, sx, sy, straight);
+    if (f.pass == Pass::Shadow)
+        return shade_shadow(d, o, d.terms[std::size_t(t.object)], a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
+    return shade_color(d, t, a, sample, straight);
 }
 
 // ---- The tile loop ------------------------------------------------------------------------
@@ -420,13 +436,14 @@ void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
             int k = tile.index(px, py);
             if (tile.vis[k] < 0) continue;
             const Triangle& t = f.list.tris[std::size_t(tile.vis[k])];
+            Sample sample = sample_at(t, grid(px, ox), grid(py, oy));
             if (f.pass == Pass::Depth) {
                 float z;
-                interpolate(f.list, t, {double(grid(px, ox)), double(grid(py, oy))}, {a_pos + 2, 1}, &z);
+                interpolate_edges(f.list, t, sample.e, {a_pos + 2, 1}, &z);
                 tile.zmin[k] = std::min(tile.zmin[k], -z);  // eye distance along the view axis
                 tile.color[k] = {1, 1, 1, 1};
             } else {
-                tile.color[k] = shade(d, t, grid(px, ox), grid(py, oy));
+                tile.color[k] = shade(d, t, sample);
             }
         }
 }
@@ -451,7 +468,7 @@ void draw_transparent(const Drawing& d, Tile& tile, int ox, int oy) {
                 int k = tile.index(px, py);
                 float z = depth_at(t, e0, e1, e2);
                 if (o.depth_test && !(z < tile.depth[k])) return;
-                Pixel c = shade(d, t, grid(px, ox), grid(py, oy));
+                Pixel c = shade(d, t, {{e0, e1, e2}});
                 if (d.oit) {
                     if (tile.frags.size() == tile.frags.capacity())
                         reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
@@ -489,7 +506,7 @@ void draw_in_gl_order(const Drawing& d, Tile& tile, int ox, int oy) {
             if (!passes_cull(item.cull, t.front)) continue;
             scan(t, box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
                 int k = tile.index(px, py);
-                Pixel c = shade(d, t, grid(px, ox), grid(py, oy), st.straight_source);
+                Pixel c = shade(d, t, {{e0, e1, e2}}, st.straight_source);
                 if (!compare(st.alpha_func, c[3], st.alpha_ref)) return;
                 if (!stencil_and_depth(st, depth_at(t, e0, e1, e2), tile.depth[k], tile.stencil[std::size_t(k)])) return;
                 // The colour buffer holds what GL's would: without blending, the fragment as it is.
@@ -692,6 +709,8 @@ comp::Image RenderPlan::draw() const {
     Drawing d(f, impl_->extent);
     d.tiles_at_once = arena.max_concurrency();
     build_shadow_maps(d, arena);
+    if (lit_pass(f.pass))
+        for (const DrawObject& o : f.objects) d.terms.push_back(lit_terms(*f.scene, o.obj->material));
     order_objects(d);
     draw_tiles(d, out, arena);
     return out;

@@ -18,7 +18,7 @@ void reserve_vertex_stage(const Scene& scene, const std::vector<bool>& chosen, i
         largest = std::max(largest, m.positions.size());
     }
     // Clipping can cut a triangle into several; most pass whole, so they count once.
-    std::size_t per_triangle = sizeof(Triangle) + 3 * std::size_t(n_attr) * sizeof(float);
+    std::size_t per_triangle = sizeof(Triangle) + 3 * std::size_t(n_attr) * sizeof(double);
     std::size_t bytes = checked_add(checked_mul(triangles, per_triangle, "triangles"),
                                     checked_mul(largest, sizeof(ClipVertex), "vertices"), "the vertex stage");
     if (bytes > memory_budget())

@@ -7,10 +7,25 @@
 
 namespace comp::raster {
 
-Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
+LitTerms lit_terms(const Scene& scene, const Material& m) {
+    LitTerms t;
+    t.base = m.emissive + m.ambient * scene.global_ambient;
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& l = scene.lights[i];
+        t.ambient[i] = m.ambient * l.ambient;
+        t.diffuse[i] = m.diffuse * l.diffuse;
+        t.specular[i] = m.specular * l.specular;
+        t.shiny[i] = t.specular[i].x != 0 || t.specular[i].y != 0 || t.specular[i].z != 0;
+    }
+    t.shininess = m.shininess;
+    return t;
+}
+
+Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n) {
     Lighting out;
-    out.ambient = m.emissive + m.ambient * scene.global_ambient;
-    Vec3 v = normalize(-p);  // local viewer: the eye is at the origin of eye space
+    out.ambient = m.base;
+    Vec3 v{0.f};
+    bool have_v = false;  // the view vector, only where a light has a specular term
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
         Vec3 L;
@@ -29,14 +44,18 @@ Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
             }
         }
         float k = att * spot;
-        out.ambient += k * (m.ambient * l.ambient);
+        out.ambient += k * m.ambient[i];
         float ndotl = dot(n, L);
         Vec3 direct{0.f};
         if (ndotl > 0) {
-            direct = ndotl * (m.diffuse * l.diffuse);
-            Vec3 h = normalize(L + v);
-            float ndoth = std::max(dot(n, h), 0.f);
-            direct += std::pow(ndoth, m.shininess) * (m.specular * l.specular);
+            direct = ndotl * m.diffuse[i];
+            // A black specular term adds exactly +0: skipped with its half vector and pow.
+            if (m.shiny[i]) {
+                if (!have_v) v = normalize(-p), have_v = true;  // local viewer: the eye is at the origin
+                Vec3 h = normalize(L + v);
+                float ndoth = std::max(dot(n, h), 0.f);
+                direct += std::pow(ndoth, m.shininess) * m.specular[i];
+            }
         }
         out.direct[i] = k * direct;
     }

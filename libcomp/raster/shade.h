@@ -18,11 +18,26 @@ namespace comp::raster {
 
 struct Lighting {
     Vec3 ambient;                     // e + a*a_global + sum att*spot*a*a_i
-    std::array<Vec3, max_lights> direct{};  // att*spot*(diffuse + specular) of each light
+    std::array<Vec3, max_lights> direct;  // att*spot*(diffuse + specular) of each light (those of the scene)
 };
 
+// What every fragment of one material shares: its products with each light's colours,
+// formed once per object rather than per fragment (the same products, so the same result).
+struct LitTerms {
+    Vec3 base;                              // e + a * a_global
+    std::array<Vec3, max_lights> ambient;   // a * a_i
+    std::array<Vec3, max_lights> diffuse;   // d * d_i
+    std::array<Vec3, max_lights> specular;  // s * s_i
+    std::array<bool, max_lights> shiny;     // s * s_i is not black: the half vector is needed
+    float shininess = 0.f;
+};
+LitTerms lit_terms(const Scene& scene, const Material& m);
+
 // p and n in eye coordinates; n must be unit length.
-Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n);
+Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n);
+inline Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
+    return light_fragment(scene, lit_terms(scene, m), p, n);
+}
 
 // Rec. 709 luminance of a linear colour: how "much light" a colour is, for the shadow pass.
 inline float luminance(Vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }

@@ -392,14 +392,15 @@ struct Tile {
     std::vector<float> depth;     // window depth of this sample pass
     std::vector<float> zmin;      // depth pass: the nearest eye distance over all samples
     std::vector<Pixel> color;     // this sample pass's colour
-    std::vector<float> acc;       // 4 floats per pixel: the sum over samples
+    std::vector<float> acc;       // 4 floats per pixel: the sum over samples (several samples only)
     std::vector<Fragment> frags;  // order-independent transparency: this pass's fragments
     std::vector<std::uint8_t> stencil;  // GL order only: the 8-bit stencil buffer, cleared to 0
 };
 
 Tile::Tile(const Frame& f, const Box& b)
     : box(b), width(b.width()), pixels(b.width() * b.height()), bins(f.objects.size()), vis(pixels), depth(pixels),
-      zmin(pixels, std::numeric_limits<float>::infinity()), color(pixels), acc(std::size_t(pixels) * 4, 0.f) {
+      zmin(pixels, std::numeric_limits<float>::infinity()), color(pixels),
+      acc(f.pattern.size() > 1 ? std::size_t(pixels) * 4 : 0, 0.f) {
     // Bin the triangles once: only those whose bounds meet the tile, per object.
     for (std::size_t oi = 0; oi < f.objects.size(); ++oi)
         for (std::uint32_t i = f.objects[oi].begin; i < f.objects[oi].end; ++i)
@@ -535,18 +536,24 @@ void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stri
             draw_transparent(d, tile, ox, oy);
             if (d.oit && !tile.frags.empty()) composite_fragments(tile);
         }
-        // 3. Accumulate.
-        for (int k = 0; k < tile.pixels; ++k)
-            for (int ch = 0; ch < 4; ++ch) tile.acc[std::size_t(k) * 4 + ch] += tile.color[k][ch];
+        // 3. Accumulate (one sample: its colour is the result).
+        if (!tile.acc.empty())
+            for (int k = 0; k < tile.pixels; ++k)
+                for (int ch = 0; ch < 4; ++ch) tile.acc[std::size_t(k) * 4 + ch] += tile.color[k][ch];
     }
 
-    // Resolve: the average of the sample passes, in premultiplied space.
+    // Resolve: the average of the sample passes, in premultiplied space. One sample is
+    // written as the sum and average would make it: 0 + c (which turns -0 into +0), times 1.
     const int tw = box.width(), th = box.height();
     const float inv = 1.f / float(f.pattern.size());
     for (int py = 0; py < th; ++py) {
         float* dst = out_rgba + std::size_t(py) * out_stride;
-        for (int px = 0; px < tw; ++px)
-            for (int ch = 0; ch < 4; ++ch) dst[px * 4 + ch] = tile.acc[(std::size_t(py) * tw + px) * 4 + ch] * inv;
+        if (tile.acc.empty())
+            for (int px = 0; px < tw; ++px)
+                for (int ch = 0; ch < 4; ++ch) dst[px * 4 + ch] = 0.f + tile.color[std::size_t(py) * tw + px][ch];
+        else
+            for (int px = 0; px < tw; ++px)
+                for (int ch = 0; ch < 4; ++ch) dst[px * 4 + ch] = tile.acc[(std::size_t(py) * tw + px) * 4 + ch] * inv;
         if (out_z)
             for (int px = 0; px < tw; ++px)
                 out_z[std::size_t(py) * (out_stride / 4) + px] = tile.zmin[std::size_t(py) * tw + px];

@@ -15,6 +15,13 @@
 
 namespace comp::raster {
 
+// floor(x) for |x| < 2^31 (map coordinates are within the map, or near it): truncation, one
+// down where it rounded up; exact, and cheaper than std::floor without SSE4.1.
+inline int floor_int(float x) {
+    int i = int(x);
+    return i - (x < float(i));
+}
+
 // One light's depth map and the matrix that takes camera eye coordinates into it.
 struct ShadowMap {
     int size = 0;
@@ -51,19 +58,26 @@ struct ShadowMap {
     // bilinearly, as a GL sampler2DShadow with linear filtering returns them.
     float lit_linear(float tx, float ty, float z) const {
         float u = tx - 0.5f, v = ty - 0.5f;
-        int i = int(std::floor(u)), j = int(std::floor(v));
+        int i = floor_int(u), j = floor_int(v);
         float a = u - float(i), b = v - float(j);
         return (1 - b) * ((1 - a) * lit(i, j, z) + a * lit(i + 1, j, z)) + b * ((1 - a) * lit(i, j + 1, z) + a * lit(i + 1, j + 1, z));
     }
     // The lit fraction of the pcf x pcf comparisons around (tx, ty), one texel apart (each
     // nearest, or linear as above).
     float filtered(float tx, float ty, float z) const {
-        int i0 = int(std::floor(tx - 0.5f * float(pcf) + 0.5f)), j0 = int(std::floor(ty - 0.5f * float(pcf) + 0.5f));
+        int i0 = floor_int(tx - 0.5f * float(pcf) + 0.5f), j0 = floor_int(ty - 0.5f * float(pcf) + 0.5f);
         float sum = 0;
         if (linear) {
             float h = 0.5f * float(pcf - 1);
             for (int j = 0; j < pcf; ++j)
                 for (int i = 0; i < pcf; ++i) sum += lit_linear(tx + float(i) - h, ty + float(j) - h, z);
+        } else if (i0 >= 0 && j0 >= 0 && i0 + pcf <= size && j0 + pcf <= size) {
+            // All on the map (nearly every fragment): the same comparisons in the same order,
+            // without testing each texel's bounds.
+            for (int j = j0; j < j0 + pcf; ++j) {
+                const float* row = depth.get() + std::size_t(j) * size + i0;
+                for (int i = 0; i < pcf; ++i) sum += z <= row[i] ? 1.f : 0.f;
+            }
         } else {
             for (int j = j0; j < j0 + pcf; ++j)
                 for (int i = i0; i < i0 + pcf; ++i) sum += lit(i, j, z);

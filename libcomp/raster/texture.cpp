@@ -109,6 +109,7 @@ int wrap_index(int i, int n, Wrap w) {
     if (unsigned(i) < unsigned(n)) return i;  // inside: every mode keeps it (and skips the division)
     switch (w) {
         case Wrap::Repeat: {
+            if ((n & (n - 1)) == 0) return i & (n - 1);  // a power of two: the same residue, no division
             int r = i % n;
             return r < 0 ? r + n : r;
         }
@@ -124,7 +125,11 @@ int wrap_index(int i, int n, Wrap w) {
 int texel_floor(float x) {
     constexpr float lim = float(1 << 30);
     if (std::isnan(x)) return 0;
-    return int(std::clamp(std::floor(x), -lim, lim));
+    // floor by truncation, one down where that rounded up (negative fractions): exact, and
+    // without SSE4.1's roundss much cheaper than std::floor.
+    float c = std::clamp(x, -lim, lim);
+    int i = int(c);
+    return i - (c < float(i));
 }
 
 Vec4 fetch(const Texture& tex, const MipLevel& l, int s, int t) {
@@ -162,7 +167,9 @@ Vec4 sample_level(const Texture& tex, const MipLevel& l, float s, float t, bool 
 
 float texture_lod(const Texture& tex, const TexDerivs& d) {
     float w = float(tex.levels[0].width), h = float(tex.levels[0].height);
-    float rx = std::hypot(d.dsdx * w, d.dtdx * h), ry = std::hypot(d.dsdy * w, d.dtdy * h);
+    // hypot of floats in double, which cannot overflow or lose precision there, rounded once.
+    auto hypot = [](float a, float b) { return float(std::sqrt(double(a) * double(a) + double(b) * double(b))); };
+    float rx = hypot(d.dsdx * w, d.dtdx * h), ry = hypot(d.dsdy * w, d.dtdy * h);
     float rho = std::max(rx, ry);
     return rho > 0 ? std::log2(rho) : -1e30f;
 }

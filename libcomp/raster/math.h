@@ -6,6 +6,15 @@
 #include <array>
 #include <cmath>
 
+// The fragment stage's hottest functions are also compiled for AVX2 and picked when the
+// program loads, where the CPU has it (a portable build otherwise targets SSE2 only). The
+// build's -ffp-contract=off keeps FMA out, so each clone computes the same bits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define COMP_RASTER_HOT __attribute__((target_clones("avx2", "default")))
+#else
+#define COMP_RASTER_HOT
+#endif
+
 namespace comp::raster {
 
 struct Vec2 {

@@ -154,7 +154,7 @@ void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, Attr
 // The edge values are exact integers, far below 2^53 inside the guard band, so converting
 // them gives the same weights as evaluating the edge functions in double. Two attributes at
 // a time in vector registers: each lane does the scalar arithmetic, so the result is the same.
-void interpolate_edges(const TriangleList& list, const Triangle& t, const std::int64_t e[3], AttrRange range, float* out) {
+COMP_RASTER_HOT void interpolate_edges(const TriangleList& list, const Triangle& t, const std::int64_t e[3], AttrRange range, float* out) {
     typedef double v2d __attribute__((vector_size(16)));
     double l[3], q = 0;
     for (int i = 0; i < 3; ++i) {

@@ -354,7 +354,7 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sam
 }
 
 // The fragment of triangle t at a sample, in the frame's pass (straight: see shade_color).
-Pixel shade(const Drawing& d, const Triangle& t, const Sample& sample, bool straight = false) {
+COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& sample, bool straight = false) {
     const Frame& f = d.frame;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     // Only the attributes this fragment reads: per-vertex lighting exists only for Gouraud
@@ -519,7 +519,7 @@ void draw_in_gl_order(const Drawing& d, Tile& tile, int ox, int oy) {
 
 // One tile of the result: all its sample passes, then their average into out_rgba (and the
 // nearest depth into out_z for the depth pass).
-void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
+COMP_RASTER_HOT void render_tile(const Drawing& d, const Box& box, float* out_rgba, int out_stride, float* out_z) {
     const Frame& f = d.frame;
     Tile tile(f, box);
     for (const auto& off : f.pattern) {

@@ -21,7 +21,7 @@ LitTerms lit_terms(const Scene& scene, const Material& m) {
     return t;
 }
 
-Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n) {
+COMP_RASTER_HOT Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n) {
     Lighting out;
     out.ambient = m.base;
     Vec3 v{0.f};

@@ -143,7 +143,7 @@ Vec4 lerp(const Vec4& a, const Vec4& b, float f) {
     return {a.x + (b.x - a.x) * f, a.y + (b.y - a.y) * f, a.z + (b.z - a.z) * f, a.w + (b.w - a.w) * f};
 }
 
-Vec4 sample_level(const Texture& tex, const MipLevel& l, float s, float t, bool linear) {
+COMP_RASTER_HOT Vec4 sample_level(const Texture& tex, const MipLevel& l, float s, float t, bool linear) {
     // Texel (i, j) covers [i, i+1) x [j, j+1) in texel units; its centre is at i + 1/2.
     float u = s * float(l.width), v = t * float(l.height);
     if (!linear) return fetch(tex, l, texel_floor(u), texel_floor(v));
@@ -174,7 +174,7 @@ float texture_lod(const Texture& tex, const TexDerivs& d) {
     return rho > 0 ? std::log2(rho) : -1e30f;
 }
 
-Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
+COMP_RASTER_HOT Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
     float lambda = texture_lod(tex, d);
     // lambda <= 0: a texel covers at least a pixel, magnification.
     if (lambda <= 0.f) return sample_level(tex, tex.levels[0], s, t, tex.mag_filter == Filter::Linear);

@@ -590,14 +590,14 @@ void collect_deep_fragments(const Drawing& d, Tile& tile, int ox, int oy, std::v
         for (std::uint32_t ti : tile.bins[oi]) {
             const Triangle& t = f.list.tris[ti];
             if (!passes_cull(o.cull, t.front)) continue;
-            scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t, std::int64_t, std::int64_t) {
-                const std::int64_t sx = grid(px, ox), sy = grid(py, oy);
+            scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+                const std::int64_t e[3] = {e0, e1, e2};
                 float z;
-                interpolate(f.list, t, {double(sx), double(sy)}, {a_pos + 2, 1}, &z);
+                interpolate_edges(f.list, t, e, {a_pos + 2, 1}, &z);
                 if (frags.size() == frags.capacity())
                     reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * frags.size()), sizeof(DeepFragment),
                                       d.tiles_at_once);
-                frags.push_back({tile.index(px, py), int(oi), -z, shade(d, t, sx, sy)});
+                frags.push_back({tile.index(px, py), int(oi), -z, shade(d, t, {{e0, e1, e2}})});
             });
         }
     }
@@ -794,6 +794,19 @@ const comp::Box& RenderPlan::extent() const { return impl_->extent; }
 
 comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene); }
 
+namespace {
+
+// What every draw does before its tiles, the flat passes and the deep pass alike: the shadow
+// maps, and the lit objects' light products (shade reads them for every lit fragment).
+void prepare(Drawing& d, tbb::task_arena& arena) {
+    d.tiles_at_once = arena.max_concurrency();
+    build_shadow_maps(d, arena);
+    if (lit_pass(d.frame.pass))
+        for (const DrawObject& o : d.frame.objects) d.terms.push_back(lit_terms(*d.frame.scene, o.obj->material));
+}
+
+}  // namespace
+
 comp::Image RenderPlan::draw() const {
     const Frame& f = impl_->frame;
     if (f.pass == Pass::Deep) return comp::flatten(draw_deep());
@@ -804,10 +817,7 @@ comp::Image RenderPlan::draw() const {
     tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
                                         : tbb::task_arena::automatic);
     Drawing d(f, impl_->extent);
-    d.tiles_at_once = arena.max_concurrency();
-    build_shadow_maps(d, arena);
-    if (lit_pass(f.pass))
-        for (const DrawObject& o : f.objects) d.terms.push_back(lit_terms(*f.scene, o.obj->material));
+    prepare(d, arena);
     order_objects(d);
     draw_tiles(d, out, arena);
     return out;
@@ -821,8 +831,7 @@ comp::DeepImage RenderPlan::draw_deep() const {
     tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
                                         : tbb::task_arena::automatic);
     Drawing d(f, data);
-    d.tiles_at_once = arena.max_concurrency();
-    build_shadow_maps(d, arena);
+    prepare(d, arena);
     const int tiles_x = (data.width() + tile_size - 1) / tile_size, tiles_y = (data.height() + tile_size - 1) / tile_size;
     std::vector<Box> boxes;
     for (int ty = 0; ty < tiles_y; ++ty)

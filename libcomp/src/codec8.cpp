@@ -75,7 +75,7 @@ Box stored_frame(const Box& display, const Box& data) {
 }
 
 std::unique_ptr<RowWriter> open_writer(const OutputPlan& plan, const Box& frame, AtomicFile& file) {
-    // A row of floats and one of samples (the JPEG writer reserves its whole frame itself).
+    // A row of floats and one of samples: both writers, libspng and libjpeg, take rows.
     const std::string what = "a row of " + std::to_string(frame.width()) + " pixels for " + plan.path;
     reserve_memory(checked_mul(std::size_t(frame.width()), std::size_t(24), what), what);
     return plan.ext == "png" ? open_png_writer(plan, frame, file) : open_jpeg_writer(plan, frame, file);

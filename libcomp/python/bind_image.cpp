@@ -44,8 +44,11 @@ void check_pixels(const py::buffer_info& info) {
 }
 
 bool usable_as_is(const py::buffer_info& info) {
-    const auto w = info.shape[1];
-    return !info.readonly && info.strides[2] == 4 && info.strides[1] == 16 && info.strides[0] == w * 16 &&
+    // Rows may be padded, a window into a larger array, or bottom-up (a negative stride):
+    // Image::borrow takes any row stride; pixels must be packed RGBA and 16-byte aligned.
+    const auto w = info.shape[1], rows = info.strides[0];
+    return !info.readonly && info.strides[2] == 4 && info.strides[1] == 16 && rows % 16 == 0 &&
+           (rows >= w * 16 || -rows >= w * 16 || info.shape[0] <= 1) &&
            reinterpret_cast<std::uintptr_t>(info.ptr) % 16 == 0;
 }
 
@@ -80,13 +83,14 @@ ImagePtr from_buffer(const py::buffer& array, std::optional<Box> display, std::p
         py::gil_scoped_acquire gil;
         delete static_cast<py::buffer_info*>(p);
     });
-    return std::make_shared<Image>(Image::borrow(frame, data, pixels, std::move(owner)));
+    const py::ssize_t row_stride = h <= 1 ? py::ssize_t(w) * 16 : held->strides[0];
+    return std::make_shared<Image>(Image::borrow(frame, data, pixels, row_stride, std::move(owner)));
 }
 
 py::buffer_info pixels_view(Image& im) {
     const py::ssize_t h = im.data().height(), w = im.data().width();
     return py::buffer_info(im.pixels(), sizeof(float), py::format_descriptor<float>::format(), 3, {h, w, py::ssize_t(4)},
-                           {w * 16, py::ssize_t(16), py::ssize_t(4)});
+                           {py::ssize_t(im.row_stride()) * 4, py::ssize_t(16), py::ssize_t(4)});
 }
 
 py::object depth_view(const py::object& self) {

@@ -815,7 +815,7 @@ void Writer::write_rows(const Image& band) {
             fb.insert("Z", Imf::Slice(Imf::FLOAT, base(z, b.y0, sizeof(float), zys), sizeof(float), zys));
         }
         if (s.type == PixelType::Float && !s.other) {
-            const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(w);
+            const std::size_t xs = 4 * sizeof(float), ys = std::size_t(band.row_stride()) * sizeof(float);
             for (int c = 0; c < 4; ++c)
                 fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, xs, ys), xs, ys));
             s.out->setFrameBuffer(fb);
@@ -832,7 +832,7 @@ void Writer::write_rows(const Image& band) {
         if (!s.strip_rows) s.strip_rows = std::min(256, s.data.height());
         if (half && !s.halves) s.halves.reset(new uint16_t[std::size_t(s.strip_rows) * w * 4]);
         const std::size_t hxs = 4 * sizeof(uint16_t), hys = hxs * std::size_t(w);
-        const std::size_t fxs = 4 * sizeof(float), fys = fxs * std::size_t(w);
+        const std::size_t fxs = 4 * sizeof(float), fys = std::size_t(band.row_stride()) * sizeof(float);
         for (int y0 = b.y0; y0 < b.y1; y0 += s.strip_rows) {
             const int rows = std::min(s.strip_rows, b.y1 - y0);
             uint16_t* halves = s.halves.get();

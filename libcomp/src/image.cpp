@@ -89,6 +89,7 @@ Image::Buffer Image::allocate(std::size_t floats) {
 Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
     : display_(display), data_(data.empty() ? Box{} : data) {
     checked_buffer_bytes(data_, channels + (with_depth ? 1 : 0));
+    row_stride_ = std::ptrdiff_t(data_.width()) * channels;
     rgba_ = allocate(pixel_count() * channels);
     capacity_ = pixel_count();
     if (init == Init::Zero && rgba_) std::memset(rgba_.get(), 0, pixel_count() * channels * sizeof(float));
@@ -98,24 +99,42 @@ Image::Image(const Box& display, const Box& data, Init init, bool with_depth)
 Image::Image(int width, int height, Init init, bool with_depth)
     : Image(Box{0, 0, width, height}, Box{0, 0, width, height}, init, with_depth) {}
 
-Image Image::borrow(const Box& display, const Box& data, float* rgba, std::shared_ptr<void> owner) {
+Image Image::borrow(const Box& display, const Box& data, float* rgba, std::ptrdiff_t row_stride_bytes,
+                    std::shared_ptr<void> owner) {
     Image im;
     im.display_ = display;
     im.data_ = data.empty() ? Box{} : data;
     checked_buffer_bytes(im.data_, channels);
+    im.row_stride_ = std::ptrdiff_t(im.data_.width()) * channels;
     if (im.pixel_count() == 0) return im;
     if (!rgba || reinterpret_cast<std::uintptr_t>(rgba) % 16 != 0)
         throw Error("Image::borrow: the pixels must be 16-byte aligned");
+    const std::ptrdiff_t row_bytes = std::ptrdiff_t(im.data_.width()) * 16;
+    if (row_stride_bytes % 16 != 0 || (row_stride_bytes < row_bytes && -row_stride_bytes < row_bytes))
+        throw Error("Image::borrow: a row stride of " + std::to_string(row_stride_bytes) +
+                    " bytes for rows of " + std::to_string(row_bytes) +
+                    " bytes: it must be a multiple of 16 bytes (one RGBA float pixel) and at least a row in size");
+    im.row_stride_ = row_stride_bytes / std::ptrdiff_t(sizeof(float));
     im.rgba_ = Buffer(rgba, FreeDeleter{false});
-    im.capacity_ = im.pixel_count();
+    im.capacity_ = 0;  // never reused for another data window
     im.owner_ = std::move(owner);
     return im;
 }
 
+Image Image::borrow(const Box& display, const Box& data, float* rgba, std::shared_ptr<void> owner) {
+    return borrow(display, data, rgba, std::ptrdiff_t(data.empty() ? 0 : data.width()) * 16, std::move(owner));
+}
+
 Image::Image(const Image& other) : display_(other.display_), data_(other.data_) {
+    row_stride_ = std::ptrdiff_t(data_.width()) * channels;
     rgba_ = allocate(pixel_count() * channels);
     capacity_ = pixel_count();
-    if (rgba_) std::memcpy(rgba_.get(), other.rgba_.get(), pixel_count() * channels * sizeof(float));
+    if (other.contiguous()) {
+        if (rgba_) std::memcpy(rgba_.get(), other.rgba_.get(), pixel_count() * channels * sizeof(float));
+    } else {
+        for (int y = data_.y0; y < data_.y1; ++y)
+            std::memcpy(row(y), other.row(y), std::size_t(data_.width()) * channels * sizeof(float));
+    }
     if (other.depth_) {
         depth_ = allocate(pixel_count());
         std::memcpy(depth_.get(), other.depth_.get(), pixel_count() * sizeof(float));
@@ -137,6 +156,7 @@ void Image::reset_data_window(const Box& data) {
         if (depth_) depth_ = allocate(capacity_);
     }
     data_ = d;
+    row_stride_ = std::ptrdiff_t(data_.width()) * channels;
 }
 
 Pixel Image::at(int x, int y) const {

@@ -62,7 +62,8 @@ Image read_file(const std::string& path, const ReadOptions& options, ReadReport&
 // An EXR holds associated values, so only a colour space other than the working space
 // costs a converted copy.
 void write_exr(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {
-    if (plan.type == DataType::Half) report.half_overflow = count_half_overflow(image.pixels(), image.pixel_count() * 4);
+    if (plan.type == DataType::Half)
+        image.for_each_row([&](const float* row, std::size_t n) { report.half_overflow += count_half_overflow(row, n * 4); });
     if (!plan.converts_colour()) {
         exr::write(image, file, plan.exr_pixel_type(), plan.compression, {false, &plan.metadata, &plan.other_channels});
         return;

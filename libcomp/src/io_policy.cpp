@@ -20,9 +20,10 @@ namespace comp {
 namespace detail {
 
 std::int64_t count_nonfinite(const Image& img) {
-    const float* p = img.pixels();
     std::int64_t n = 0;
-    for (std::size_t i = 0, e = img.pixel_count() * 4; i < e; ++i) n += !std::isfinite(p[i]);
+    img.for_each_row([&](const float* p, std::size_t pixels) {
+        for (std::size_t i = 0; i < pixels * 4; ++i) n += !std::isfinite(p[i]);
+    });
     return n;
 }
 

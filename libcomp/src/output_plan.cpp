@@ -126,10 +126,11 @@ bool opaque_over_frame(const Image& image) {
 
 // True when R = G = B at every pixel of the data window (the stored region outside it is 0).
 bool grey_everywhere(const Image& image) {
-    const float* p = image.pixels();
-    for (std::size_t i = 0, n = image.pixel_count(); i < n; ++i, p += 4)
-        if (!(p[0] == p[1] && p[1] == p[2])) return false;
-    return true;
+    bool grey = true;
+    image.for_each_row([&](const float* p, std::size_t n) {
+        for (std::size_t i = 0; grey && i < n; ++i, p += 4) grey = p[0] == p[1] && p[1] == p[2];
+    });
+    return grey;
 }
 
 }  // namespace

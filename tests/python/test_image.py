@@ -47,6 +47,20 @@ class ArraysIn(unittest.TestCase):
         gc.collect()
         self.assertEqual(img.at(1, 1), (0.25,) * 4)
 
+    def test_windows_and_bottom_up_views_are_wrapped(self):
+        big = hard_case(20, 24, seed=3)
+        b = hard_case(9, 12, seed=4)
+        for what, view in {"window": big[5:14, 6:18], "bottom-up": big[::-1][2:11, 3:15],
+                           "padded rows": numpy.pad(big, ((0, 0), (0, 3), (0, 0)))[:9, :12]}.items():
+            with self.subTest(what):
+                img = comp.Image(view)
+                self.assertTrue(numpy.shares_memory(numpy.asarray(img), view))
+                self.assertTrue(numpy.array_equal(numpy.asarray(img), view))
+                copied = comp.Image(view, copy=True)
+                wrapped_result = numpy.asarray(comp.over(img, comp.Image(b)))
+                copied_result = numpy.asarray(comp.over(copied, comp.Image(b)))
+                self.assertEqual(wrapped_result.tobytes(), copied_result.tobytes())
+
     def test_copy_when_asked_or_not_usable_as_is(self):
         array = hard_case(6, 8, seed=2)
         cases = {

@@ -61,10 +61,20 @@ class Image {
     Image(const Box& display, const Box& data, Init init = Init::Zero, bool with_depth = false);
     // A full-frame image of w x h at the origin.
     Image(int width, int height, Init init = Init::Zero, bool with_depth = false);
-    // An image over pixels it does not own (no depth): `rgba` holds data.area() pixels, rows
-    // contiguous, 16-byte aligned; `owner` is released once the image stops using them (it is
-    // destroyed, or reset_data_window needs more room). For bindings: the Python module wraps
-    // a numpy array this way instead of copying it. A copy of the image owns its pixels.
+    // An image over pixels it does not own (no depth), for pipelines and bindings that already
+    // hold pixels: the Python module wraps a numpy array this way instead of copying it.
+    // `rgba` points at pixel (data.x0, data.y0), interleaved premultiplied float RGBA (16 bytes
+    // a pixel: the kernels read pixels as they lie), 16-byte aligned. Row y + 1 starts
+    // `row_stride_bytes` after row y: data.width() * 16 for contiguous rows, more for padded
+    // rows or a window into a larger buffer, negative for a bottom-up buffer (OpenGL's
+    // glReadPixels order); a multiple of 16 whose size is at least data.width() * 16. `owner`
+    // is released once the image stops using the pixels (it is destroyed, or given a new data
+    // window: reset_data_window never writes a borrowed buffer in a new layout). Writing into
+    // a borrowed image (Graph::evaluate_into) writes the caller's memory. A copy owns its pixels,
+    // rows contiguous. Other layouts (RGB, half, planar) are copied in, not borrowed.
+    static Image borrow(const Box& display, const Box& data, float* rgba, std::ptrdiff_t row_stride_bytes,
+                        std::shared_ptr<void> owner);
+    // The same, rows contiguous.
     static Image borrow(const Box& display, const Box& data, float* rgba, std::shared_ptr<void> owner);
 
     Image(const Image& other);
@@ -77,7 +87,8 @@ class Image {
     const Box& data() const { return data_; }
     bool empty() const { return data_.empty(); }
 
-    // Pointer to pixel (data().x0, y); rows are contiguous, stride = data().width() * 4 floats.
+    // Pointer to pixel (data().x0, y). Row y + 1 starts row_stride() floats after row y:
+    // data().width() * 4 except in a borrowed image.
     float* row(int y) { return rgba_.get() + row_offset(y); }
     const float* row(int y) const { return rgba_.get() + row_offset(y); }
     // Pointer to pixel (x, y), which must lie in the data window.
@@ -91,6 +102,18 @@ class Image {
     // (streaming reuses one band buffer per input). Pixel values are left unspecified.
     void reset_data_window(const Box& data);
 
+    std::ptrdiff_t row_stride() const { return row_stride_; }
+    // True when the rows follow one another with no gap, so that pixel_count() pixels lie at
+    // pixels(): always so for an image that owns its pixels.
+    bool contiguous() const { return row_stride_ == std::ptrdiff_t(data_.width()) * channels || data_.height() <= 1; }
+    // Calls f(row pointer, pixels in the row) for each row of the data window, top to bottom:
+    // the way to visit every pixel whatever the row stride.
+    template <typename F>
+    void for_each_row(F&& f) const {
+        for (int y = data_.y0; y < data_.y1; ++y) f(row(y), std::size_t(data_.width()));
+    }
+
+    // The first row (data().y0); the whole data window only when contiguous().
     float* pixels() { return rgba_.get(); }
     const float* pixels() const { return rgba_.get(); }
     std::size_t pixel_count() const { return std::size_t(data_.area()); }
@@ -106,9 +129,7 @@ class Image {
     float depth_at(int x, int y) const;
 
   private:
-    std::size_t row_offset(int y) const {
-        return std::size_t(y - data_.y0) * std::size_t(data_.width()) * channels;
-    }
+    std::ptrdiff_t row_offset(int y) const { return std::ptrdiff_t(y - data_.y0) * row_stride_; }
     struct FreeDeleter {
         FreeDeleter() noexcept : owned(true) {}
         explicit FreeDeleter(bool owns) noexcept : owned(owns) {}
@@ -119,7 +140,8 @@ class Image {
     static Buffer allocate(std::size_t floats);
 
     Box display_{}, data_{};
-    std::size_t capacity_ = 0;  // pixels allocated in rgba_
+    std::ptrdiff_t row_stride_ = 0;  // floats from a row to the next
+    std::size_t capacity_ = 0;  // pixels allocated in rgba_; 0 for borrowed pixels
     Buffer rgba_{};
     Buffer depth_{};
     std::shared_ptr<void> owner_{};  // keeps borrowed pixels alive; null when rgba_ is owned

@@ -234,6 +234,28 @@ Pixel reference_resample(const Image& src, int w, int h, int x, int y) {
     return out;
 }
 
+// The same filter with OpenImageIO's edge rule (its resize reads the source through
+// ImageBuf::WrapClamp and normalizes over every tap): a tap past the data's edge reads the
+// nearest edge pixel instead of being left out.
+Pixel clamped_reference_resample(const Image& src, int w, int h, int x, int y) {
+    const Box f = src.display(), d = src.data();
+    const double sx = double(w) / f.width(), sy = double(h) / f.height();
+    const double stx = std::max(1.0, 1 / sx), sty = std::max(1.0, 1 / sy);
+    const double u = f.x0 + (x + 0.5) / sx, v = f.y0 + (y + 0.5) / sy;
+    double acc[4] = {0, 0, 0, 0}, total = 0;
+    for (int j = int(std::floor(v - 3 * sty)) - 1; j <= int(std::ceil(v + 3 * sty)) + 1; ++j)
+        for (int i = int(std::floor(u - 3 * stx)) - 1; i <= int(std::ceil(u + 3 * stx)) + 1; ++i) {
+            const double k = lanczos3((i + 0.5 - u) / stx) * lanczos3((j + 0.5 - v) / sty);
+            if (k == 0) continue;
+            total += k;
+            const Pixel p = src.at(std::clamp(i, d.x0, d.x1 - 1), std::clamp(j, d.y0, d.y1 - 1));
+            for (int c = 0; c < 4; ++c) acc[c] += k * p[c];
+        }
+    Pixel out{};
+    for (int c = 0; c < 4; ++c) out[c] = float(total != 0 ? acc[c] / total : 0);
+    return out;
+}
+
 }  // namespace
 
 TEST(Resample, MatchesTheDirectTwoDimensionalFilterUpAndDown) {
@@ -293,8 +315,9 @@ TEST(Resample, OfABandInputSaysItNeedsTheWholeImage) {
 // OpenImageIO's resize (oiiotool --resize:filter=lanczos3) as the reference, when oiiotool is
 // installed (scripts/deps.sh openimageio-tools): away from the edges the two agree to float
 // rounding (under 3e-5 on noise); within a filter's reach of the frame's edge they differ by up to
-// 0.06 on noise, where OpenImageIO weighs the taps past the edge differently from comp's
-// normalization over the data (docs/language.md).
+// 0.06 on noise. That difference is the edge rule alone: OpenImageIO repeats the edge pixel for
+// taps past the edge, comp leaves those taps out and normalizes over the rest (docs/language.md),
+// and oiiotool matches the same filter with the clamp-to-edge rule to float rounding everywhere.
 TEST(Resample, AgreesWithOpenImageIOsResize) {
     if (std::system("command -v oiiotool >/dev/null 2>&1") != 0) GTEST_SKIP() << "oiiotool is not installed";
     comp::test::TempDir dir("comp_resample_oiio");
@@ -321,10 +344,18 @@ TEST(Resample, AgreesWithOpenImageIOsResize) {
                     worst = std::max(worst, double(std::abs(out.at(x, y)[c] - ref.at(x, y)[c])));
                 }
             }
+        double clamped = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const Pixel want = clamped_reference_resample(src, w, h, x, y);
+                for (int c = 0; c < 4; ++c) clamped = std::max(clamped, double(std::abs(ref.at(x, y)[c] - want[c])));
+            }
         EXPECT_LT(interior, 1e-4) << size;
         EXPECT_LT(edge, 0.1) << size;
-        std::printf("lanczos3 %s vs oiiotool: max error %.2g inside, %.2g within %d pixels of the edge\n",
-                    size.c_str(), interior, edge, border);
+        EXPECT_LT(clamped, 1e-4) << size << ": the edge difference is OpenImageIO's clamp-to-edge rule";
+        std::printf("lanczos3 %s vs oiiotool: max error %.2g inside, %.2g within %d pixels of the edge; "
+                    "oiiotool vs the clamped-edge reference %.2g everywhere\n",
+                    size.c_str(), interior, edge, border, clamped);
     }
 }
 

@@ -61,6 +61,12 @@ find_package(tinyobjloader REQUIRED)
 # Warnings on everywhere. No FMA contraction: fused and eager evaluation must round the
 # same way, and results must not depend on which CPU built them.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# Except one: GCC 12 warns about every member a designated initializer ({.depth = "1/z"})
+# leaves out, though leaving the rest at their defaults is what designated initializers are
+# for; the options structs' members all have defaults.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-missing-field-initializers)
+endif()
 if(COMP_NATIVE)
   add_compile_options(-march=native)
 endif()

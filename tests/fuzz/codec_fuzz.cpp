@@ -16,12 +16,12 @@
 #include "codec8.h"
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "scratch_file.h"
 
 namespace {
 
 const std::string& scratch_file() {
-    static const std::string path =
-        (std::filesystem::temp_directory_path() / ("comp_codec_fuzz_" + std::to_string(::getpid()))).string();
+    static const std::string path = comp::fuzz::scratch_path("codec", "");
     return path;
 }
 
@@ -45,10 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
     (void)budget;
     const std::string& path = scratch_file();
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) return 0;
-    std::fwrite(data, 1, size, f);
-    std::fclose(f);
+    if (!comp::fuzz::write_scratch(path, data, size)) return 0;
     try {
         std::unique_ptr<comp::BandSource> src = open(path);
         if (!src) return 0;  // a variant left to OpenImageIO

@@ -15,20 +15,17 @@
 #include "comp/deep.h"
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "scratch_file.h"
 
 namespace {
 
 const std::string& scratch_path() {
-    static const std::string path =
-        (std::filesystem::temp_directory_path() / ("comp-deep-fuzz-" + std::to_string(getpid()) + ".exr")).string();
+    static const std::string path = comp::fuzz::scratch_path("deep", ".exr");
     return path;
 }
 
 bool write_input(const std::uint8_t* data, std::size_t size) {
-    std::FILE* f = std::fopen(scratch_path().c_str(), "wb");
-    if (!f) return false;
-    const bool ok = std::fwrite(data, 1, size, f) == size;
-    return std::fclose(f) == 0 && ok;
+    return comp::fuzz::write_scratch(scratch_path(), data, size);
 }
 
 // Bands of 7 rows, as a streaming consumer reads them (tiles of 2 or 16 rows straddle them).

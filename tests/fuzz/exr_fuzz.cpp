@@ -18,22 +18,19 @@
 
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "scratch_file.h"
 #include "src/exr_io.h"
 #include "src/exr_layers.h"
 
 namespace {
 
 const std::string& scratch_path() {
-    static const std::string path =
-        (std::filesystem::temp_directory_path() / ("comp-exr-fuzz-" + std::to_string(getpid()) + ".exr")).string();
+    static const std::string path = comp::fuzz::scratch_path("exr", ".exr");
     return path;
 }
 
 bool write_input(const std::uint8_t* data, std::size_t size) {
-    std::FILE* f = std::fopen(scratch_path().c_str(), "wb");
-    if (!f) return false;
-    const bool ok = std::fwrite(data, 1, size, f) == size;
-    return std::fclose(f) == 0 && ok;
+    return comp::fuzz::write_scratch(scratch_path(), data, size);
 }
 
 // Reads the file band by band, as streaming does: 7 rows at a time so that chunks of 16 or

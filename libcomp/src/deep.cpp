@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "comp/error.h"
@@ -18,8 +19,13 @@
 
 namespace comp {
 
-DeepImage::DeepImage(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts)
-    : display_(display), data_(data) {
+DeepImage::DeepImage(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts) {
+    reset(display, data, counts);
+}
+
+void DeepImage::reset(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts) {
+    display_ = display;
+    data_ = data;
     if (std::int64_t(counts.size()) != data.area())
         throw Error("deep image: " + std::to_string(counts.size()) + " sample counts for a data window of " +
                     std::to_string(data.area()) + " pixels");
@@ -35,7 +41,8 @@ DeepImage::DeepImage(const Box& display, const Box& data, const std::vector<std:
     offsets_[pixels] = total;
     const std::size_t bytes = checked_mul<std::size_t>(std::size_t(total), sizeof(DeepSample), "a deep image's samples");
     reserve_memory(bytes, "a deep image of " + std::to_string(total) + " samples");
-    samples_.resize(std::size_t(total));
+    if (total > samples_.capacity()) samples_.reserve(std::size_t(total + total / 4));  // room for the next band's
+    samples_.assign(std::size_t(total), DeepSample{});
 }
 
 DeepImage::DeepImage(const Box& display, const Box& data, std::vector<std::uint64_t> offsets,
@@ -144,22 +151,42 @@ struct Resolver {
     void resolve(const DeepSample* a, std::size_t na, const DeepSample* b, std::size_t nb) {
         bounds.clear();
         pieces.clear();
-        add_bounds(a, na);
-        add_bounds(b, nb);
-        std::sort(bounds.begin(), bounds.end());
-        bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+        // Only volumes are split, so a pixel of point samples (hard surfaces: the common
+        // case) needs no bounds.
+        const bool volumes = any_volume(a, na) || any_volume(b, nb);
+        if (volumes) {
+            add_bounds(a, na);
+            add_bounds(b, nb);
+            std::sort(bounds.begin(), bounds.end());
+            bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+        }
         // Splitting makes up to 2n - 1 pieces of each of n overlapping volumes: counted
         // first, so a pixel of many overlapping volumes is refused by the budget, not the OOM killer.
-        const std::size_t count = piece_count(a, na) + piece_count(b, nb);
+        const std::size_t count = volumes ? piece_count(a, na) + piece_count(b, nb) : na + nb;
         if (count > 65536)
             reserve_memory(checked_mul<std::size_t>(count, sizeof(Piece), "a deep pixel's pieces"),
                            "splitting a deep pixel into " + std::to_string(count) + " pieces");
         pieces.reserve(count);
         add_pieces(a, na, 0);
         add_pieces(b, nb, 1);
-        std::stable_sort(pieces.begin(), pieces.end(), [](const Piece& p, const Piece& q) {
-            return p.z < q.z || (p.z == q.z && p.zback < q.zback);
-        });
+        sort_pieces();
+    }
+    static bool any_volume(const DeepSample* s, std::size_t n) {
+        for (std::size_t i = 0; i < n; ++i)
+            if (volumetric(sanitized(s[i]))) return true;
+        return false;
+    }
+    // Stable, by (z, zback). A few pieces of two sorted operands (a renderer's tidy output):
+    // insertion sort, which allocates nothing and is linear on sorted runs; many: merge sort.
+    void sort_pieces() {
+        auto before = [](const Piece& p, const Piece& q) { return p.z < q.z || (p.z == q.z && p.zback < q.zback); };
+        if (pieces.size() > 64) return std::stable_sort(pieces.begin(), pieces.end(), before);
+        for (std::size_t i = 1; i < pieces.size(); ++i) {
+            const Piece p = pieces[i];
+            std::size_t j = i;
+            for (; j > 0 && before(p, pieces[j - 1]); --j) pieces[j] = pieces[j - 1];
+            pieces[j] = p;
+        }
     }
     // Calls f(first, last) for each run of coincident pieces, nearest first.
     template <class F>
@@ -365,6 +392,17 @@ Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data) {
         Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
         res.resolve(pa.s, pa.n, pb.s, pb.n);
     });
+}
+
+std::int64_t count_nonfinite(const DeepImage& d) {
+    std::int64_t n = 0;
+    for (const DeepSample& s : d.all_samples())
+        for (int c = 0; c < 4; ++c) {
+            std::uint32_t bits;
+            std::memcpy(&bits, &s.r + c, 4);
+            n += (bits & 0x7f800000u) == 0x7f800000u;  // exponent all ones: NaN or Inf
+        }
+    return n;
 }
 
 DeepImage deepen(const Image& x, float z) {

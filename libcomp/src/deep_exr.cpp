@@ -1,7 +1,9 @@
 // comp — deep OpenEXR files (comp/deep.h: read_deep, write_deep) with OpenEXR's own deep
-// API. Sample counts are read first and the total held to the memory budget; then the
-// samples are read band by band straight into the DeepImage's one flat array, so the only
-// per-pixel pointers that exist are those of one band of rows.
+// API: OpenEXRCore's chunk calls for deep scanline parts stored raw, ZIPS or ZIP
+// (deep_core.h), the C++ API for the others (RLE, tiles). Sample counts are read first and
+// the total held to the memory budget; then the samples are read band by band straight
+// into the DeepImage's one flat array (through the C++ API, by per-pixel pointers for one
+// band of rows only).
 #include <ImfChannelList.h>
 #include <ImfCompression.h>
 #include <ImfDeepFrameBuffer.h>
@@ -28,6 +30,7 @@
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/limits.h"
+#include "deep_core.h"
 #include "exr_io.h"
 #include "exr_stream.h"
 
@@ -153,10 +156,11 @@ struct DeepReader::State {
     std::unique_ptr<Imf::MultiPartInputFile> file;
     std::unique_ptr<Imf::DeepScanLineInputPart> scanline;  // one of these two
     std::unique_ptr<Imf::DeepTiledInputPart> tiled;
+    std::unique_ptr<detail::CoreDeepReader> core;  // a scanline part it can read, in place of `scanline`
     std::array<std::string, 6> names;
     Box data, display;
     std::vector<std::uint32_t> counts;  // every pixel's, read at open
-    int tile_h = 1;
+    int tile_h = 1;  // rows of a tile, or of a chunk for `core`
 
     void set(const Imf::DeepFrameBuffer& fb) {
         if (scanline) scanline->setFrameBuffer(fb);
@@ -172,21 +176,40 @@ struct DeepReader::State {
         if (scanline) scanline->readPixels(y0, y1 - 1);
         else tiled->readTiles(0, tiled->numXTiles(0) - 1, tile_row(y0), tile_row(y1 - 1), 0);
     }
-    // Rows that can be read as they are: any for scanlines, whole tile rows for tiles.
+    // Rows that can be read as they are: any for the C++ API's scanlines, whole chunks for
+    // `core`, whole tile rows for tiles.
     Box readable(int y0, int y1) const {
-        if (scanline) return Box{data.x0, y0, data.x1, y1};
+        if (scanline && !core) return Box{data.x0, y0, data.x1, y1};
         const int t0 = data.y0 + tile_row(y0) * tile_h, t1 = std::min(data.y1, data.y0 + (tile_row(y1 - 1) + 1) * tile_h);
         return Box{data.x0, t0, data.x1, t1};
     }
-    DeepImage read(const Box& rows);
+    std::vector<std::uint32_t> band_counts;  // the last band's
+    std::int64_t nonfinite = 0;               // NaN/Inf among the R, G, B, A read so far
+    std::vector<std::string> file_channels;
+    std::string data_type;  // the widest of R, G, B, A: "half" or "float" (empty: none of them)
+    void read(const Box& rows, DeepImage& d);
+    void read_through_cpp_api(DeepImage& d, const std::vector<std::uint32_t>& band_counts);
 };
 
-// The samples of `rows` straight into a DeepImage's flat array, through per-pixel pointers
-// for just these rows.
-DeepImage DeepReader::State::read(const Box& rows) {
-    std::vector<std::uint32_t> band_counts(counts.begin() + std::ptrdiff_t(std::size_t(rows.y0 - data.y0) * data.width()),
-                                           counts.begin() + std::ptrdiff_t(std::size_t(rows.y1 - data.y0) * data.width()));
-    DeepImage d(display, rows, band_counts);  // the band's total is held to the budget here
+// The samples of `rows` (whole chunks or tiles) straight into a DeepImage's flat array.
+void DeepReader::State::read(const Box& rows, DeepImage& d) {
+    band_counts.assign(counts.begin() + std::ptrdiff_t(std::size_t(rows.y0 - data.y0) * data.width()),
+                       counts.begin() + std::ptrdiff_t(std::size_t(rows.y1 - data.y0) * data.width()));
+    d.reset(display, rows, band_counts);  // the band's total is held to the budget here
+    if (core) core->read_samples(d);
+    else read_through_cpp_api(d, band_counts);
+    if (names[3].empty() || names[5].empty())
+        for (DeepSample& s : d.all_samples()) {
+            if (names[3].empty()) s.a = 1;
+            if (names[5].empty()) s.zback = s.z;
+        }
+    nonfinite += count_nonfinite(d);
+}
+
+// The samples of d's rows through OpenEXR's deep frame buffer (tiled and RLE parts), by
+// per-pixel pointers for just these rows.
+void DeepReader::State::read_through_cpp_api(DeepImage& d, const std::vector<std::uint32_t>& band_counts) {
+    const Box rows = d.data();
     BandPointers ptrs;
     ptrs.point(d, rows);
     Imf::DeepFrameBuffer fb;
@@ -203,11 +226,6 @@ DeepImage DeepReader::State::read(const Box& rows) {
     read_counts(rows.y0, rows.y1);
     if (again != band_counts) throw IoError(path, "the deep EXR's sample counts changed while it was read");
     read_pixels(rows.y0, rows.y1);
-    for (DeepSample& s : d.all_samples()) {
-        if (names[3].empty()) s.a = 1;
-        if (names[5].empty()) s.zback = s.z;
-    }
-    return d;
 }
 
 // Wraps what OpenEXR throws as an IoError naming the file.
@@ -243,40 +261,63 @@ DeepReader::DeepReader(const std::string& path) : s_(std::make_unique<State>()) 
         s.display = box_of(h.displayWindow());
         if (s.data.empty()) throw IoError(path, "the deep EXR's data window is empty");
         s.names = channel_names(h.channels());
+        for (auto it = h.channels().begin(); it != h.channels().end(); ++it) {
+            s.file_channels.push_back(it.name());
+            for (int f = 0; f < 4; ++f)
+                if (s.names[f] == it.name() && (s.data_type.empty() || it.channel().type != Imf::HALF))
+                    s.data_type = it.channel().type == Imf::HALF ? "half" : "float";
+        }
         if (s.names[4].empty()) throw IoError(path, "the deep EXR has no Z channel (every deep sample needs a depth)");
         const std::size_t pixels = std::size_t(s.data.area());
         reserve_memory(checked_mul<std::size_t>(pixels, sizeof(std::uint32_t), "a deep EXR's sample counts"),
                        "the sample counts of a deep EXR of " + std::to_string(pixels) + " pixels");
-        s.counts.resize(pixels);
-        Imf::DeepFrameBuffer fb;
-        fb.insertSampleCountSlice(count_slice(s.counts.data(), s.data));
-        s.set(fb);
-        s.read_counts(s.data.y0, s.data.y1);
+        if (s.scanline) s.core = detail::CoreDeepReader::open(path, s.data, s.names);
+        if (s.core) {
+            s.tile_h = s.core->lines_per_chunk();
+            s.core->read_counts(s.counts);
+        } else {
+            s.counts.resize(pixels);
+            Imf::DeepFrameBuffer fb;
+            fb.insertSampleCountSlice(count_slice(s.counts.data(), s.data));
+            s.set(fb);
+            s.read_counts(s.data.y0, s.data.y1);
+        }
         check_declared_samples(path, h, s.counts);
         return 0;
     });
 }
 
 DeepReader::~DeepReader() = default;
+std::int64_t DeepReader::nonfinite() const { return s_->nonfinite; }
+std::vector<std::string> DeepReader::channels() const { return s_->file_channels; }
+const std::string& DeepReader::data_type() const { return s_->data_type; }
 const Box& DeepReader::data() const { return s_->data; }
 const Box& DeepReader::display() const { return s_->display; }
 
 DeepImage DeepReader::read_rows(int y0, int y1) {
+    DeepImage band;
+    read_rows(y0, y1, band);
+    return band;
+}
+
+void DeepReader::read_rows(int y0, int y1, DeepImage& into) {
     State& s = *s_;
     y0 = std::max(y0, s.data.y0);
     y1 = std::min(y1, s.data.y1);
-    if (y1 <= y0) return DeepImage(s.display, Box{s.data.x0, y0, s.data.x1, y0}, {});
-    return naming(s.path, [&] {
+    if (y1 <= y0) return into.reset(s.display, Box{s.data.x0, y0, s.data.x1, y0}, {});
+    naming(s.path, [&] {
         const Box want{s.data.x0, y0, s.data.x1, y1}, got = s.readable(y0, y1);
-        DeepImage band = s.read(got);
-        if (got == want) return band;
-        // Tiles: the rows asked for, out of the tile rows read.
+        s.read(got, into);
+        if (got == want) return 0;
+        // Whole chunks or tiles: the rows asked for, out of the rows read.
+        const DeepImage& band = into;
         const std::size_t first = band.index(want.x0, want.y0), n = std::size_t(want.area());
         std::vector<std::uint64_t> offsets(n + 1);
         for (std::size_t i = 0; i <= n; ++i) offsets[i] = band.offset(first + i) - band.offset(first);
         std::vector<DeepSample> samples(band.all_samples().begin() + std::ptrdiff_t(band.offset(first)),
                                         band.all_samples().begin() + std::ptrdiff_t(band.offset(first + n)));
-        return DeepImage(s.display, want, std::move(offsets), std::move(samples));
+        into = DeepImage(s.display, want, std::move(offsets), std::move(samples));
+        return 0;
     });
 }
 
@@ -292,8 +333,20 @@ bool is_deep_exr(const std::string& path) {
 }
 
 DeepImage read_deep(const std::string& path) {
+    ReadReport report;
+    return read_deep(path, report);
+}
+
+DeepImage read_deep(const std::string& path, ReadReport& report) {
     DeepReader reader(path);
-    return reader.read_rows(reader.data().y0, reader.data().y1);
+    DeepImage d = reader.read_rows(reader.data().y0, reader.data().y1);
+    report.nonfinite = reader.nonfinite();
+    // A deep image's pixels have coverage whatever its samples hold (no samples: alpha 0),
+    // so its flattened form needs alpha as an image read with alpha does.
+    report.had_alpha = true;
+    report.channels = reader.channels();
+    report.data_type = reader.data_type();
+    return d;
 }
 
 namespace {

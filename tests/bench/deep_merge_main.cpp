@@ -13,7 +13,10 @@ int main(int argc, char** argv) {
         return 2;
     }
     try {
-        comp::merge_flatten_files({argv[1], argv[2]}, argv[3], {.data_type = "float", .compression = "zips"});
+        comp::WriteOptions options;
+        options.data_type = "float";
+        options.compression = "zips";
+        comp::merge_flatten_files({argv[1], argv[2]}, argv[3], options);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "deep_merge: %s\n", e.what());
         return 1;

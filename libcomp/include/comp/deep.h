@@ -34,6 +34,9 @@ class DeepImage {
     // counts.size() must be data.area(). The sample array is held to the memory budget
     // (comp/limits.h); throws LimitError naming what asked for it.
     DeepImage(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts);
+    // The same in place, keeping the arrays' capacity (a band reader reuses one image for
+    // every band rather than paging in fresh arrays each time).
+    void reset(const Box& display, const Box& data, const std::vector<std::uint32_t>& counts);
     // The same from offsets (data.area() + 1 entries, offsets[0] == 0, non-decreasing) and
     // the samples they index: what the operations build.
     DeepImage(const Box& display, const Box& data, std::vector<std::uint64_t> offsets,
@@ -104,6 +107,13 @@ bool is_deep_exr(const std::string& path);
 // first and the total held to the memory budget before any sample array is allocated.
 // Throws IoError naming the file.
 DeepImage read_deep(const std::string& path);
+// The same, saying what was read: report.nonfinite (NaN/Inf among the samples' R, G, B, A,
+// kept as they are), channels (the file's, in file order), data_type (the widest of R, G, B,
+// A) and had_alpha (always: a flattened deep image has coverage).
+DeepImage read_deep(const std::string& path, ReadReport& report);
+
+// NaN/Inf values among the R, G, B, A of d's samples.
+std::int64_t count_nonfinite(const DeepImage& d);
 
 // A deep EXR read a band of rows at a time: opening reads every pixel's sample count (4
 // bytes a pixel, under the budget); read_rows reads only the samples of the rows asked for,
@@ -119,6 +129,14 @@ class DeepReader {
     const Box& display() const;
     // Rows [y0, y1) of data() (clipped to it): a DeepImage whose data window is those rows.
     DeepImage read_rows(int y0, int y1);
+    // The same into `band`, reusing its arrays.
+    void read_rows(int y0, int y1, DeepImage& band);
+    // NaN/Inf values among the R, G, B, A of the samples read so far.
+    std::int64_t nonfinite() const;
+    // The file's channel names, in file order; the widest type of its R, G, B, A channels
+    // ("half" or "float"; empty when it has none of them).
+    std::vector<std::string> channels() const;
+    const std::string& data_type() const;
 
   private:
     struct State;

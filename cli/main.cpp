@@ -363,16 +363,19 @@ double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
 
 // A deep result is written as a deep scanline EXR (comp::write_deep: half colour by
 // default, float Z); any other output name is the user's option error, found before rendering.
-void check_deep_output(const std::string& path) {
+void check_deep_output(const std::string& path, const std::string& what) {
     std::string ext = std::filesystem::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     if (ext != ".exr")
-        throw comp::OptionError(path, "the script's result is a deep image, written as a deep EXR: name the output "
-                                      ".exr, or flatten(...) the result");
+        throw comp::OptionError(path, what + " is written as a deep EXR: name the file .exr, or flatten(...) the value");
 }
 
-void write_deep_result(const comp::DeepImage& d, const std::string& path, const comp::WriteOptions& wo) {
-    check_deep_output(path);
+const char* const deep_result_text = "the script's result is a deep image, which";
+
+// `what`: the value, for the error when `path` is not an EXR.
+void write_deep_value(const comp::DeepImage& d, const std::string& path, const comp::WriteOptions& wo,
+                      const std::string& what) {
+    check_deep_output(path, what);
     comp::write_deep(d, path, wo.data_type, wo.compression);
 }
 
@@ -393,7 +396,9 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
             const std::string path = job.at_frame(job.bindings[i].file, f);
             const std::string& name = job.bindings[i].name;
             if (std::find(s.deep_inputs.begin(), s.deep_inputs.end(), name) != s.deep_inputs.end()) {
-                deep_inputs[name] = &deep_images.emplace_back(comp::read_deep(path));
+                comp::ReadReport report;  // NaN/Inf counted as for flat inputs (said below, refused by --strict)
+                deep_inputs[name] = &deep_images.emplace_back(comp::read_deep(path, report));
+                read.push_back({name, path, report, nullptr});
                 continue;
             }
             const CachedInput& in = read_cached(s.images, next, path, s.read_options(job.bindings[i].name));
@@ -411,13 +416,17 @@ std::size_t whole_frame(Session& s, int f, const std::string& out_path) {
     for (const auto& save : job.saves) {
         comp::WriteReport report;
         const std::string path = job.at_frame(save.file, f);
+        if (auto d = result.saved_deep.find(save.name); d != result.saved_deep.end()) {
+            write_deep_value(d->second, path, s.write, "--save " + save.name + ": a deep image");
+            continue;
+        }
         comp::write(result.saved.at(save.name), path, s.write_options(read, result.kept_from[save.name]), report);
         std::cerr << comp::cli::output_note(path, report);
         if (s.options.verbose) comp::cli::write_log(comp::cli::kept_note(path, report));
     }
     comp::WriteReport report;
     if (result.deep)
-        write_deep_result(*result.deep, out_path, s.write);
+        write_deep_value(*result.deep, out_path, s.write, deep_result_text);
     else
         comp::write(result.result, out_path, s.write_options(read, result.kept_from[""]), report);
     std::cerr << comp::cli::output_note(out_path, report);
@@ -646,7 +655,11 @@ int run(const Options& given) {
     wo.force_rgba = o.rgba;
     check_outputs(o, job, wo);
     if (script.deep_result() && !o.output.empty() && !job.frames.empty())
-        check_deep_output(job.at_frame(o.output, job.frames.front()));
+        check_deep_output(job.at_frame(o.output, job.frames.front()), deep_result_text);
+    for (std::size_t k = 0; k < job.saves.size() && !job.frames.empty(); ++k)
+        if (script.save_is_deep(k))
+            check_deep_output(job.at_frame(job.saves[k].file, job.frames.front()),
+                              "--save " + job.saves[k].name + ": a deep image");
     if (o.check) {
         if (o.verbose && skipped.empty())
             std::cerr << "comp: " << (o.text_given ? "-e" : job.script_path) << " is valid\n";

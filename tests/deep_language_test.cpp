@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
 
 #include "comp/composite.h"
@@ -140,12 +141,23 @@ TEST(DeepLanguage, DidYouMeanKnowsTheNewFunctions) {
               "did you mean");
 }
 
-TEST(DeepLanguage, ADeepValueCannotBeSaved) {
+TEST(DeepLanguage, ADeepValueIsSavedAsADeepImage) {
+    const Box data{0, 0, 7, 5};
+    const DeepImage d = random_deep(1, data);
     expr::CompileOptions o = deep_inputs({}, {"D"});
-    o.saves = {"M"};
-    expr::Script s = expr::compile("M = D over D\nflatten(M)", "-e", o);
-    ASSERT_FALSE(s.ok());
-    EXPECT_NE(s.format_diagnostics().find("--save M: 'M' is a deep image"), std::string::npos) << s.format_diagnostics();
+    o.saves = {"M", "D", "F"};
+    expr::Script s = expr::compile("M = D over D\nF = flatten(M)\nF", "-e", o);
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    EXPECT_TRUE(s.save_is_deep(0));  // a deep statement
+    EXPECT_TRUE(s.save_is_deep(1));  // a deep input
+    EXPECT_FALSE(s.save_is_deep(2));
+    expr::Evaluator ev(s);
+    const expr::Evaluation r = ev.run({}, 0, {{"D", &d}});
+    ASSERT_EQ(r.saved_deep.size(), 2u);
+    EXPECT_TRUE(same(r.saved_deep.at("M"), comp::deep_merge(d, d)));
+    EXPECT_TRUE(same(r.saved_deep.at("D"), d));
+    ASSERT_EQ(r.saved.count("F"), 1u);
+    EXPECT_TRUE(comp::test::same_bits(r.saved.at("F"), comp::flatten(comp::deep_merge(d, d))));
 }
 
 // --- evaluation ------------------------------------------------------------------------
@@ -322,6 +334,62 @@ TEST(DeepCommand, BindsDeepFilesAndWritesADeepResult) {
     r = comp::test::run_comp({"-e", "D over X", "D=d.exr", "X=f.exr", "-o", "x.exr"}, dir.path());
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("E206"), std::string::npos) << r.err;
+}
+
+TEST(DeepCommand, SavesADeepValueAsADeepEXR) {
+    TempDir dir("comp-deep-save");
+    const Box data{0, 0, 5, 3};
+    const DeepImage d = random_deep(7, data), e = random_deep(8, data);
+    comp::write_deep(d, dir.file("d.exr"), "float");
+    comp::write_deep(e, dir.file("e.exr"), "float");
+    auto r = comp::test::run_comp({"-e", "M = D over E\nflatten(M)", "D=d.exr", "E=e.exr", "--save", "M=m.exr",
+                                   "--data-type", "float", "-o", "f.exr"},
+                                  dir.path());
+    ASSERT_EQ(r.status, 0) << r.err;
+    ASSERT_TRUE(comp::is_deep_exr(dir.file("m.exr")));
+    EXPECT_TRUE(same(comp::read_deep(dir.file("m.exr")), comp::deep_merge(d, e)));
+    EXPECT_LE(max_abs_error(comp::read(dir.file("f.exr")), comp::flatten(comp::deep_merge(d, e))), 0.f);
+    // A deep save named anything but .exr is refused before anything is evaluated or written.
+    r = comp::test::run_comp({"-e", "M = D over E\nflatten(M)", "D=d.exr", "E=e.exr", "--save", "M=m.png", "-o",
+                              "g.exr"},
+                             dir.path());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--save M: a deep image is written as a deep EXR"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "m.png"));
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "g.exr"));
+}
+
+TEST(DeepCommand, NonFiniteDeepSamplesAreSaidOnceAndRefusedWithStrict) {
+    TempDir dir("comp-deep-strict");
+    const Box data{0, 0, 5, 3};
+    DeepImage d = random_deep(9, data);
+    ASSERT_GE(d.sample_count(), 2u);
+    d.all_samples()[0].r = std::numeric_limits<float>::quiet_NaN();
+    d.all_samples()[1].a = std::numeric_limits<float>::infinity();
+    comp::write_deep(d, dir.file("bad.exr"), "float");
+    comp::ReadReport report;
+    comp::read_deep(dir.file("bad.exr"), report);
+    EXPECT_EQ(report.nonfinite, 2);
+    EXPECT_EQ(comp::count_nonfinite(d), 2);
+    // Bound or load()ed: a warning that names the input and the count, the output written.
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"-e", "flatten(D)", "D=bad.exr", "-o", "f.exr"},
+          std::vector<std::string>{"-e", "flatten(load(\"bad.exr\"))", "-o", "f.exr"}}) {
+        std::filesystem::remove(dir.path() / "f.exr");
+        auto r = comp::test::run_comp(args, dir.path());
+        ASSERT_EQ(r.status, 0) << r.err;
+        EXPECT_NE(r.err.find("warning: input"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("2 NaN/Inf values among R, G, B, A (kept as they are)"), std::string::npos) << r.err;
+        EXPECT_TRUE(std::filesystem::exists(dir.path() / "f.exr"));
+        // --strict: an error naming the file, nothing written.
+        std::vector<std::string> strict = args;
+        strict.back() = "s.exr";
+        strict.push_back("--strict");
+        r = comp::test::run_comp(strict, dir.path());
+        EXPECT_NE(r.status, 0);
+        EXPECT_NE(r.err.find("--strict: input"), std::string::npos) << r.err;
+        EXPECT_FALSE(std::filesystem::exists(dir.path() / "s.exr"));
+    }
 }
 
 }  // namespace

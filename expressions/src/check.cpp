@@ -67,6 +67,14 @@ bool Script::deep_result() const {
     return result >= 0 && statements[std::size_t(result)].type == Type::Deep;
 }
 
+bool Script::save_is_deep(std::size_t k) const {
+    const Reference& r = checked.saves.at(k);
+    if (r.kind == Reference::Kind::Statement) return statements.at(std::size_t(r.index)).type == Type::Deep;
+    if (r.kind != Reference::Kind::Input) return false;
+    const std::string& name = options.inputs.at(std::size_t(r.index));
+    return std::find(options.deep_inputs.begin(), options.deep_inputs.end(), name) != options.deep_inputs.end();
+}
+
 bool Script::uses_depth() const {
     for (const StatementInfo& si : statements)
         if (si.live && si.type == Type::Deep) return true;
@@ -668,11 +676,7 @@ class Checker {
                 saved = {Reference::Kind::Statement, i};
                 if (s_.statements[std::size_t(i)].type == Type::Number)
                     command_line(Code::ResultNotImage, "--save " + name + ": '" + name + "' is a number, not an image");
-                if (s_.statements[std::size_t(i)].type == Type::Deep)
-                    command_line(Code::TypeMismatch, "--save " + name + ": '" + name + "' is a deep image",
-                                 "--save writes flat images: save a statement that is flatten(" + name +
-                                     "), or make the deep value the result");
-                continue;
+                continue;  // a deep value is saved as a deep EXR (save_is_deep)
             }
             if (auto it = inputs_.find(name); it != inputs_.end()) {
                 saved = {Reference::Kind::Input, it->second};

@@ -79,14 +79,15 @@ struct Evaluator::Impl {
         NodeId root = l.result();  // -1 for a deep result
         std::vector<NodeId> wanted;
         if (root >= 0) wanted.push_back(root);
-        for (std::size_t k = 0; k < script.options.saves.size(); ++k) wanted.push_back(l.saved(k));
+        for (std::size_t k = 0; k < script.options.saves.size(); ++k)
+            if (!script.save_is_deep(k)) wanted.push_back(l.saved(k));
         resources.draw_needed(l.graph(), wanted);
-        out.reads = resources.frame_reads();
         out.kept_from[""] = root >= 0 ? pass_through(l.graph(), root) : PassThrough{};  // a deep result keeps none
         for (std::size_t k = 0; k < script.options.saves.size(); ++k)
-            out.kept_from[script.options.saves[k]] = pass_through(l.graph(), l.saved(k));
+            if (!script.save_is_deep(k)) out.kept_from[script.options.saves[k]] = pass_through(l.graph(), l.saved(k));
         auto lowered = std::chrono::steady_clock::now();
         evaluate_saved_and_result(l, out);
+        out.reads = resources.frame_reads();  // after the deep saves, whose load()s count too
         auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
         out.prepare_ms = ms(start, lowered);
         out.composite_ms = ms(lowered, std::chrono::steady_clock::now());
@@ -101,6 +102,12 @@ struct Evaluator::Impl {
         std::map<NodeId, const Image*> done;
         for (std::size_t k = 0; k < script.options.saves.size(); ++k) {
             const std::string& name = script.options.saves[k];
+            if (script.save_is_deep(k)) {
+                const DeepImage& d = l.saved_deep(k);
+                out.saved_deep.emplace(name, d);
+                out.description += "# " + name + ": a deep image, " + std::to_string(d.sample_count()) + " samples\n";
+                continue;
+            }
             NodeId n = l.saved(k);
             auto [it, fresh] = out.saved.emplace(name, Image());
             if (auto d = done.find(n); d != done.end()) {

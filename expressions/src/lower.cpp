@@ -58,6 +58,27 @@ NodeId Lowering::saved(std::size_t save) {
     return statement(r.index);
 }
 
+const DeepImage& Lowering::saved_deep(std::size_t save) {
+    const Reference& r = script_.checked.saves.at(save);
+    if (r.kind == Reference::Kind::Input) return deep_input(r.index);
+    return deep_statement(r.index);
+}
+
+const DeepImage& Lowering::deep_statement(int index) {
+    auto it = deep_statements_.find(index);
+    if (it == deep_statements_.end())
+        it = deep_statements_.emplace(index, &deep(script_.ast.statements[std::size_t(index)].expr)).first;
+    return *it->second;
+}
+
+const DeepImage& Lowering::deep_input(int index) const {
+    const std::string& name = script_.options.inputs[std::size_t(index)];
+    auto in = bindings_.deep.find(name);
+    if (in == bindings_.deep.end() || !in->second)
+        throw Error("input '" + name + "' has no deep image (bind it to a deep EXR: " + name + "=FILE.exr)");
+    return *in->second;
+}
+
 const Image& Lowering::bound_image(int index, bool bind_hint) const {
     const std::string& name = script_.options.inputs[std::size_t(index)];
     auto in = bindings_.images.find(name);
@@ -80,20 +101,8 @@ NodeId Lowering::input(int index, bool bind_hint) {
 
 const DeepImage& Lowering::deep(ExprId id) {
     const CheckedExpr& c = script_.checked.at(id);
-    if (c.refers.kind == Reference::Kind::Statement) {
-        auto it = deep_statements_.find(c.refers.index);
-        if (it == deep_statements_.end())
-            it = deep_statements_.emplace(c.refers.index, &deep(script_.ast.statements[std::size_t(c.refers.index)].expr))
-                     .first;
-        return *it->second;
-    }
-    if (c.refers.kind == Reference::Kind::Input) {
-        const std::string& name = script_.options.inputs[std::size_t(c.refers.index)];
-        auto in = bindings_.deep.find(name);
-        if (in == bindings_.deep.end() || !in->second)
-            throw Error("input '" + name + "' has no deep image (bind it to a deep EXR: " + name + "=FILE.exr)");
-        return *in->second;
-    }
+    if (c.refers.kind == Reference::Kind::Statement) return deep_statement(c.refers.index);
+    if (c.refers.kind == Reference::Kind::Input) return deep_input(c.refers.index);
     return deep_call(id);
 }
 

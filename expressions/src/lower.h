@@ -44,6 +44,8 @@ class Lowering {
     const Image* depth_result();
     // The node of the value CompileOptions::saves[save] names.
     NodeId saved(std::size_t save);
+    // A deep saved value (Script::save_is_deep), computed once for the frame.
+    const DeepImage& saved_deep(std::size_t save);
 
     const Graph& graph() const { return graph_; }
     Graph release_graph() { return std::move(graph_); }
@@ -62,6 +64,8 @@ class Lowering {
     // composite evaluated through the Graph (for deepen(X, z)).
     const DeepImage& deep(ExprId id);
     const DeepImage& deep_call(ExprId id);
+    const DeepImage& deep_statement(int index);   // memoized for the frame
+    const DeepImage& deep_input(int index) const;  // a bound deep input
     const Image& with_z(ExprId id, const std::string& label);
     Image evaluated(ExprId id);
 

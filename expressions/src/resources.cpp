@@ -105,9 +105,12 @@ const DeepImage& Resources::load_deep(ExprId call, int frame) {
     const std::string path = resolve(expand_frame(pattern, frame));
     auto it = deep_loads_.find(path);
     if (it == deep_loads_.end()) {
-        it = deep_loads_.emplace(path, LoadedDeep{read_deep(path), has_frame_pattern(pattern)}).first;
+        ReadReport report;
+        DeepImage image = read_deep(path, report);
+        it = deep_loads_.emplace(path, LoadedDeep{std::move(image), has_frame_pattern(pattern), std::move(report)}).first;
         ++stats_.files_read;
     }
+    reports_.push_back(it->second.report);
     return it->second.image;
 }
 

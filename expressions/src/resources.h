@@ -86,6 +86,7 @@ class Resources {
     struct LoadedDeep {
         DeepImage image;
         bool per_frame;
+        ReadReport report;  // its NaN/Inf count, said (and refused by --strict) as a flat load's
     };
     std::map<std::string, LoadedDeep> deep_loads_;
     std::deque<Image> kept_;          // this frame's values computed outside the Graph

@@ -84,6 +84,9 @@ struct Script {
     // is deep or computed by the depth library (flatten(), zover()): those are evaluated
     // whole outside the Graph, so the command then reads its inputs whole.
     bool deep_result() const;
+    // Whether CompileOptions::saves[k] names a deep value (a deep statement or a deep
+    // input): it is saved as a deep image (Evaluation::saved_deep).
+    bool save_is_deep(std::size_t k) const;
     bool uses_depth() const;
 };
 
@@ -123,7 +126,8 @@ struct EvaluateOptions {
 struct Evaluation {
     Image result;                        // empty when the result is deep
     std::optional<DeepImage> deep;       // the result, when it is a deep image (Script::deep_result)
-    std::map<std::string, Image> saved;  // the values named in CompileOptions::saves
+    std::map<std::string, Image> saved;  // the flat values named in CompileOptions::saves
+    std::map<std::string, DeepImage> saved_deep;  // the deep ones (Script::save_is_deep)
     std::string description;             // the DAG (Graph::describe) of what was evaluated
     // The compiled program (Graph::describe_program) of each value evaluated, headed "# NAME"
     // or "# result" as in `description`: none for a value that is empty or was already

@@ -690,7 +690,7 @@ int main(int argc, char** argv) {
     app.add_option("args", o.positional, "the script file (unless -e), then NAME=FILE bindings");
     auto* text = app.add_option("-e,--expression", o.text, "the script text itself instead of a file");
     app.add_option("-o,--output", o.output, "write the result here (required unless --check)");
-    app.add_option("--save", o.saves, "also write the named intermediate value (repeatable)")->type_name("NAME=FILE");
+    app.add_option("--save", o.saves, "also write the named intermediate value (repeatable; a deep value as a deep EXR)")->type_name("NAME=FILE");
     app.add_option("--colorspace", o.colorspaces, "read input NAME as colour space CS (repeatable)")
         ->type_name("NAME=CS");
     app.add_option("--layer", o.layers, "read input NAME's AOV layer LAYER of a multi-layer EXR (repeatable)")

@@ -13,6 +13,7 @@ class CheckedSink : public BandSink {
     CheckedSink(std::unique_ptr<BandSink> sink, std::function<void()> check)
         : sink_(std::move(sink)), check_(std::move(check)) {}
     void write(const Image& band) override { sink_->write(band); }
+    void write_exact(const Image& band, ExactPixels& exact) override { sink_->write_exact(band, exact); }
     void commit() override {
         check_();
         sink_->commit();

@@ -79,12 +79,11 @@ class BandProgressSink : public BandSink {
     }
     void write(const Image& band) override {
         sink_->write(band);
-        band_rows_ = band_rows_ ? band_rows_ : std::max(1, band.data().height());
-        done_rows_ += std::max(0, band.data().height());
-        ++done_bands_;
-        const double s = seconds_since(start_);
-        if (s < delay_ || (shown_ && s - last_shown_ < 0.1) || done_rows_ >= rows_) return;  // the last: on commit
-        show(s, false);
+        count(band);
+    }
+    void write_exact(const Image& band, ExactPixels& exact) override {
+        sink_->write_exact(band, exact);
+        count(band);
     }
     void commit() override {
         sink_->commit();
@@ -94,6 +93,14 @@ class BandProgressSink : public BandSink {
     WriteReport report() const override { return sink_->report(); }
 
   private:
+    void count(const Image& band) {
+        band_rows_ = band_rows_ ? band_rows_ : std::max(1, band.data().height());
+        done_rows_ += std::max(0, band.data().height());
+        ++done_bands_;
+        const double s = seconds_since(start_);
+        if (s < delay_ || (shown_ && s - last_shown_ < 0.1) || done_rows_ >= rows_) return;  // the last: on commit
+        show(s, false);
+    }
     void show(double s, bool last) {
         const int bands = band_rows_ ? (rows_ + band_rows_ - 1) / band_rows_ : 0;
         const double part = rows_ > 0 ? double(done_rows_) / rows_ : 1.0;

@@ -7,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 #include <turbojpeg.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -357,6 +358,106 @@ TEST_F(CodecTest, BandSinkWritesWhatWriteWrites) {
     EXPECT_FALSE(fs::exists(file("bands.png")));  // only on commit
     sink->commit();
     EXPECT_EQ(comp::test::slurp(file("whole.png")), comp::test::slurp(file("bands.png")));
+}
+
+std::vector<unsigned char> read_oiio_bytes(const std::string& path) {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
+    if (!in || in->spec().nchannels != 4) return {};
+    std::vector<unsigned char> v(std::size_t(in->spec().width) * std::size_t(in->spec().height) * 4);
+    in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, v.data());
+    return v;
+}
+
+// Pixels of comp_bench's 8-layer PNG chain (tests/bench, `--only pngchain`) where the float32
+// composite of the decoded layers lands on the wrong side of a rounding tie: each row is one
+// pixel's eight layers, L1 (top) to L8, as straight sRGB RGBA bytes.
+constexpr unsigned char near_tie_stacks[][32] = {
+    {225, 170, 219, 64, 217, 95, 152, 55, 0, 0, 0, 0, 195, 149, 208, 217, 0, 0, 0, 0, 202, 126, 176, 148, 0, 0, 0, 0, 216, 58, 170, 249},
+    {225, 170, 219, 32, 217, 97, 152, 73, 0, 0, 0, 0, 195, 150, 208, 206, 0, 0, 0, 0, 203, 127, 176, 116, 0, 0, 0, 0, 217, 60, 169, 216},
+    {220, 172, 224, 206, 0, 0, 0, 0, 210, 55, 224, 61, 189, 152, 213, 200, 0, 0, 0, 0, 197, 129, 182, 81, 0, 0, 0, 0, 212, 65, 176, 255},
+    {222, 176, 222, 145, 0, 0, 0, 0, 212, 69, 223, 4, 191, 156, 211, 255, 177, 113, 221, 85, 0, 0, 0, 0, 0, 0, 0, 0, 213, 77, 174, 203},
+    {222, 176, 222, 145, 0, 0, 0, 0, 212, 69, 223, 4, 191, 157, 211, 255, 177, 114, 221, 89, 0, 0, 0, 0, 0, 0, 0, 0, 213, 77, 174, 197},
+    {222, 176, 222, 145, 0, 0, 0, 0, 212, 70, 223, 4, 191, 157, 211, 255, 177, 114, 221, 98, 0, 0, 0, 0, 0, 0, 0, 0, 213, 77, 174, 200},
+    {236, 176, 207, 70, 228, 108, 132, 113, 226, 71, 208, 81, 208, 157, 195, 255, 195, 115, 205, 103, 0, 0, 0, 0, 171, 95, 200, 243, 228, 79, 153, 125},
+    {245, 177, 195, 245, 238, 109, 109, 150, 236, 72, 196, 217, 0, 0, 0, 0, 207, 115, 193, 115, 225, 136, 142, 255, 0, 0, 0, 0, 238, 80, 134, 90},
+    {244, 177, 197, 219, 237, 110, 112, 44, 235, 74, 198, 170, 0, 0, 0, 0, 205, 116, 195, 103, 224, 137, 145, 255, 183, 97, 189, 22, 236, 81, 137, 118},
+    {228, 177, 215, 18, 220, 110, 146, 253, 219, 74, 216, 151, 0, 0, 0, 0, 185, 116, 214, 159, 206, 137, 171, 255, 159, 98, 209, 103, 220, 81, 165, 105},
+    {243, 178, 198, 173, 0, 0, 0, 0, 234, 76, 199, 138, 0, 0, 0, 0, 204, 117, 197, 68, 223, 138, 147, 255, 181, 99, 191, 56, 235, 83, 139, 116},
+    {204, 178, 238, 90, 194, 112, 182, 9, 192, 77, 239, 98, 169, 159, 229, 128, 151, 118, 237, 48, 178, 138, 201, 14, 115, 99, 233, 126, 194, 84, 196, 110}
+};
+
+// The bench's reference (docs/numerical-policy.md, "Correctly rounded 8-bit output"): the
+// bytes decoded exactly (the IEC 61966-2-1 curve, in double), premultiplied, composited in
+// double, unpremultiplied, encoded exactly and rounded to nearest.
+double srgb_decode_exact(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+double srgb_encode_exact(double v) { return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055; }
+
+std::array<int, 4> reference_bytes(const unsigned char* stack) {
+    double acc[4] = {};
+    for (int k = 7; k >= 0; --k) {
+        const unsigned char* b = stack + 4 * k;
+        const double a = b[3] / 255.0, f = 1 - a;
+        for (int c = 0; c < 3; ++c) acc[c] = srgb_decode_exact(b[c] / 255.0) * a + f * acc[c];
+        acc[3] = a + f * acc[3];
+    }
+    std::array<int, 4> out{};
+    for (int c = 0; c < 3; ++c) out[std::size_t(c)] = int(std::lround(srgb_encode_exact(std::min(acc[c] / acc[3], 1.0)) * 255));
+    out[3] = int(std::lround(acc[3] * 255));
+    return out;
+}
+
+// The chain streamed to a PNG (the comp command's path): near-tie pixels are recomputed in
+// double from the layers' exact values, so every byte is the reference's; the same chain's
+// float32 result written whole (no exact values to recompute from) misses some of them.
+TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
+    const int n = int(std::size(near_tie_stacks));
+    for (int k = 0; k < 8; ++k) {
+        std::vector<unsigned char> v;
+        for (int i = 0; i < n; ++i) v.insert(v.end(), near_tie_stacks[i] + 4 * k, near_tie_stacks[i] + 4 * k + 4);
+        write_oiio_raw(file("L" + std::to_string(k) + ".png"), n, 1, 4, v);
+    }
+    std::vector<std::unique_ptr<comp::BandSource>> sources;
+    std::vector<Image> bands(8);
+    comp::Graph g;
+    std::vector<comp::NodeId> in;
+    for (int k = 0; k < 8; ++k) {
+        sources.push_back(comp::open_band_source(file("L" + std::to_string(k) + ".png")));
+        bands[std::size_t(k)] = Image(sources.back()->display(), Box{});
+        in.push_back(g.input_band(bands[std::size_t(k)], sources.back()->data(), "L" + std::to_string(k)));
+    }
+    comp::NodeId root = in[7];
+    for (int k = 6; k >= 0; --k) root = g.binary(comp::BinaryOp::Over, in[std::size_t(k)], root);
+    std::vector<comp::StreamInput> streamed;
+    for (int k = 0; k < 8; ++k) streamed.push_back({sources[std::size_t(k)].get(), &bands[std::size_t(k)]});
+    auto sink = comp::open_band_sink(file("streamed.png"), g.display(root), g.extent(root));
+    comp::stream(g, root, streamed, *sink);
+
+    std::vector<Image> whole;
+    whole.reserve(8);  // the Graph reads them where they are
+    comp::Graph eager;
+    comp::NodeId acc = -1;
+    for (int k = 7; k >= 0; --k) {
+        whole.push_back(comp::read(file("L" + std::to_string(k) + ".png")));
+        const comp::NodeId layer = eager.input(whole.back());
+        acc = k == 7 ? layer : eager.binary(comp::BinaryOp::Over, layer, acc);
+    }
+    comp::write(eager.evaluate(acc), file("float32.png"));
+
+    int streamed_wrong = 0, float_wrong = 0;
+    const std::vector<unsigned char> got = read_oiio_bytes(file("streamed.png")), f32 = read_oiio_bytes(file("float32.png"));
+    ASSERT_EQ(got.size(), std::size_t(n) * 4);
+    ASSERT_EQ(f32.size(), std::size_t(n) * 4);
+    for (int i = 0; i < n; ++i) {
+        const std::array<int, 4> want = reference_bytes(near_tie_stacks[i]);
+        for (int c = 0; c < 4; ++c) {
+            streamed_wrong += got[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
+            float_wrong += f32[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
+        }
+    }
+    EXPECT_EQ(streamed_wrong, 0) << "of " << n * 4 << " bytes";
+    EXPECT_GT(float_wrong, 0) << "these pixels are where the float32 result misses";
 }
 
 bool oiio_module_loaded() {

@@ -29,8 +29,12 @@ class FrameRows {
           samples_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
           next_(frame.y0) {}
 
-    void write(const Image& band) {
+    // With `exact`, the pixels whose float values lie within its error bound of a rounding
+    // threshold are encoded again from their exact composite, so that every byte is the
+    // correctly rounded one (docs/numerical-policy.md, "Correctly rounded 8-bit output").
+    void write(const Image& band, ExactPixels* exact = nullptr) {
         const Box& b = band.data();
+        if (!encoder_.rounds_exactly()) exact = nullptr;
         for (int y = std::max(b.y0, frame_.y0); y < std::min(b.y1, frame_.y1); ++y) {
             empty_rows_until(y);
             std::fill(row_.begin(), row_.end(), 0.f);
@@ -38,9 +42,13 @@ class FrameRows {
             if (!inside.empty())
                 std::memcpy(row_.data() + std::size_t(inside.x0 - frame_.x0) * 4, band.pixel(inside.x0, y),
                             std::size_t(inside.width()) * 16);
-            emit();
+            encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
+            if (exact && !inside.empty()) refine(*exact, y);
+            writer_->write_row(samples_.data());
+            ++next_;
         }
     }
+
     void finish() {
         empty_rows_until(frame_.y1);
         writer_->finish();
@@ -48,6 +56,16 @@ class FrameRows {
     std::int64_t clamped() const { return encoder_.clamped(); }
 
   private:
+    void refine(ExactPixels& exact, int y) {
+        near_.clear();
+        encoder_.near_ties(row_.data(), row_.size() / 4, samples_.data(), exact.error(), near_);
+        const std::size_t channels = samples_.size() / (row_.size() / 4);
+        for (std::size_t i : near_) {
+            double value[4];
+            exact.value(frame_.x0 + int(i), y, value);
+            encoder_.encode_exact(value, samples_.data() + i * channels);
+        }
+    }
     void empty_rows_until(int y) {
         if (next_ >= y) return;
         std::fill(row_.begin(), row_.end(), 0.f);
@@ -65,6 +83,7 @@ class FrameRows {
     std::vector<float> row_;
     std::vector<std::uint8_t> samples_;
     int next_;
+    std::vector<std::size_t> near_;
 };
 
 // The rectangle a PNG or JPEG of this image stores: the display window (these formats have
@@ -86,6 +105,7 @@ class CodecSink : public BandSink {
     CodecSink(const OutputPlan& plan, const Box& frame)
         : file_(plan.path), rows_(plan, frame, open_writer(plan, frame, file_)) {}
     void write(const Image& band) override { rows_.write(band); }
+    void write_exact(const Image& band, ExactPixels& exact) override { rows_.write(band, &exact); }
     void commit() override {
         rows_.finish();
         file_.commit();

@@ -87,6 +87,7 @@ struct SpanRun {
     T* slots;                 // slot k starts at slots + k * slot_floats
     std::size_t slot_floats;
     int y = 0, cx0 = 0, cx1 = 0;
+    const std::vector<const ExactValues*>* exact = nullptr;  // double only: how inputs widen
 };
 
 // Evaluates a binary node over its presence `at`, writing to dst (pixel at.x0 first).
@@ -141,7 +142,11 @@ void run_step(const SpanRun<T>& r, std::size_t i, std::vector<Value<T>>& values)
             if constexpr (std::is_same_v<T, float>) {
                 v.ptr = src;
             } else {
-                for (int k = 0; k < (v.at.x1 - v.at.x0) * 4; ++k) dst[k] = T(src[k]);
+                const ExactValues* exact = r.exact ? (*r.exact)[i] : nullptr;
+                if (exact)
+                    exact->exact(src, dst, std::size_t(v.at.x1 - v.at.x0));
+                else
+                    for (int k = 0; k < (v.at.x1 - v.at.x0) * 4; ++k) dst[k] = T(src[k]);
                 v.ptr = dst;
             }
             break;
@@ -244,6 +249,21 @@ void run_rows(const Program& p, const EvalOptions& options, Image& out) {
 }
 
 }  // namespace
+
+void evaluate_exact_pixel(const Program& p, const std::vector<const ExactValues*>& exact, int x, int y,
+                          std::vector<double>& scratch, double rgba[4]) {
+    // One pixel's span: a slot is one pixel, at a line of its own (run_step indexes slots
+    // from cx0). Nothing writes the output row in Float64 (in_output is float only).
+    constexpr std::size_t slot_doubles = line_bytes / sizeof(double);
+    scratch.resize(std::size_t(std::max(p.slots, 1)) * slot_doubles);
+    static Image none;
+    SpanRun<double> run{p, none, scratch.data(), slot_doubles, y, x, x + 1, &exact};
+    thread_local std::vector<Value<double>> values;
+    values.assign(p.steps.size(), Value<double>{});
+    for (std::size_t i = 0; i < values.size(); ++i) run_step(run, i, values);
+    const Value<double>& root = values.back();
+    for (int c = 0; c < 4; ++c) rgba[c] = root.at.empty() ? 0.0 : root.ptr[c];
+}
 
 void execute(const Program& p, const EvalOptions& options, Image& out) {
     auto run = [&] {

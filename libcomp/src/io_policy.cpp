@@ -107,6 +107,55 @@ struct ExactCurve {
     long double decode(long double y) const { return y < y_break ? y / slope : std::pow((y + o) / (1 + o), g); }
 };
 
+// The exact values behind 8-bit samples decoded through a table (SampleDecoder): a stored
+// alpha is float(a8) * (1/255f), so a8 is its nearest code; a stored colour is
+// float(table[k] * alpha), increasing in k, so k is found again by bisection. The exact
+// value is decode(k / 255) * a8 / 255 (in long double, then double).
+class ExactDecoding : public ExactValues {
+  public:
+    ExactDecoding(std::shared_ptr<const std::vector<float>> table, std::vector<double> exact, float scale)
+        : table_(std::move(table)), exact_(std::move(exact)), scale_(scale) {
+        // The largest error of any stored value, over every (colour code, alpha code) pair.
+        long double worst = 0;
+        for (int a8 = 0; a8 < 257; ++a8) {  // 256: a file without alpha (1, exactly)
+            const float af = a8 == 256 ? 1.f : float(a8) * scale_;
+            const long double A = a8 == 256 ? 1.L : a8 / 255.L;
+            worst = std::max(worst, std::fabs((long double)af - A));
+            for (std::size_t k = 0; k < 256; ++k)
+                worst = std::max(worst, std::fabs((long double)((*table_)[k] * af) - (long double)exact_[k] * A));
+        }
+        error_ = double(worst) * (1 + 1e-9);  // the last digits of exact_[k] * A, rounded to double
+    }
+    double error() const override { return error_; }
+    void exact(const float* stored, double* rgba, std::size_t count) const override {
+        const std::vector<float>& t = *table_;
+        for (std::size_t i = 0; i < count; ++i, stored += 4, rgba += 4) {
+            const long a8 = std::clamp(std::lround(double(stored[3]) * 255.0), 0L, 255L);
+            const float af = stored[3];  // a file without alpha stores 1
+            if (af != float(a8) * scale_ && af != 1.f) {  // not what this table decodes: the float is all there is
+                for (int c = 0; c < 4; ++c) rgba[c] = stored[c];
+                continue;
+            }
+            rgba[3] = a8 / 255.0;
+            for (int c = 0; c < 3; ++c) {
+                std::size_t lo = 0, hi = 255;  // the first k whose stored colour reaches stored[c]
+                while (lo < hi) {
+                    const std::size_t mid = (lo + hi) / 2;
+                    if (t[mid] * af < stored[c]) lo = mid + 1;
+                    else hi = mid;
+                }
+                rgba[c] = t[lo] * af == stored[c] ? double((long double)exact_[lo] * a8 / 255.L) : stored[c];
+            }
+        }
+    }
+
+  private:
+    std::shared_ptr<const std::vector<float>> table_;
+    std::vector<double> exact_;  // code -> exact linear colour
+    float scale_;
+    double error_ = 0;
+};
+
 }  // namespace
 
 namespace {
@@ -136,8 +185,15 @@ std::shared_ptr<const std::vector<float>> decode_table(const std::string& colors
 
 SampleDecoder::SampleDecoder(const std::string& colorspace, int bits)
     : colorspace_(colorspace), bits_(bits), scale_(1.0f / float((1 << bits) - 1)) {
-    if (color::is_identity(colorspace, working_space()) || color::exponent_curve(colorspace))
-        colour_ = decode_table(colorspace, bits, scale_);
+    const bool identity = color::is_identity(colorspace, working_space());
+    const std::optional<color::ExponentCurve> curve = color::exponent_curve(colorspace);
+    if (!identity && !curve) return;
+    colour_ = decode_table(colorspace, bits, scale_);
+    if (bits != 8) return;
+    std::vector<double> exact(256);
+    for (int k = 0; k < 256; ++k)
+        exact[std::size_t(k)] = identity ? k / 255.0 : double(ExactCurve(curve->gamma, curve->offset).decode(k / 255.L));
+    exact_ = std::make_shared<ExactDecoding>(colour_, std::move(exact), scale_);
 }
 
 void SampleDecoder::decode(const void* samples, int channels, std::size_t count, float* rgba) const {
@@ -173,6 +229,8 @@ SampleEncoder::SampleEncoder(const std::string& colorspace, DataType type, int c
     const std::optional<color::ExponentCurve> curve = color::exponent_curve(colorspace);
     if (identity_ || type != DataType::UInt8 || !curve) return;
     thresholds_ = exponent_thresholds(curve->gamma, curve->offset);
+    const ExactCurve exact(curve->gamma, curve->offset);
+    for (int k = 0; k < 255; ++k) exact_thresholds_.push_back(exact.decode((k + 0.5L) / 255.L));
     thresholds_.push_back(std::numeric_limits<float>::infinity());
     // Buckets of 2^15 consecutive floats in [0, 1): at most one threshold falls in each
     // (thresholds are >= 0.4 % apart, a bucket spans 0.4 % at most), so code() steps once.
@@ -215,6 +273,63 @@ void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples) 
     }
     for (std::size_t i = 0; i < n; ++i)  // alpha (every fourth value of RGBA) is never encoded
         out[i] = channels_ == 4 && i % 4 == 3 ? quantize<std::uint8_t>(p[i], 255.0) : code(p[i]);
+}
+
+// The stored code k of v (v after unpremultiplying and packing) against the thresholds
+// around it: the exact value lies within `reach` of v, so it may store differently when
+// the threshold below k or the one above is within reach (thresholds_[k] is the smallest
+// float at or above the exact threshold, so a float's slack is added).
+bool SampleEncoder::colour_near_tie(float v, std::uint8_t k, double reach) const {
+    const double r = reach + std::fabs(double(v)) * 0x1p-23;
+    if (identity_) {
+        const double d = double(v) * 255.0;
+        return (k < 255 && d + r * 255.0 >= k + 0.5) || (k > 0 && d - r * 255.0 < k - 0.5);
+    }
+    return (k < 255 && double(v) + r >= double(thresholds_[k]) * (1 - 0x1p-23)) ||
+           (k > 0 && double(v) - r < double(thresholds_[k - 1u]));
+}
+
+void SampleEncoder::near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, double error,
+                              std::vector<std::size_t>& pixels) const {
+    const float* p = scratch_.data();  // what encode() rounded: straight colour (4) or packed RGB (3)
+    const int n = channels_;
+    for (std::size_t i = 0; i < count; ++i) {
+        const float* q = rgba + i * 4;
+        if (q[0] == 0.f && q[1] == 0.f && q[2] == 0.f && q[3] == 0.f) continue;
+        const std::uint8_t* s = samples + i * std::size_t(n);
+        const float* v = p + i * std::size_t(n);
+        bool near = false;
+        double reach = error;
+        if (n == 4) {
+            // |C - c/a| <= (e + |C| e) / (a - e), a = min(alpha, 1), plus the division's rounding.
+            const double a = std::min(double(q[3]), 1.0) - error;
+            near = !(a > 0) || (s[3] < 255 && double(q[3]) + error >= (s[3] + 0.5) / 255.0) ||
+                   (s[3] > 0 && double(q[3]) - error < (s[3] - 0.5) / 255.0);
+            reach = error / a;
+        }
+        for (int c = 0; c < 3 && !near; ++c)
+            near = colour_near_tie(v[c], s[c], n == 4 ? reach * (1 + std::fabs(double(v[c]))) : reach);
+        if (near) pixels.push_back(i);
+    }
+}
+
+std::uint8_t SampleEncoder::exact_code(double v) const {
+    if (!(v > 0)) return 0;
+    if (v >= 1) return 255;
+    if (identity_) return std::uint8_t(std::floor(v * 255.0 + 0.5));
+    // The number of exact thresholds at or below v.
+    return std::uint8_t(std::upper_bound(exact_thresholds_.begin(), exact_thresholds_.end(), (long double)v) -
+                        exact_thresholds_.begin());
+}
+
+void SampleEncoder::encode_exact(const double* rgba, std::uint8_t* samples) const {
+    if (channels_ == 3) {  // the colour over black
+        for (int c = 0; c < 3; ++c) samples[c] = exact_code(rgba[c]);
+        return;
+    }
+    const double a = std::min(rgba[3], 1.0);
+    for (int c = 0; c < 3; ++c) samples[c] = a > 0 ? exact_code(rgba[c] / a) : 0;
+    samples[3] = !(rgba[3] > 0) ? 0 : rgba[3] >= 1 ? 255 : std::uint8_t(std::floor(rgba[3] * 255.0 + 0.5));
 }
 
 }  // namespace detail

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "comp/image.h"
+#include "comp/stream.h"
 
 namespace comp::detail {
 
@@ -113,16 +114,23 @@ std::unique_ptr<float[]> prepare(const Image& image, const Box& box, int channel
 // the working space or one curve from it (color::exponent_curve) the colour goes through a
 // table of the very floats OpenColorIO gives for each code value (so the result is the same,
 // bit for bit, as converting the image through OpenColorIO), else through OpenColorIO by row.
+//
+// exact_values(): for 8-bit samples decoded through such a table, the exact values behind
+// the floats (each code's exact decoding times alpha code / 255, found again from the stored
+// floats, which determine the codes), with the largest error of the stored floats found by
+// trying every (colour code, alpha code) pair; nullptr otherwise.
 class SampleDecoder {
   public:
     SampleDecoder(const std::string& colorspace, int bits);
     void decode(const void* samples, int channels, std::size_t count, float* rgba) const;
+    const ExactValues* exact_values() const { return exact_.get(); }
 
   private:
     std::string colorspace_;
     int bits_;
     float scale_;
     std::shared_ptr<const std::vector<float>> colour_;  // code -> linear colour; null: OpenColorIO by row
+    std::shared_ptr<const ExactValues> exact_;
 };
 
 // Premultiplied linear RGBA floats to the integer samples a file stores, by the writing rule
@@ -140,8 +148,24 @@ class SampleEncoder {
     // the rule the OpenImageIO writer applies), for WriteReport::clamped.
     std::int64_t clamped() const { return clamped_; }
 
+    // Correctly rounded bytes of exact values (docs/numerical-policy.md, "Correctly rounded
+    // 8-bit output"): true for 8-bit output in the working space or one curve from it.
+    bool rounds_exactly() const { return type_ == DataType::UInt8 && (identity_ || !thresholds_.empty()); }
+    // After encode(rgba, count, samples): appends to `pixels` the index of every pixel whose
+    // bytes could differ from those of its exact value when each of its stored values is
+    // within `error` of the exact one (a rounding threshold lies within the error's reach).
+    // Pixels stored as (0, 0, 0, 0) are not listed. Needs rounds_exactly().
+    void near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, double error,
+                   std::vector<std::size_t>& pixels) const;
+    // The bytes of one pixel from its exact premultiplied value, by the same rule as encode()
+    // (unpremultiply with alpha above 1 as 1, encode, round to nearest) done in double and
+    // long double: the correctly rounded code of the exact encoding. Needs rounds_exactly().
+    void encode_exact(const double* rgba, std::uint8_t* samples) const;
+
   private:
     std::uint8_t code(float v) const;
+    std::uint8_t exact_code(double v) const;
+    bool colour_near_tie(float v, std::uint8_t k, double reach) const;
     std::int64_t clamped_ = 0;
     std::string colorspace_;
     DataType type_;
@@ -150,6 +174,7 @@ class SampleEncoder {
     std::vector<float> scratch_;
     std::vector<float> thresholds_;     // 256: the smallest float that stores as k + 1; +inf last
     std::vector<std::uint8_t> bucket_;  // the code of the first float of each 2^15-float bucket
+    std::vector<long double> exact_thresholds_;  // 255: where the exact encoding reaches k + 1/2
 };
 
 // The thresholds of an exponent curve (tests check them against the curve's exact values):

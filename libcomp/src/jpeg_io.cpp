@@ -143,6 +143,7 @@ class JpegSource : public BandSource {
         }
     }
     std::size_t resident_bytes() const override { return bytes_.size() + row_.size(); }
+    const ExactValues* exact_values() const override { return decoder_ ? decoder_->exact_values() : nullptr; }
 
   private:
     void decode_next() {

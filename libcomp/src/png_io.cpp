@@ -52,6 +52,7 @@ class PngSource : public BandSource {
         }
     }
     std::size_t resident_bytes() const override { return row_.size(); }
+    const ExactValues* exact_values() const override { return decoder_.exact_values(); }
 
   private:
     void decode_next() {

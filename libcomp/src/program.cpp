@@ -5,7 +5,11 @@
 // that work in place in the output row, the store mode and the span length.
 #include "program.h"
 
+#include "ops_table.h"
+
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -132,6 +136,87 @@ Program compile(const Graph& g, NodeId root, std::size_t output_pixels, const Ev
               : !p.steps.empty() && p.steps.back().in_output ? Store::InPlace
                                                               : Store::Copy;
     return p;
+}
+
+namespace {
+
+// What error_bound knows of a step's value: every stored value is within `error` of the
+// exact one, and every exact value has magnitude at most `magnitude`; `in_range`: exact
+// colours lie in [0, alpha], alphas in [0, 1].
+struct ValueBound {
+    double error = 0, magnitude = 0;
+    bool in_range = true;
+};
+
+constexpr double unit_roundoff = 0x1p-24;  // float32's: |fl(x) - x| <= u |x|
+
+// A term F * X of a binary operator. The factor is 1, or the other operand's alpha clamped
+// to [0, 1] (clamping does not increase an error), or 1 minus that (one more rounding):
+// |f'x' - fx| <= |f' - f| (|x| + e) + |f| e, plus the product's rounding.
+ValueBound term(Factor f, const ValueBound& x, const ValueBound& other) {
+    if (f == Factor::Zero) return {0, 0, true};
+    if (f == Factor::One) return x;
+    const double fe = other.error + (f == Factor::OneMinusOtherAlpha ? unit_roundoff : 0);
+    const double m = x.magnitude + x.error;
+    return {fe * m + x.error + unit_roundoff * (1 + fe) * m, x.magnitude, x.in_range};
+}
+
+double factor_at(Factor f, double other_alpha) {
+    switch (f) {
+        case Factor::Zero: return 0;
+        case Factor::One: return 1;
+        case Factor::OtherAlpha: return other_alpha;
+        case Factor::OneMinusOtherAlpha: return 1 - other_alpha;
+    }
+    return 1;
+}
+
+// The largest alpha Fa aA + Fb aB reaches for aA, aB in [0, 1]: it is bilinear in them,
+// so at a corner. Colours stay at or below it (c <= a in each operand).
+double largest_alpha(const BinaryOpInfo& row) {
+    double m = 0;
+    for (double aA : {0.0, 1.0})
+        for (double aB : {0.0, 1.0}) m = std::max(m, factor_at(row.fa, aB) * aA + factor_at(row.fb, aA) * aB);
+    return m;
+}
+
+ValueBound binary_bound(const BinaryOpInfo& row, const ValueBound& a, const ValueBound& b) {
+    const ValueBound ta = term(row.fa, a, b), tb = term(row.fb, b, a);
+    ValueBound o;
+    const bool both = row.fa != Factor::Zero && row.fb != Factor::Zero;
+    o.in_range = a.in_range && b.in_range && largest_alpha(row) <= 1;
+    o.magnitude = a.in_range && b.in_range ? largest_alpha(row) : ta.magnitude + tb.magnitude;
+    o.error = ta.error + tb.error + (both ? unit_roundoff * (o.magnitude + ta.error + tb.error) : 0);
+    return o;
+}
+
+ValueBound unary_bound(const UnaryOpInfo& u, float parameter, const ValueBound& a) {
+    const double p = std::fabs(double(parameter));
+    const double pc = u.scales_colour ? p : 1, pa = u.scales_alpha ? p : 1, s = std::max(pc, pa);
+    return {s * a.error + unit_roundoff * s * (a.magnitude + a.error), s * a.magnitude,
+            a.in_range && parameter >= 0 && pc <= pa && pa <= 1};
+}
+
+}  // namespace
+
+double error_bound(const Program& p, const std::vector<double>& input_error) {
+    std::vector<ValueBound> v(p.steps.size());
+    for (std::size_t i = 0; i < p.steps.size(); ++i) {
+        const Step& s = p.steps[i];
+        switch (s.kind) {
+            case NodeKind::Clear: break;
+            case NodeKind::Resample:
+            case NodeKind::Input:
+                if (!(input_error.at(i) >= 0)) return std::numeric_limits<double>::infinity();
+                v[i] = {input_error[i], 1, true};
+                break;
+            case NodeKind::Unary: v[i] = unary_bound(unary_table[std::size_t(s.unary)], s.parameter, v[std::size_t(s.a)]); break;
+            case NodeKind::Binary:
+                v[i] = binary_bound(binary_table[std::size_t(s.binary)], v[std::size_t(s.a)], v[std::size_t(s.b)]);
+                break;
+        }
+    }
+    return v.empty() ? 0 : v.back().error;
 }
 
 std::string describe(const Program& p, const std::vector<std::string>& labels) {

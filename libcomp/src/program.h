@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "comp/graph.h"
+#include "comp/stream.h"
 #include "graph_node.h"
 
 namespace comp::detail {
@@ -52,5 +53,18 @@ Program compile(const Graph& g, NodeId root, std::size_t output_pixels, const Ev
 std::string describe(const Program& p, const std::vector<std::string>& labels);
 // Runs p over out.data(); every pixel of out is written.
 void execute(const Program& p, const EvalOptions& options, Image& out);
+
+// A bound on |float32 result - exact result| for every value of p's root, derived step by
+// step from the operator table (docs/numerical-policy.md, "Correctly rounded 8-bit
+// output"): input_error[i] bounds input step i's stored values against their exact ones,
+// whose colours lie in [0, alpha] and alphas in [0, 1]. +inf when an input has no bound
+// (input_error[i] < 0).
+double error_bound(const Program& p, const std::vector<double>& input_error);
+
+// The exact value of p's root at (x, y): p (compiled in Float64) run over that one pixel in
+// double, input step i's pixels read through exact[i] (nullptr: the float widened), the
+// result not rounded to float. `scratch` is reused from call to call.
+void evaluate_exact_pixel(const Program& p, const std::vector<const ExactValues*>& exact, int x, int y,
+                          std::vector<double>& scratch, double rgba[4]);
 
 }  // namespace comp::detail

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 
@@ -13,6 +14,7 @@
 #include "comp/limits.h"
 #include "comp/pass_through.h"
 #include "output_plan.h"
+#include "program.h"
 
 namespace comp {
 namespace {
@@ -51,6 +53,10 @@ class ChannelNoteSink : public BandSink {
     void write(const Image& band) override {
         depth_ = depth_ || band.has_depth();
         sink_->write(band);
+    }
+    void write_exact(const Image& band, ExactPixels& exact) override {
+        depth_ = depth_ || band.has_depth();
+        sink_->write_exact(band, exact);
     }
     void commit() override { sink_->commit(); }
     std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
@@ -105,6 +111,41 @@ void reserve_band_buffers(const Graph& graph, NodeId root, const std::vector<Str
     reserve_memory(checked_mul(pixels, std::size_t(16), what), what);
 }
 
+// The exact composite of the result at a pixel, for sinks that round to 8 bits: the Graph's
+// program compiled in Float64, each input read through its source's exact values. Usable
+// only when every input the program reads is a streamed band whose source has them (a
+// render, an image in memory or a resample has none: its floats are all there is, and no
+// bound on them is known).
+class StreamExact : public ExactPixels {
+  public:
+    StreamExact(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs) {
+        EvalOptions wide;
+        wide.precision = Precision::Float64;
+        program_ = detail::compile(graph, root, 1, wide);
+        std::vector<double> input_error(program_.steps.size(), 0);
+        exact_.resize(program_.steps.size(), nullptr);
+        for (std::size_t i = 0; i < program_.steps.size(); ++i) {
+            const detail::Step& s = program_.steps[i];
+            if (s.kind != detail::NodeKind::Input) continue;
+            for (const StreamInput& in : inputs)
+                if (in.band == s.image) exact_[i] = in.source->exact_values();
+            input_error[i] = exact_[i] ? exact_[i]->error() : -1;
+        }
+        error_ = detail::error_bound(program_, input_error);
+    }
+    bool usable() const { return std::isfinite(error_); }
+    double error() const override { return error_; }
+    void value(int x, int y, double rgba[4]) override {
+        detail::evaluate_exact_pixel(program_, exact_, x, y, scratch_, rgba);
+    }
+
+  private:
+    detail::Program program_;
+    std::vector<const ExactValues*> exact_;
+    std::vector<double> scratch_;
+    double error_ = 0;
+};
+
 }  // namespace
 
 std::int64_t max_output_pixels() {
@@ -136,6 +177,7 @@ class DescribedSource : public BandSource {
     void read(Image& band) override { source_->read(band); }
     std::size_t resident_bytes() const override { return source_->resident_bytes(); }
     ReadReport report() const override { return report_; }
+    const ExactValues* exact_values() const override { return source_->exact_values(); }
 
   private:
     std::unique_ptr<BandSource> source_;
@@ -196,6 +238,7 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         if (in.band == kept.input && in.source->has_depth() && !kept.resampled) depth_from = &in;
     const bool depth = depth_from || carries_depth(graph, root);
     std::size_t peak_bands = 0;
+    std::unique_ptr<StreamExact> exact;
     for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {
         const int y1 = std::min(y0 + band_rows, e.y1);
         auto t0 = std::chrono::steady_clock::now();
@@ -217,8 +260,13 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         graph.evaluate_into(root, out, options);
         stats.eval_seconds += seconds_since(t0);
 
+        // After the first band: compiling reads resampled nodes, which evaluating materialized.
+        if (!exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
         t0 = std::chrono::steady_clock::now();
-        sink.write(out);
+        if (exact->usable())
+            sink.write_exact(out, *exact);
+        else
+            sink.write(out);
         stats.write_seconds += seconds_since(t0);
         band_bytes += std::size_t(e.width()) * std::size_t(band_rows) * 16;
         peak_bands = std::max(peak_bands, band_bytes);

@@ -23,6 +23,29 @@
 
 namespace comp {
 
+// The exact values behind the floats a source stores, for 8-bit outputs that must be
+// correctly rounded (docs/numerical-policy.md, "Correctly rounded 8-bit output"): an 8-bit
+// file's floats round the exact decoding of its codes, and a result near a rounding tie is
+// recomputed in double from these exact values.
+class ExactValues {
+  public:
+    virtual ~ExactValues() = default;
+    // A bound on |stored - exact| for every value, where every exact colour lies in
+    // [0, alpha] and alpha in [0, 1].
+    virtual double error() const = 0;
+    // The exact values of `count` stored pixels (RGBA), from the stored floats alone.
+    virtual void exact(const float* stored, double* rgba, std::size_t count) const = 0;
+};
+
+// The exact composite at a pixel of the result being streamed (ExactValues' use).
+class ExactPixels {
+  public:
+    virtual ~ExactPixels() = default;
+    // A bound on |stored result - exact result| for every value of the result.
+    virtual double error() const = 0;
+    virtual void value(int x, int y, double rgba[4]) = 0;
+};
+
 // Supplies one input's pixels, a band of rows at a time, already premultiplied linear float.
 class BandSource {
   public:
@@ -39,6 +62,9 @@ class BandSource {
     virtual std::size_t resident_bytes() const { return 0; }
     // What was found in the file (comp/io.h); nonfinite counts the values read so far.
     virtual ReadReport report() const { return {}; }
+    // The exact values behind the stored floats, or nullptr when the floats are the values
+    // (float files) or no exact model is known (a colour space OpenColorIO converts by row).
+    virtual const ExactValues* exact_values() const { return nullptr; }
 };
 
 // Receives the output band by band (increasing y) and publishes it on commit(); destroyed
@@ -47,6 +73,12 @@ class BandSink {
   public:
     virtual ~BandSink() = default;
     virtual void write(const Image& band) = 0;
+    // The same, where the exact composite of each pixel can be asked for (comp::stream gives
+    // it when every input has ExactValues); an 8-bit sink recomputes near-tie pixels with it.
+    virtual void write_exact(const Image& band, ExactPixels& exact) {
+        (void)exact;
+        write(band);
+    }
     virtual void commit() = 0;
     virtual std::size_t resident_bytes() const { return 0; }
     // What the output lost (comp/io.h), complete after commit(); with WriteOptions::strict,

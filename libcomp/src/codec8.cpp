@@ -2,6 +2,9 @@
 // rows of the frame a PNG or JPEG stores (codec8.h).
 #include "codec8.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -60,11 +63,14 @@ class FrameRows {
         near_.clear();
         encoder_.near_ties(row_.data(), row_.size() / 4, samples_.data(), exact.error(), near_);
         const std::size_t channels = samples_.size() / (row_.size() / 4);
-        for (std::size_t i : near_) {
-            double value[4];
-            exact.value(frame_.x0 + int(i), y, value);
-            encoder_.encode_exact(value, samples_.data() + i * channels);
-        }
+        // Pixels apart: each writes its own samples.
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, near_.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t j = r.begin(); j != r.end(); ++j) {
+                double value[4];
+                exact.value(frame_.x0 + int(near_[j]), y, value);
+                encoder_.encode_exact(value, samples_.data() + near_[j] * channels);
+            }
+        });
     }
     void empty_rows_until(int y) {
         if (next_ >= y) return;

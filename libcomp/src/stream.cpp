@@ -135,14 +135,14 @@ class StreamExact : public ExactPixels {
     }
     bool usable() const { return std::isfinite(error_); }
     double error() const override { return error_; }
-    void value(int x, int y, double rgba[4]) override {
-        detail::evaluate_exact_pixel(program_, exact_, x, y, scratch_, rgba);
+    void value(int x, int y, double rgba[4]) override {  // thread safe: the scratch is per thread
+        thread_local std::vector<double> scratch;
+        detail::evaluate_exact_pixel(program_, exact_, x, y, scratch, rgba);
     }
 
   private:
     detail::Program program_;
     std::vector<const ExactValues*> exact_;
-    std::vector<double> scratch_;
     double error_ = 0;
 };
 

@@ -43,6 +43,7 @@ class ExactPixels {
     virtual ~ExactPixels() = default;
     // A bound on |stored result - exact result| for every value of the result.
     virtual double error() const = 0;
+    // Thread safe: a sink may ask for several pixels at once.
     virtual void value(int x, int y, double rgba[4]) = 0;
 };
 

@@ -12,7 +12,7 @@ target_compile_definitions(comp_test_support PRIVATE COMP_EXE="$<$<TARGET_EXISTS
 # Tests of private units, which alone see libcomp's internal headers (src/, raster/); each
 # says at its include why it reaches in. Every other test compiles against the public API.
 set(COMP_PRIVATE_UNIT_TESTS
-  codec8_test color_test hostile_test io_test raster_fragment_test raster_gl_state_test raster_pipeline_test raster_scene_test raster_shading_test raster_texture_test)
+  codec8_test color_test dither_test hostile_test io_test raster_fragment_test raster_gl_state_test raster_pipeline_test raster_scene_test raster_shading_test raster_texture_test)
 
 file(GLOB COMP_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 foreach(src ${COMP_TEST_SOURCES})

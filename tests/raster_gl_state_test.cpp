@@ -13,6 +13,7 @@
 #include "raster/math.h"
 #include "raster/scene.h"
 #include "raster/shadow.h"  // private: the light's map and its filtering, checked against the formulas
+#include "support/files.h"
 #include "support/scenes.h"
 
 using namespace comp::raster;
@@ -186,4 +187,33 @@ TEST(RasterShadowMatte, CoverageIsTheBlockedShareOfTheDirectLight) {
             }
         }
     EXPECT_GT(full, 50);
+}
+
+TEST(RasterDither, TheSceneOptionReachesAnEightBitOutputOnly) {
+    EXPECT_FALSE(parse_scene(emissive_quad(""), "s.json")->dither);
+    EXPECT_TRUE(parse_scene(emissive_quad(R"(, "dither": true)"), "s.json")->dither);
+    try {
+        parse_scene(emissive_quad(R"(, "dither": 1)"), "s.json");
+        ADD_FAILURE() << "a number for dither was accepted";
+    } catch (const comp::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("s.json: dither: expected true or false"), std::string::npos) << e.what();
+    }
+    // A flat grey between two 8-bit sRGB codes (0.3 encodes to 148.9), written by the command.
+    comp::test::TempDir dir("comp-raster-dither");
+    auto scene = [&](const std::string& dither) {
+        return R"({"image": {"width": 16, "height": 16}, "camera": {"ortho": {"left": 0, "right": 1, "bottom": 0, "top": 1}})" +
+               dither + R"(, "objects": [{"type": "quad", "lit": false, "color": [0.3, 0.3, 0.3]}]})";
+    };
+    comp::test::write_text(dir.file("plain.json"), scene(""));
+    comp::test::write_text(dir.file("dithered.json"), scene(R"(, "dither": true)"));
+    for (const char* name : {"plain", "dithered"}) {
+        for (const char* out : {".png", ".exr"}) {
+            auto r = comp::test::run_comp({"-e", std::string("render(\"") + name + ".json\")", "-o",
+                                           std::string(name) + out, "--data-type", out[1] == 'p' ? "uint8" : "float"},
+                                          dir.path());
+            ASSERT_EQ(r.status, 0) << r.err;
+        }
+    }
+    EXPECT_NE(comp::test::slurp(dir.file("plain.png")), comp::test::slurp(dir.file("dithered.png")));
+    EXPECT_EQ(comp::test::slurp(dir.file("plain.exr")), comp::test::slurp(dir.file("dithered.exr")));  // floats: never
 }

@@ -177,12 +177,13 @@ void Resources::check_scenes() {
 }
 
 PlannedRender& Resources::plan_render(ExprId call) {
+    const Arguments& args = script_.checked.at(call).args;
+    std::string path = resolve(text(args.path));
     ReadReport rendered;
     rendered.data_type = "float";
     rendered.had_alpha = true;
+    rendered.dither = raster::scene_dithers(scene(path));  // GL_DITHER reaches the 8-bit encoder
     reports_.push_back(rendered);
-    const Arguments& args = script_.checked.at(call).args;
-    std::string path = resolve(text(args.path));
     raster::RenderRequest request;
     if (args.pass >= 0) request.pass = *raster::find_pass(text(args.pass));
     request.objects = strings(args.objects);

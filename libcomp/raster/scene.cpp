@@ -764,6 +764,7 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
         {"sorted", Transparency::Sorted}, {"order_independent", Transparency::OrderIndependent}});
     bool depth_test = top.boolean("depth_test", true);
     bool clamp_color = top.boolean("clamp_color", false);
+    scene->dither = top.boolean("dither", false);
     scene->shadow_matte = top.choice("shadow_matte", ShadowMatte::Luminance, std::vector<std::pair<std::string, ShadowMatte>>{
         {"luminance", ShadowMatte::Luminance}, {"coverage", ShadowMatte::Coverage}});
     if (const json* fg = top.get("fog")) {
@@ -818,6 +819,8 @@ std::shared_ptr<const Scene> load_scene(const std::string& path) {
 }
 
 comp::Box scene_display(const Scene& scene) { return {0, 0, scene.width, scene.height}; }
+
+bool scene_dithers(const Scene& scene) { return scene.dither; }
 
 std::vector<std::string> object_names(const Scene& scene) {
     std::vector<std::string> r;

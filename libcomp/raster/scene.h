@@ -140,6 +140,9 @@ class Scene {
     Fog fog;
     Transparency transparency = Transparency::Sorted;
     ShadowMatte shadow_matte = ShadowMatte::Luminance;
+    // GL_DITHER: an 8-bit file written from this scene's renders is dithered (ReadReport::
+    // dither, WriteOptions::dither); the float images render() returns never are.
+    bool dither = false;
     std::vector<Light> lights;
     std::vector<Object> objects;
 };

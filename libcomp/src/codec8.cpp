@@ -24,6 +24,7 @@ class FrameRows {
     FrameRows(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
         : frame_(frame),
           encoder_(plan.colorspace, plan.type, plan.channels),
+          dither_(plan.dither),
           writer_(std::move(writer)),
           row_(std::size_t(frame.width()) * 4),
           samples_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
@@ -54,13 +55,15 @@ class FrameRows {
         while (next_ < y) emit();
     }
     void emit() {
-        encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
+        const DitherOrigin at{frame_.x0, next_};
+        encoder_.encode(row_.data(), row_.size() / 4, samples_.data(), dither_ ? &at : nullptr);
         writer_->write_row(samples_.data());
         ++next_;
     }
 
     Box frame_;
     SampleEncoder encoder_;
+    bool dither_;  // OutputPlan::dither: GL_DITHER's ordered dither (dither.h)
     std::unique_ptr<RowWriter> writer_;
     std::vector<float> row_;
     std::vector<std::uint8_t> samples_;

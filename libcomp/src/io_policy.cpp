@@ -193,12 +193,13 @@ std::uint8_t SampleEncoder::code(float v) const {
     return k;
 }
 
-void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples) {
+void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples, const DitherOrigin* dither) {
+    if (type_ != DataType::UInt8) dither = nullptr;
     scratch_.assign(rgba, rgba + count * 4);
     float* p = scratch_.data();
     if (channels_ == 4) unpremultiply(p, count, true);
     const std::size_t n = count * std::size_t(channels_);
-    if (!identity_ && thresholds_.empty()) color::convert(p, count, working_space(), colorspace_);
+    if (!identity_ && (thresholds_.empty() || dither)) color::convert(p, count, working_space(), colorspace_);
     if (channels_ == 3)  // pack RGBA to RGB in place, front to back
         for (std::size_t i = 0; i < count; ++i)
             for (int c = 0; c < 3; ++c) p[i * 3 + c] = p[i * 4 + c];
@@ -209,6 +210,10 @@ void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples) 
         return;
     }
     auto* out = static_cast<std::uint8_t*>(samples);
+    if (dither) {
+        quantize_dithered(p, count, channels_, *dither, out);
+        return;
+    }
     if (thresholds_.empty()) {
         for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint8_t>(p[i], 255.0);
         return;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "comp/image.h"
+#include "dither.h"
 
 namespace comp::detail {
 
@@ -135,7 +136,9 @@ class SampleDecoder {
 class SampleEncoder {
   public:
     SampleEncoder(const std::string& colorspace, DataType type, int channels);
-    void encode(const float* rgba, std::size_t count, void* samples);
+    // With `dither` (WriteOptions::dither; 8-bit only), the row starts there in the frame and
+    // is rounded by quantize_dithered (dither.h) from values OpenColorIO encodes.
+    void encode(const float* rgba, std::size_t count, void* samples, const DitherOrigin* dither = nullptr);
     // Values encode() clamped so far (count_clamped on the straight, encoded-domain values:
     // the rule the OpenImageIO writer applies), for WriteReport::clamped.
     std::int64_t clamped() const { return clamped_; }

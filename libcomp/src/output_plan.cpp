@@ -95,6 +95,10 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options) {
     plan.metadata = options.metadata;
     if (plan.exr) plan.other_channels = options.other_channels;
     if (plan.strict && !plan.type_note.empty()) throw IoError(path, plan.type_note + " (--strict)");
+    // Dithering is the 8-bit encoder's (codec8.cpp); OpenImageIO's writers do not get it.
+    plan.dither = options.dither && plan.type == DataType::UInt8 && codec_writes(plan.ext);
+    if (options.dither && plan.type == DataType::UInt8 && !codec_writes(plan.ext) && plan.type_note.empty())
+        plan.type_note = "not dithered: dithering applies to 8-bit PNG and JPEG outputs only";
     plan.subsampling = options.subsampling;
     plan.png_filter = options.png_filter;
     return plan;

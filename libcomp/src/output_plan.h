@@ -38,6 +38,7 @@ struct OutputPlan {
     OtherChannels other_channels;  // WriteOptions::other_channels, copied by the EXR writer
     std::string subsampling;  // JPEG: "444", "422", "420"; empty: 420
     std::string png_filter;   // PNG: "none", "sub", "up", "avg", "paeth", "all"; empty: up
+    bool dither = false;      // WriteOptions::dither, for an 8-bit PNG or JPEG (codec8.cpp)
 
     // The stored values are in another colour space than the working space.
     bool converts_colour() const;

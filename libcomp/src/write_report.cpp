@@ -30,6 +30,7 @@ void follow_inputs(WriteOptions& options, const std::vector<ReadReport>& inputs)
             if (r.data_type == widening[k] && k > widest) widest = k;
         options.inputs_grey = options.inputs_grey && r.colour_channels == 1;
         options.inputs_alpha = options.inputs_alpha || r.had_alpha;
+        options.dither = options.dither || r.dither;
     }
     options.input_data_type = widest < 0 ? std::string() : widening[widest];
 }

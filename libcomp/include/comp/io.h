@@ -70,6 +70,9 @@ struct ReadReport {
     int part_index = 0;           // the part (or subimage) read
     Metadata metadata;            // the EXR header's picture attributes (comp/metadata.h); empty for other formats
     OtherChannels other_channels; // an EXR's channels besides those read (AOVs); empty for other formats
+    // A render() of a scene with "dither": true (GL_DITHER): an 8-bit output made from it is
+    // dithered (WriteOptions::dither; follow_inputs() passes it on).
+    bool dither = false;
 };
 
 struct WriteOptions {
@@ -107,6 +110,12 @@ struct WriteOptions {
     std::string subsampling;   // JPEG chroma subsampling: "444", "422", "420"; empty: 420
     std::string png_filter;    // PNG row filter: "none", "sub", "up", "avg", "paeth", "all"
                                // (libspng picks per row); empty: up
+    // GL_DITHER: an ordered 4x4 Bayer offset of -15/32 .. +15/32 of a code is added to each
+    // encoded value before it is rounded to 8 bits, by its pixel's position in the frame, so
+    // a smooth gradient does not band. PNG and JPEG outputs with 8-bit samples only (16-bit
+    // and float outputs are not dithered; other 8-bit formats say so in WriteReport). Off by
+    // default; follow_inputs() turns it on for a result made from a dithered render.
+    bool dither = false;
 };
 
 // What write() had to give up, for callers that warn (the CLI does, once per output).

@@ -62,6 +62,10 @@ std::shared_ptr<const Scene> parse_scene(const std::string& json_text, const std
 // The frame: [0,width)x[0,height).
 comp::Box scene_display(const Scene& scene);
 
+// The scene's "dither" (GL_DITHER): an 8-bit file written from its renders is dithered
+// (comp::ReadReport::dither, comp::WriteOptions::dither); the images render() returns never are.
+bool scene_dithers(const Scene& scene);
+
 // The vertex stage of one request, done once: the chosen objects and lights, their clipped
 // triangles, and so the data window. draw() runs the fragment stage. The scene must outlive
 // the plan. Lets a script find out what a render covers before deciding to render, without

@@ -10,7 +10,8 @@
 //    (gl_peer.h), medians of --reps timed draws, with comp's error against llvmpipe's image.
 //
 //     raster_bench [scene.json ...] [--threads N]       table 1
-//     raster_bench --versus-gl [--reps N]              table 2, as markdown
+//     raster_bench --versus-gl [--reps N] [--plot-data F]  table 2, as markdown; F: its rows
+//                                                         as tab-separated values for raster_plot.gp
 // Without scene arguments it runs the scenes in examples/scenes (relative to the working
 // directory).
 #include <algorithm>
@@ -130,7 +131,7 @@ struct GlScene {
 };
 
 // Table 2: comp against llvmpipe, side by side.
-int versus_gl(int reps) {
+int versus_gl(int reps, const std::string& plot_data) {
     const std::string examples = COMP_BENCH_SCENES;
     const std::string bench = examples + "/../../tests/bench/scenes";
     const GlScene scenes[] = {
@@ -143,6 +144,11 @@ int versus_gl(int reps) {
                 "comp / llvmpipe (CPU) | llvmpipe 8-bit ms (CPU) | max err | mean err | PSNR dB | pixels within 1e-4 |\n"
                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     std::vector<double> ratios, cpu_ratios;
+    // One line per row for the time-against-error plot: scene index, scene, size, threads,
+    // CPU and wall ratios, mean and max error against llvmpipe.
+    std::FILE* plot = plot_data.empty() ? nullptr : std::fopen(plot_data.c_str(), "w");
+    if (!plot_data.empty() && !plot) std::fprintf(stderr, "raster_bench: cannot write %s\n", plot_data.c_str());
+    int index = 0;
     for (const GlScene& gs : scenes) {
         auto loaded = load_scene(gs.path);
         for (int size : {512, 2048}) {
@@ -180,9 +186,14 @@ int versus_gl(int reps) {
                             gs.label, size, threads, median(ms), median(gl.ms), ratio, median(cpu), median(gl.cpu_ms),
                             cpu_ratio, bytes.c_str(), e.max, e.mean, e.psnr, e.within);
                 std::fflush(stdout);
+                if (plot)
+                    std::fprintf(plot, "%d\t%s\t%d\t%d\t%.4f\t%.4f\t%.3e\t%.3e\n", index, gs.label, size, threads,
+                                 cpu_ratio, ratio, e.mean, e.max);
             }
         }
+        ++index;
     }
+    if (plot) std::fclose(plot);
     if (!ratios.empty())
         std::printf("\nMedian comp / llvmpipe over the rows: %.2f× wall, %.2f× CPU\n", median(ratios), median(cpu_ratios));
     return 0;
@@ -194,16 +205,18 @@ int versus_gl(int reps) {
 int main(int argc, char** argv) {
     std::vector<std::string> scenes;
     int threads = 0, reps = 5;
+    std::string plot_data;
     bool gl = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--versus-gl")) gl = true;
+        else if (!std::strcmp(argv[i], "--plot-data") && i + 1 < argc) plot_data = argv[++i];
         else scenes.push_back(argv[i]);
     }
     if (gl) {
 #ifdef COMP_HAVE_OSMESA
-        return versus_gl(reps);
+        return versus_gl(reps, plot_data);
 #else
         std::fprintf(stderr, "raster_bench: built without OSMesa (libosmesa6-dev); no OpenGL peer\n");
         return 1;

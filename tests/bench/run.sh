@@ -7,7 +7,8 @@
 # through sudo when not root), builds comp and comp_bench in build-bench (or
 # $COMP_BENCH_BUILD), generates every input itself in $COMP_BENCH_WORK (default
 # $TMPDIR/comp-bench), runs everything and prints one table. A full run also writes the
-# table to tests/bench/results.md and the plot to docs/bench-speed-error.png; --quick
+# table to tests/bench/results.md and the plots to docs/bench-speed-error.png and (the
+# rasterizer against llvmpipe, raster_plot.gp) docs/images/raster-speed-error.png; --quick
 # (small sizes, under a minute) writes them to the work folder only.
 set -eu
 cd "$(dirname "$0")/../.."
@@ -68,7 +69,11 @@ fi
 # The rasterizer against OpenGL (llvmpipe), appended to the same table file.
 if [ "$quick" -eq 0 ] && [ -x "$build/bench/raster_bench" ]; then
     { printf '\n## The rasterizer against llvmpipe (OpenGL through OSMesa)\n\n'
-      "$build/bench/raster_bench" --versus-gl --reps 5; } >>"$results"
+      "$build/bench/raster_bench" --versus-gl --reps 5 --plot-data "$work/raster.tsv"; } >>"$results"
+    if command -v gnuplot >/dev/null 2>&1; then
+        gnuplot -e "data='$work/raster.tsv'; out='$root/docs/images/raster-speed-error.png'" \
+            "$root/tests/bench/raster_plot.gp" && echo "plot: $root/docs/images/raster-speed-error.png" >&2
+    fi
 fi
 
 if command -v gnuplot >/dev/null 2>&1; then

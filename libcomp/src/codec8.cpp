@@ -27,6 +27,7 @@ class FrameRows {
     FrameRows(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
         : frame_(frame),
           encoder_(plan.colorspace, plan.type, plan.channels),
+          dither_(plan.dither),
           writer_(std::move(writer)),
           row_(std::size_t(frame.width()) * 4),
           samples_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
@@ -37,7 +38,8 @@ class FrameRows {
     // correctly rounded one (docs/numerical-policy.md, "Correctly rounded 8-bit output").
     void write(const Image& band, ExactPixels* exact = nullptr) {
         const Box& b = band.data();
-        if (!encoder_.rounds_exactly()) exact = nullptr;
+        // A dithered output is not meant to be correctly rounded: its noise is the point.
+        if (!encoder_.rounds_exactly() || dither_) exact = nullptr;
         for (int y = std::max(b.y0, frame_.y0); y < std::min(b.y1, frame_.y1); ++y) {
             empty_rows_until(y);
             std::fill(row_.begin(), row_.end(), 0.f);
@@ -45,10 +47,14 @@ class FrameRows {
             if (!inside.empty())
                 std::memcpy(row_.data() + std::size_t(inside.x0 - frame_.x0) * 4, band.pixel(inside.x0, y),
                             std::size_t(inside.width()) * 16);
-            encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
-            if (exact && !inside.empty()) refine(*exact, y);
-            writer_->write_row(samples_.data());
-            ++next_;
+            if (exact && !inside.empty()) {
+                encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
+                refine(*exact, y);
+                writer_->write_row(samples_.data());
+                ++next_;
+            } else {
+                emit();
+            }
         }
     }
 
@@ -78,13 +84,15 @@ class FrameRows {
         while (next_ < y) emit();
     }
     void emit() {
-        encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
+        const DitherOrigin at{frame_.x0, next_};
+        encoder_.encode(row_.data(), row_.size() / 4, samples_.data(), dither_ ? &at : nullptr);
         writer_->write_row(samples_.data());
         ++next_;
     }
 
     Box frame_;
     SampleEncoder encoder_;
+    bool dither_;  // OutputPlan::dither: GL_DITHER's ordered dither (dither.h)
     std::unique_ptr<RowWriter> writer_;
     std::vector<float> row_;
     std::vector<std::uint8_t> samples_;

@@ -82,7 +82,7 @@ struct Options {
     std::optional<std::string> memory;  // --memory SIZE
     std::vector<std::string> positional, saves, colorspaces, layers, parts;
     int threads = 0;
-    bool strict = false, rgba = false;
+    bool strict = false, rgba = false, float64 = false;
     comp::WriteOptions encoding;  // --quality, --subsampling, --png-filter (PNG and JPEG writers)
     bool verbose = false, check = false, list_operators = false, markdown = false, text_given = false;
     // Sequences (cli/frames.h, cli/sequence.h, docs/farm.md)
@@ -644,6 +644,7 @@ int run(const Options& given) {
                       << "); give --frames (e.g. --frames 1-48) for a sequence\n";
 
     eo.eval.threads = o.threads;
+    eo.eval.precision = o.float64 ? comp::Precision::Float64 : comp::Precision::Float32;
     eo.render_threads = o.threads;
     auto evaluator = std::make_unique<expr::Evaluator>(script, eo);
     const std::vector<int> skipped = check_before_writing(o, job, script, *evaluator);
@@ -709,6 +710,9 @@ int main(int argc, char** argv) {
     app.add_flag("--strict", o.strict,
                  "refuse to write what would lose values (clamped, half overflow, NaN/Inf inputs) instead of warning");
     app.add_flag("--rgba", o.rgba, "always write R, G, B, A (default: grey or RGB inputs give grey or RGB files)");
+    app.add_flag("--float64", o.float64,
+                 "composite in double precision (about 2-3x slower); 8-bit PNG/JPEG outputs of 8-bit inputs are then "
+                 "correctly rounded against the exact composite");
     app.add_option("--threads", o.threads, "threads to use, at most 1024; 0: all")
         ->check(CLI::Validator(check_threads, "0..1024"));
     app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")

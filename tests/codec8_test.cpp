@@ -418,32 +418,30 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
         for (int i = 0; i < n; ++i) v.insert(v.end(), near_tie_stacks[i] + 4 * k, near_tie_stacks[i] + 4 * k + 4);
         write_oiio_raw(file("L" + std::to_string(k) + ".png"), n, 1, 4, v);
     }
-    std::vector<std::unique_ptr<comp::BandSource>> sources;
-    std::vector<Image> bands(8);
-    comp::Graph g;
-    std::vector<comp::NodeId> in;
-    for (int k = 0; k < 8; ++k) {
-        sources.push_back(comp::open_band_source(file("L" + std::to_string(k) + ".png")));
-        bands[std::size_t(k)] = Image(sources.back()->display(), Box{});
-        in.push_back(g.input_band(bands[std::size_t(k)], sources.back()->data(), "L" + std::to_string(k)));
-    }
-    comp::NodeId root = in[7];
-    for (int k = 6; k >= 0; --k) root = g.binary(comp::BinaryOp::Over, in[std::size_t(k)], root);
-    std::vector<comp::StreamInput> streamed;
-    for (int k = 0; k < 8; ++k) streamed.push_back({sources[std::size_t(k)].get(), &bands[std::size_t(k)]});
-    auto sink = comp::open_band_sink(file("streamed.png"), g.display(root), g.extent(root));
-    comp::stream(g, root, streamed, *sink);
-
-    std::vector<Image> whole;
-    whole.reserve(8);  // the Graph reads them where they are
-    comp::Graph eager;
-    comp::NodeId acc = -1;
-    for (int k = 7; k >= 0; --k) {
-        whole.push_back(comp::read(file("L" + std::to_string(k) + ".png")));
-        const comp::NodeId layer = eager.input(whole.back());
-        acc = k == 7 ? layer : eager.binary(comp::BinaryOp::Over, layer, acc);
-    }
-    comp::write(eager.evaluate(acc), file("float32.png"));
+    // The chain streamed to a PNG as the comp command streams it.
+    auto stream_chain = [&](const std::string& out, comp::Precision precision) {
+        std::vector<std::unique_ptr<comp::BandSource>> sources;
+        std::vector<Image> bands(8);
+        comp::Graph g;
+        std::vector<comp::NodeId> in;
+        for (int k = 0; k < 8; ++k) {
+            sources.push_back(comp::open_band_source(file("L" + std::to_string(k) + ".png")));
+            bands[std::size_t(k)] = Image(sources.back()->display(), Box{});
+            in.push_back(g.input_band(bands[std::size_t(k)], sources.back()->data(), "L" + std::to_string(k)));
+        }
+        comp::NodeId root = in[7];
+        for (int k = 6; k >= 0; --k) root = g.binary(comp::BinaryOp::Over, in[std::size_t(k)], root);
+        std::vector<comp::StreamInput> streamed;
+        for (int k = 0; k < 8; ++k) streamed.push_back({sources[std::size_t(k)].get(), &bands[std::size_t(k)]});
+        auto sink = comp::open_band_sink(file(out), g.display(root), g.extent(root));
+        comp::EvalOptions options;
+        options.precision = precision;
+        comp::stream(g, root, streamed, *sink, options);
+    };
+    // Float64 mode asks for exactness: near-tie pixels recomputed from the exact inputs.
+    stream_chain("streamed.png", comp::Precision::Float64);
+    // The default: the correctly rounded bytes of the float32 result.
+    stream_chain("float32.png", comp::Precision::Float32);
 
     int streamed_wrong = 0, float_wrong = 0;
     const std::vector<unsigned char> got = read_oiio_bytes(file("streamed.png")), f32 = read_oiio_bytes(file("float32.png"));
@@ -458,6 +456,7 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
     }
     EXPECT_EQ(streamed_wrong, 0) << "of " << n * 4 << " bytes";
     EXPECT_GT(float_wrong, 0) << "these pixels are where the float32 result misses";
+    // Float64 mode alone does not get there: its inputs are the decode table's floats.
 }
 
 bool oiio_module_loaded() {

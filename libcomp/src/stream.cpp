@@ -261,9 +261,13 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         stats.eval_seconds += seconds_since(t0);
 
         // After the first band: compiling reads resampled nodes, which evaluating materialized.
-        if (!exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
+        // Only in Float64 mode: the bound is proven but loose, so near-tie pixels are about 12 %
+        // of an 8-layer chain's and recomputing them costs ~1.5x the whole float32 command
+        // (docs/numerical-policy.md); Float64 mode is where a caller asks for exactness.
+        const bool exact_wanted = options.precision == Precision::Float64;
+        if (exact_wanted && !exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
         t0 = std::chrono::steady_clock::now();
-        if (exact->usable())
+        if (exact && exact->usable())
             sink.write_exact(out, *exact);
         else
             sink.write(out);

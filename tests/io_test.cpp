@@ -841,6 +841,19 @@ TEST_F(IoTest, AWriteThatRunsOutOfSpaceFailsAndKeepsTheOldFile) {
     f32.data_type = "float";
     f32.compression = "none";
     expect_full_disk_fails(dir, file("full32.exr"), [&] { comp::write(img, file("full32.exr"), f32); });
+    // ZIP through exr_write_zip.cpp, in bands that end inside its 16-row chunks.
+    comp::WriteOptions zip32 = f32;
+    zip32.compression = "zip";
+    expect_full_disk_fails(dir, file("banded_zip.exr"), [&] {
+        auto sink = comp::open_exr_band_sink(file("banded_zip.exr"), img.display(), img.data(), zip32);
+        for (int y0 = 0; y0 < 64; y0 += 5) {
+            const int y1 = std::min(64, y0 + 5);
+            Image band(img.display(), Box{0, y0, 64, y1});
+            for (int y = y0; y < y1; ++y) std::memcpy(band.row(y), img.row(y), 64 * 16);
+            sink->write(band);
+        }
+        sink->commit();
+    });
     expect_full_disk_fails(dir, file("banded.exr"), [&] {
         auto sink = comp::open_exr_band_sink(file("banded.exr"), img.display(), img.data(), f32);
         for (int y0 = 0; y0 < 64; y0 += 16) {
@@ -926,6 +939,33 @@ TEST(ExrZip, InflateUndoesOpenEXRsEncodingAtEverySize) {
         std::vector<std::uint8_t> out(n, 0xee);
         ASSERT_TRUE(zip.inflate(packed.data(), packed.size(), out.data(), n)) << n;
         EXPECT_EQ(out, raw) << n;
+    }
+}
+
+// The writing side: what deflate() stores inflates back (OpenEXR's encoding, as above, is
+// what ZipInflater undoes), and bytes deflate cannot shrink are stored raw, as OpenEXR does.
+TEST(ExrZip, DeflateIsUndoneByInflateAndStoresNoiseRaw) {
+    comp::detail::ZipInflater inflater;
+    comp::detail::ZipDeflater deflater(4);
+    std::uint32_t seed = 11;
+    for (std::size_t n : {1u, 2u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 47u, 64u, 1001u, 4096u, 61441u}) {
+        for (bool noise : {false, true}) {
+            std::vector<std::uint8_t> raw(n);
+            for (std::size_t i = 0; i < n; ++i)
+                raw[i] = noise ? std::uint8_t((seed = seed * 1664525u + 1013904223u) >> 24) : std::uint8_t(i / 7);
+            std::vector<std::uint8_t> packed;
+            const std::size_t size = deflater.deflate(raw.data(), n, packed);
+            ASSERT_LE(size, n) << n;
+            if (size == n) {  // stored raw
+                EXPECT_TRUE(std::equal(raw.begin(), raw.end(), packed.begin())) << n;
+                if (n > 64) EXPECT_TRUE(noise) << n;
+                continue;
+            }
+            EXPECT_FALSE(noise && n > 64) << n;
+            std::vector<std::uint8_t> out(n, 0xee);
+            ASSERT_TRUE(inflater.inflate(packed.data(), size, out.data(), n)) << n;
+            EXPECT_EQ(out, raw) << n;
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 // comp — the fast OpenEXR path: OpenEXRCore chunk decoding for reading, OpenEXR's
 // FrameBuffer API for writing, both straight to/from the Image's interleaved buffer.
 #include "exr_io.h"
+#include "exr_write_zip.h"
 #include "exr_zip.h"
 #include "exr_stream.h"
 
@@ -719,6 +720,10 @@ void AtomicStream::seekp(uint64_t pos) {
 
 void check_header_sizes(const std::string& path) { check_attribute_sizes(path); }
 
+// libdeflate's level for ZIP and ZIPS when `--compression` names none: chosen by measuring
+// (docs/formats.md) so files are no larger than OpenEXR's zlib makes them at its default.
+constexpr int default_zip_level = 4;
+
 struct Writer::State {
     std::string path;  // the target, for messages
     Box data;
@@ -727,10 +732,18 @@ struct Writer::State {
     int next_y;
     Imf::Compression compression;
     std::unique_ptr<AtomicStream> stream;  // declared before out, which writes into it as it closes
-    std::unique_ptr<Imf::OutputFile> out;
+    std::unique_ptr<Imf::OutputFile> out;  // every compression but ZIP and ZIPS
+    std::unique_ptr<ZipChunkWriter> zip;    // ZIP and ZIPS (exr_write_zip.h)
     std::unique_ptr<uint16_t[]> halves;  // one strip of half RGBA, reused
     int strip_rows = 0;
     std::unique_ptr<OtherChannelRows> other;  // an input's other channels, read strip by strip
+
+    // The next `rows` rows, from y0, through whichever writer the compression has.
+    void write_pixels(const Imf::FrameBuffer& fb, int y0, int rows) {
+        if (zip) return zip->write_pixels(fb, y0, rows);
+        out->setFrameBuffer(fb);
+        out->writePixels(rows);
+    }
 };
 
 Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data, PixelType type,
@@ -772,8 +785,14 @@ Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data,
     // Depth stays float even in a half file: half has 11 bits, too few for Z tests.
     if (depth) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     try {
-        s.stream = std::make_unique<AtomicStream>(file);
-        s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, exr_threads());
+        if (comp.value == Imf::ZIP_COMPRESSION || comp.value == Imf::ZIPS_COMPRESSION) {
+            s.zip = std::make_unique<ZipChunkWriter>(file, header, comp.level ? int(*comp.level) : default_zip_level);
+        } else {
+            s.stream = std::make_unique<AtomicStream>(file);
+            s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, exr_threads());
+        }
+    } catch (const IoError&) {
+        throw;
     } catch (const std::exception& e) {
         throw IoError(path, std::string("cannot write EXR: ") + e.what());
     }
@@ -788,7 +807,7 @@ void Writer::write_rows(const Image& band) {
     if (b.x0 != s.data.x0 || b.x1 != s.data.x1 || b.y0 != s.next_y || b.y1 > s.data.y1)
         throw IoError(s.path, "EXR writer: band " + to_string(b) + " is not the next run of whole rows of " +
                                   to_string(s.data) + " (next row " + std::to_string(s.next_y) + ")");
-    if (!s.out) throw IoError(s.path, "EXR writer: already finished");
+    if (!s.out && !s.zip) throw IoError(s.path, "EXR writer: already finished");
     const int w = b.width();
     // OpenEXR addresses a slice as base + x * xStride + y * yStride for absolute (x, y), so
     // the base is the buffer moved back by the origin of the rows it holds (pointer
@@ -818,8 +837,7 @@ void Writer::write_rows(const Image& band) {
             const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(w);
             for (int c = 0; c < 4; ++c)
                 fb.insert(names[c], Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, xs, ys), xs, ys));
-            s.out->setFrameBuffer(fb);
-            s.out->writePixels(b.height());
+            s.write_pixels(fb, b.y0, b.height());
             s.next_y = b.y1;
             return;
         }
@@ -846,8 +864,7 @@ void Writer::write_rows(const Image& band) {
                 fb.insert(names[c], half ? Imf::Slice(Imf::HALF, base(halves + c, y0, hxs, hys), hxs, hys)
                                          : Imf::Slice(Imf::FLOAT, base(band.row(b.y0) + c, b.y0, fxs, fys), fxs, fys));
             if (s.other) s.other->insert(fb, Box{b.x0, y0, b.x1, y0 + rows});
-            s.out->setFrameBuffer(fb);
-            s.out->writePixels(rows);
+            s.write_pixels(fb, y0, rows);
         }
         s.next_y = b.y1;
     } catch (const IoError&) {
@@ -863,6 +880,8 @@ void Writer::finish() {
         throw IoError(s.path, "EXR writer: rows " + std::to_string(s.next_y) + " to " + std::to_string(s.data.y1) +
                                   " were never written");
     try {
+        if (s.zip) s.zip->finish();
+        s.zip.reset();
         s.out.reset();  // closes the file
     } catch (const std::exception& e) {
         throw IoError(s.path, std::string("cannot finish writing EXR: ") + e.what());

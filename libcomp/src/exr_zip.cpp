@@ -58,6 +58,42 @@ void interleave_halves(const std::uint8_t* halves, std::uint8_t* out, std::size_
     if (n % 2) out[n - 1] = *first;
 }
 
+// The two steps above, undone: the even bytes then the odd ones, each stored as its
+// difference (+128) from the byte before it in that order.
+void split_and_delta(const std::uint8_t* in, std::uint8_t* halves, std::uint8_t* out, std::size_t n) {
+    std::uint8_t* first = halves;
+    std::uint8_t* second = halves + (n + 1) / 2;
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    const __m128i low = _mm_set1_epi16(0x00ff);
+    for (; i + 32 <= n; i += 32, first += 16, second += 16) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i));
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i + 16));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(first),
+                         _mm_packus_epi16(_mm_and_si128(a, low), _mm_and_si128(b, low)));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(second),
+                         _mm_packus_epi16(_mm_srli_epi16(a, 8), _mm_srli_epi16(b, 8)));
+    }
+#endif
+    for (; i + 1 < n; i += 2) {
+        *first++ = in[i];
+        *second++ = in[i + 1];
+    }
+    if (n % 2) *first = in[n - 1];
+    if (n == 0) return;
+    out[0] = halves[0];
+    std::size_t k = 1;
+#if defined(__SSE2__)
+    const __m128i bias = _mm_set1_epi8(char(-128));
+    for (; k + 16 <= n; k += 16) {
+        const __m128i cur = _mm_loadu_si128(reinterpret_cast<const __m128i*>(halves + k));
+        const __m128i prev = _mm_loadu_si128(reinterpret_cast<const __m128i*>(halves + k - 1));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + k), _mm_add_epi8(_mm_sub_epi8(cur, prev), bias));
+    }
+#endif
+    for (; k < n; ++k) out[k] = std::uint8_t(halves[k] - halves[k - 1] + 128);
+}
+
 }  // namespace
 
 ZipInflater::ZipInflater() : decompressor_(libdeflate_alloc_decompressor()) {
@@ -100,6 +136,24 @@ exr_result_t ZipInflater::decompress_step(exr_decode_pipeline_t* pipe) {
     } catch (const std::bad_alloc&) {
         return EXR_ERR_OUT_OF_MEMORY;
     }
+}
+
+ZipDeflater::ZipDeflater(int level) : compressor_(libdeflate_alloc_compressor(level)) {
+    if (!compressor_) throw std::bad_alloc();
+}
+
+ZipDeflater::~ZipDeflater() { libdeflate_free_compressor(compressor_); }
+
+std::size_t ZipDeflater::deflate(const void* unpacked, std::size_t n, std::vector<std::uint8_t>& packed) {
+    if (scratch_.size() < 2 * n) scratch_.resize(2 * n);
+    std::uint8_t* predicted = scratch_.data() + n;
+    split_and_delta(static_cast<const std::uint8_t*>(unpacked), scratch_.data(), predicted, n);
+    // Room for a stream one byte shorter than the raw bytes: a longer one is not kept.
+    if (packed.size() < n) packed.resize(n);
+    const std::size_t size = n > 1 ? libdeflate_zlib_compress(compressor_, predicted, n, packed.data(), n - 1) : 0;
+    if (size > 0) return size;
+    std::memcpy(packed.data(), unpacked, n);
+    return n;
 }
 
 }  // namespace comp::detail

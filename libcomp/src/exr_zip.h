@@ -1,4 +1,5 @@
-// comp — ZIP and ZIPS EXR chunks inflated by libdeflate, in place of OpenEXRCore's zlib step.
+// comp — ZIP and ZIPS EXR chunks inflated and deflated by libdeflate, in place of the zlib
+// steps of OpenEXRCore (reading) and OpenEXR (writing, exr_write_zip.h).
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,7 @@
 #include <openexr.h>
 
 struct libdeflate_decompressor;
+struct libdeflate_compressor;
 
 namespace comp::detail {
 
@@ -32,6 +34,25 @@ class ZipInflater {
   private:
     static exr_result_t decompress_step(exr_decode_pipeline_t* pipe);
     libdeflate_decompressor* decompressor_;
+    std::vector<std::uint8_t> scratch_;
+};
+
+// The writing side, one per encoding thread: the inverse of ZipInflater::inflate, at a
+// libdeflate level (0-12; 1-9 compress about as zlib's levels of the same number do).
+class ZipDeflater {
+  public:
+    explicit ZipDeflater(int level);
+    ~ZipDeflater();
+    ZipDeflater(const ZipDeflater&) = delete;
+    ZipDeflater& operator=(const ZipDeflater&) = delete;
+
+    // A chunk's unpacked bytes as the bytes the file stores: the zlib stream in `packed`,
+    // or the bytes themselves (copied into `packed`) when deflating would not make them
+    // smaller, which is how an EXR marks a chunk stored raw. Returns the stored size.
+    std::size_t deflate(const void* unpacked, std::size_t unpacked_size, std::vector<std::uint8_t>& packed);
+
+  private:
+    libdeflate_compressor* compressor_;
     std::vector<std::uint8_t> scratch_;
 };
 

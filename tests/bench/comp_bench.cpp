@@ -1,8 +1,11 @@
 // comp_bench — speed next to error (issue 5). One program, one table.
 //
-//     comp_bench [--quick] [--reps N] [--work DIR] [--comp PATH] [--results FILE]
-//                [--plot-data FILE] [--only LIST]   (LIST: mem, e2e, over2, chain8, image2,
-//                                                    sprites, dissolve, longchain)
+//     comp_bench [--quick] [--reps N] [--work DIR] [--comp PATH] [--comp-before PATH]
+//                [--results FILE] [--plot-data FILE] [--only LIST]   (LIST: mem, e2e, over2,
+//                chain8, image2, sprites, dissolve, longchain, or an end-to-end row's name)
+//
+// --comp-before names another comp build (the code before a change): the EXR chain rows
+// then time it beside comp and the peers, so "faster than before" is a same-run ratio.
 //
 // Every workload is timed together with what it is compared against, interleaved rep by
 // rep (comp, peer, bound, comp, peer, bound, ...), so that a neighbour's compile hurts
@@ -69,7 +72,7 @@ struct Settings {
     int seq_width = 1920, seq_height = 1080, frames = 48;
     int chain_layers = 10000, chain_size = 64;
     int sprite_count = 64, sprite_size = 256;
-    std::string work, comp_exe, results, plot_data, only;
+    std::string work, comp_exe, comp_before, results, plot_data, only;
 };
 Settings S;
 
@@ -1151,8 +1154,9 @@ void bench_e2e(const std::vector<Image>& L) {
     // The script, the bindings and the peers' command lines for one input kind.
     std::string script;
     for (int k = 1; k <= n; ++k) script += (k > 1 ? " over L" : "L") + std::to_string(k);
-    auto comp_cmd = [&](const std::string& ext, const std::string& out, std::vector<std::string> extra) {
-        std::vector<std::string> c{S.comp_exe, "--threads", std::to_string(S.threads), "-o", out};
+    auto comp_cmd = [&](const std::string& ext, const std::string& out, std::vector<std::string> extra,
+                        const std::string& exe = S.comp_exe) {
+        std::vector<std::string> c{exe, "--threads", std::to_string(S.threads), "-o", out};
         c.insert(c.end(), extra.begin(), extra.end());
         c.push_back("-e");
         c.push_back(script);
@@ -1257,6 +1261,17 @@ void bench_e2e(const std::vector<Image>& L) {
            W + "/o_vips.png", Cmd::U8, {"vips", "colourspace", W + "/o_vips_png.v", W + "/o_vips.png", "srgb"}}},
          "PNG 8-bit"},
     };
+    // The build before a change, beside comp in the EXR chain rows (--comp-before).
+    if (!S.comp_before.empty())
+        for (Case& c : cases)
+            if (c.tag == "EXR" || c.tag == "EXR zip") {
+                const bool zip = c.tag == "EXR zip";
+                const std::string ext = zip ? ".zip.exr" : ".exr", out = W + (zip ? "/o_before_zip.exr" : "/o_before.exr");
+                c.cmds.insert(c.cmds.begin() + 1,
+                              Cmd{"comp before (--comp-before)",
+                                  comp_cmd(ext, out, {"--data-type", "float", "--compression", zip ? "zip" : "none"}, S.comp_before),
+                                  out, Cmd::Float});
+            }
     if (S.quick) cases = {cases[0], cases[3]};  // under a minute: the float and the 8-bit chain
     // The exact 8-bit result: the chain over the decoded bytes.
     std::vector<D4> exact8(std::size_t(w) * h);
@@ -1299,7 +1314,8 @@ void bench_e2e(const std::vector<Image>& L) {
             r.ratio = pair_ratio(t[i], t[0]);
             r.bound_s = b;
             r.mpix = double(w) * h * double(n - 1) / 1e6;
-            r.tag = c.tag + ": " + cmd.run.substr(0, cmd.run.find(' '));
+            // The build before a change is not plotted (its tag would be comp's).
+            if (cmd.run.rfind("comp before", 0) != 0) r.tag = c.tag + ": " + cmd.run.substr(0, cmd.run.find(' '));
             std::vector<double> rss;
             bool failed = false;
             for (const RunResult& x : res[i]) {
@@ -1371,13 +1387,14 @@ int main(int argc, char** argv) {
         else if (a == "--reps") S.reps = S.e2e_reps = std::stoi(next());
         else if (a == "--work") S.work = next();
         else if (a == "--comp") S.comp_exe = next();
+        else if (a == "--comp-before") S.comp_before = next();
         else if (a == "--results") S.results = next();
         else if (a == "--plot-data") S.plot_data = next();
         else if (a == "--only") S.only = next();
         else if (a == "--threads") S.threads = std::stoi(next());
         else {
             std::fprintf(stderr, "usage: comp_bench [--quick] [--reps N] [--threads N] [--work DIR] [--comp PATH] "
-                                 "[--results FILE] [--plot-data FILE]\n"
+                                 "[--comp-before PATH] [--results FILE] [--plot-data FILE]\n"
                                  "       [--only mem,e2e,over2,chain8,image2,sprites,dissolve,longchain]\n");
             return 2;
         }

@@ -16,21 +16,24 @@ namespace {
 // Undoes the ZIP predictor: each byte was stored as the difference (+128) from the one
 // before it, so the bytes are a running sum. SSE2 sums 16 at a time (shift-and-add in four
 // steps, then the previous block's last byte added to all); the scalar loop does the rest.
+// The carry from block to block stays in a register (its last byte spread to all 16 lanes
+// by three unpacks), so the blocks' own sums do not wait on a store and a reload.
 void undo_deltas(std::uint8_t* bytes, std::size_t n) {
     std::size_t i = 1;
 #if defined(__SSE2__)
     if (n > 16) {
         const __m128i bias = _mm_set1_epi8(char(-128));
-        std::uint8_t last = bytes[0];
+        __m128i carry = _mm_set1_epi8(char(bytes[0]));
         for (; i + 16 <= n; i += 16) {
             __m128i x = _mm_add_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(bytes + i)), bias);
             x = _mm_add_epi8(x, _mm_slli_si128(x, 1));
             x = _mm_add_epi8(x, _mm_slli_si128(x, 2));
             x = _mm_add_epi8(x, _mm_slli_si128(x, 4));
             x = _mm_add_epi8(x, _mm_slli_si128(x, 8));
-            x = _mm_add_epi8(x, _mm_set1_epi8(char(last)));
+            x = _mm_add_epi8(x, carry);
             _mm_storeu_si128(reinterpret_cast<__m128i*>(bytes + i), x);
-            last = bytes[i + 15];
+            const __m128i high = _mm_unpackhi_epi16(_mm_unpackhi_epi8(x, x), _mm_unpackhi_epi8(x, x));
+            carry = _mm_shuffle_epi32(high, 0xff);  // byte 15 in every lane
         }
     }
 #endif

@@ -1,5 +1,6 @@
 // comp — the fast OpenEXR path: OpenEXRCore chunk decoding for reading, OpenEXR's
-// FrameBuffer API for writing, both straight to/from the Image's interleaved buffer.
+// FrameBuffer API for writing (ZIP and ZIPS: the same FrameBuffers, encoded by OpenEXRCore
+// with libdeflate, exr_write_zip.h), both straight to/from the Image's interleaved buffer.
 #include "exr_io.h"
 #include "exr_write_zip.h"
 #include "exr_zip.h"
@@ -721,7 +722,7 @@ void AtomicStream::seekp(uint64_t pos) {
 void check_header_sizes(const std::string& path) { check_attribute_sizes(path); }
 
 // libdeflate's level for ZIP and ZIPS when `--compression` names none: chosen by measuring
-// (docs/formats.md) so files are no larger than OpenEXR's zlib makes them at its default.
+// (docs/cli.md, --compression) so files are no larger than OpenEXR's zlib makes them at its default.
 constexpr int default_zip_level = 4;
 
 struct Writer::State {

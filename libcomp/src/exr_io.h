@@ -2,7 +2,7 @@
 //
 // Reading decodes chunks with OpenEXRCore straight into the Image's interleaved RGBA
 // buffer, chunks split across threads; writing hands OpenEXR interleaved slices that point
-// into the Image. No colour or alpha policy here: an EXR holds associated, linear values,
+// into the Image (ZIP and ZIPS through OpenEXRCore and libdeflate, exr_write_zip.h). No colour or alpha policy here: an EXR holds associated, linear values,
 // which is what an Image is. io.cpp and exr_band.cpp decide when this path is used.
 #pragma once
 

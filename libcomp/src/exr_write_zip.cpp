@@ -126,7 +126,10 @@ struct ZipChunkWriter::State {
     [[noreturn]] void fail(const std::string& what, exr_result_t rv) const {
         throw IoError(file->target(), "cannot write EXR: " + what + ": " + take_message(rv));
     }
-    int chunk_end(int y) const { return std::min(y1, y0 + ((y - y0) / lines + 1) * lines); }
+    int chunk_end(int y) const {  // in 64 bits: a window may end near INT32_MAX
+        const std::int64_t end = std::int64_t(y0) + ((std::int64_t(y) - y0) / lines + 1) * lines;
+        return int(std::min<std::int64_t>(y1, end));
+    }
     void encode(Encoder& e, Token& t, const Imf::FrameBuffer& fb) const;
     void write_chunks(const Imf::FrameBuffer& fb, int from, int to);
     void stage(const Imf::FrameBuffer& fb, int from, int to);

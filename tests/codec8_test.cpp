@@ -440,11 +440,19 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
     };
     // Float64 mode asks for exactness: near-tie pixels recomputed from the exact inputs.
     stream_chain("streamed.png", comp::Precision::Float64);
+    // The command's --float64 is that mode (L0 over L1 over ... over L7, as built above).
+    std::vector<std::string> args{"--float64", "-e", "L0 over L1 over L2 over L3 over L4 over L5 over L6 over L7",
+                                  "-o", file("command.png")};
+    for (int k = 0; k < 8; ++k) args.push_back("L" + std::to_string(k) + "=" + file("L" + std::to_string(k) + ".png"));
+    const comp::test::CommandResult cmd = comp::test::run_comp(args, folder.path());
+    ASSERT_EQ(cmd.status, 0) << cmd.err;
     // The default: the correctly rounded bytes of the float32 result.
     stream_chain("float32.png", comp::Precision::Float32);
 
-    int streamed_wrong = 0, float_wrong = 0;
+    int streamed_wrong = 0, float_wrong = 0, command_wrong = 0;
     const std::vector<unsigned char> got = read_oiio_bytes(file("streamed.png")), f32 = read_oiio_bytes(file("float32.png"));
+    const std::vector<unsigned char> by_command = read_oiio_bytes(file("command.png"));
+    ASSERT_EQ(by_command.size(), std::size_t(n) * 4);
     ASSERT_EQ(got.size(), std::size_t(n) * 4);
     ASSERT_EQ(f32.size(), std::size_t(n) * 4);
     for (int i = 0; i < n; ++i) {
@@ -452,9 +460,11 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
         for (int c = 0; c < 4; ++c) {
             streamed_wrong += got[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
             float_wrong += f32[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
+            command_wrong += by_command[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
         }
     }
     EXPECT_EQ(streamed_wrong, 0) << "of " << n * 4 << " bytes";
+    EXPECT_EQ(command_wrong, 0) << "comp --float64, of " << n * 4 << " bytes";
     EXPECT_GT(float_wrong, 0) << "these pixels are where the float32 result misses";
     // Float64 mode alone does not get there: its inputs are the decode table's floats.
 }

@@ -213,38 +213,26 @@ double lanczos3(double x) {
     return std::abs(x) < 3 ? sinc(x) * sinc(x / 3) : 0;
 }
 
-// The resampled value at destination pixel (x, y), straight from the definition (docs/
-// language.md): the 2-D tensor filter over every source pixel of the data, normalized.
-Pixel reference_resample(const Image& src, int w, int h, int x, int y) {
-    const Box f = src.display(), d = src.data();
-    const double sx = double(w) / f.width(), sy = double(h) / f.height();
-    const double stx = std::max(1.0, 1 / sx), sty = std::max(1.0, 1 / sy);
-    const double u = f.x0 + (x + 0.5) / sx, v = f.y0 + (y + 0.5) / sy;
-    double acc[4] = {0, 0, 0, 0}, total = 0;
-    for (int j = d.y0; j < d.y1; ++j)
-        for (int i = d.x0; i < d.x1; ++i) {
-            const double k = lanczos3((i + 0.5 - u) / stx) * lanczos3((j + 0.5 - v) / sty);
-            if (k == 0) continue;
-            total += k;
-            const Pixel p = src.at(i, j);
-            for (int c = 0; c < 4; ++c) acc[c] += k * p[c];
-        }
-    Pixel out{};
-    for (int c = 0; c < 4; ++c) out[c] = float(total > 0 ? acc[c] / total : 0);
-    return out;
-}
+// How a reference treats taps past the source data's edge.
+enum class Edge {
+    Exclude,  // comp's rule (docs/language.md): left out, the rest normalized
+    Clamp,    // OpenImageIO's (its resize reads through ImageBuf::WrapClamp and normalizes
+              // over every tap): a tap past the edge reads the nearest edge pixel
+};
 
-// The same filter with OpenImageIO's edge rule (its resize reads the source through
-// ImageBuf::WrapClamp and normalizes over every tap): a tap past the data's edge reads the
-// nearest edge pixel instead of being left out.
-Pixel clamped_reference_resample(const Image& src, int w, int h, int x, int y) {
+// The resampled value at destination pixel (x, y), straight from the definition: the 2-D
+// tensor filter over every source pixel it reaches, normalized.
+Pixel reference_resample(const Image& src, int w, int h, int x, int y, Edge edge = Edge::Exclude) {
     const Box f = src.display(), d = src.data();
     const double sx = double(w) / f.width(), sy = double(h) / f.height();
     const double stx = std::max(1.0, 1 / sx), sty = std::max(1.0, 1 / sy);
     const double u = f.x0 + (x + 0.5) / sx, v = f.y0 + (y + 0.5) / sy;
+    const Box reach{int(std::floor(u - 3 * stx)) - 1, int(std::floor(v - 3 * sty)) - 1,
+                    int(std::ceil(u + 3 * stx)) + 2, int(std::ceil(v + 3 * sty)) + 2};
+    const Box taps = edge == Edge::Exclude ? intersect(reach, d) : reach;
     double acc[4] = {0, 0, 0, 0}, total = 0;
-    for (int j = int(std::floor(v - 3 * sty)) - 1; j <= int(std::ceil(v + 3 * sty)) + 1; ++j)
-        for (int i = int(std::floor(u - 3 * stx)) - 1; i <= int(std::ceil(u + 3 * stx)) + 1; ++i) {
+    for (int j = taps.y0; j < taps.y1; ++j)
+        for (int i = taps.x0; i < taps.x1; ++i) {
             const double k = lanczos3((i + 0.5 - u) / stx) * lanczos3((j + 0.5 - v) / sty);
             if (k == 0) continue;
             total += k;
@@ -347,7 +335,7 @@ TEST(Resample, AgreesWithOpenImageIOsResize) {
         double clamped = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
-                const Pixel want = clamped_reference_resample(src, w, h, x, y);
+                const Pixel want = reference_resample(src, w, h, x, y, Edge::Clamp);
                 for (int c = 0; c < 4; ++c) clamped = std::max(clamped, double(std::abs(ref.at(x, y)[c] - want[c])));
             }
         EXPECT_LT(interior, 1e-4) << size;

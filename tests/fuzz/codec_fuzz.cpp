@@ -20,10 +20,7 @@
 
 namespace {
 
-const std::string& scratch_file() {
-    static const std::string path = comp::fuzz::scratch_path("codec", "");
-    return path;
-}
+const comp::fuzz::ScratchFile scratch{"codec", ""};
 
 std::unique_ptr<comp::BandSource> open(const std::string& path) {
 #ifdef COMP_FUZZ_JPEG
@@ -44,8 +41,8 @@ void check_finite(const comp::Image& img) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
     (void)budget;
-    const std::string& path = scratch_file();
-    if (!comp::fuzz::write_scratch(path, data, size)) return 0;
+    const std::string& path = scratch.path();
+    if (!scratch.write(data, size)) return 0;
     try {
         std::unique_ptr<comp::BandSource> src = open(path);
         if (!src) return 0;  // a variant left to OpenImageIO

@@ -19,14 +19,7 @@
 
 namespace {
 
-const std::string& scratch_path() {
-    static const std::string path = comp::fuzz::scratch_path("deep", ".exr");
-    return path;
-}
-
-bool write_input(const std::uint8_t* data, std::size_t size) {
-    return comp::fuzz::write_scratch(scratch_path(), data, size);
-}
+const comp::fuzz::ScratchFile scratch{"deep", ".exr"};
 
 // Bands of 7 rows, as a streaming consumer reads them (tiles of 2 or 16 rows straddle them).
 void read_in_bands(comp::DeepReader& reader) {
@@ -47,10 +40,10 @@ void read_in_bands(comp::DeepReader& reader) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
     (void)budget;
-    if (!write_input(data, size)) return 0;
+    if (!scratch.write(data, size)) return 0;
     try {
-        (void)comp::is_deep_exr(scratch_path());  // the sniffing the CLI does first
-        comp::DeepReader reader(scratch_path());
+        (void)comp::is_deep_exr(scratch.path());  // the sniffing the CLI does first
+        comp::DeepReader reader(scratch.path());
         read_in_bands(reader);
     } catch (const comp::Error&) {
     }

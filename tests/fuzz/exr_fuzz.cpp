@@ -24,14 +24,7 @@
 
 namespace {
 
-const std::string& scratch_path() {
-    static const std::string path = comp::fuzz::scratch_path("exr", ".exr");
-    return path;
-}
-
-bool write_input(const std::uint8_t* data, std::size_t size) {
-    return comp::fuzz::write_scratch(scratch_path(), data, size);
-}
+const comp::fuzz::ScratchFile scratch{"exr", ".exr"};
 
 // Reads the file band by band, as streaming does: 7 rows at a time so that chunks of 16 or
 // 32 rows straddle bands, then checks what a caller relies on.
@@ -50,7 +43,7 @@ void read_in_bands(comp::exr::Reader& reader) {
 // say) ends only this try.
 void try_read(const comp::ReadOptions& options, comp::ReadReport& report) {
     try {
-        if (auto reader = comp::exr::Reader::open(scratch_path(), options, &report)) read_in_bands(*reader);
+        if (auto reader = comp::exr::Reader::open(scratch.path(), options, &report)) read_in_bands(*reader);
     } catch (const comp::Error&) {
     }
 }
@@ -76,12 +69,12 @@ void read_layers_and_parts(const std::vector<std::string>& channels) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     static const bool budget = (comp::set_memory_budget(std::size_t(512) << 20), true);
     (void)budget;
-    if (!write_input(data, size)) return 0;
+    if (!scratch.write(data, size)) return 0;
     try {
         comp::ReadReport report;
         try_read({}, report);
         read_layers_and_parts(report.channels);
-        if (auto img = comp::exr::read(scratch_path(), {}, report)) {
+        if (auto img = comp::exr::read(scratch.path(), {}, report)) {
             if (!img->display().empty() && img->pixel_count() != std::size_t(img->data().area())) __builtin_trap();
             if (report.nonfinite < 0) __builtin_trap();
         }

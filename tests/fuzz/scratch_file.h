@@ -13,19 +13,27 @@
 
 namespace comp::fuzz {
 
-// "<temporary folder>/comp-<target>-fuzz-<pid><extension>".
-inline std::string scratch_path(const std::string& target, const std::string& extension) {
-    return (std::filesystem::temp_directory_path() /
-            ("comp-" + target + "-fuzz-" + std::to_string(::getpid()) + extension))
-        .string();
-}
+class ScratchFile {
+  public:
+    // "<temporary folder>/comp-<target>-fuzz-<pid><extension>".
+    ScratchFile(const std::string& target, const std::string& extension)
+        : path_((std::filesystem::temp_directory_path() /
+                 ("comp-" + target + "-fuzz-" + std::to_string(::getpid()) + extension))
+                    .string()) {}
 
-// Writes the input to `path`; false when it could not be written whole (the input is skipped).
-inline bool write_scratch(const std::string& path, const std::uint8_t* data, std::size_t size) {
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) return false;
-    const bool ok = std::fwrite(data, 1, size, f) == size;
-    return std::fclose(f) == 0 && ok;
-}
+    const std::string& path() const { return path_; }
+
+    // Writes the input to the file; false when it could not be written whole (the input is
+    // skipped).
+    bool write(const std::uint8_t* data, std::size_t size) const {
+        std::FILE* f = std::fopen(path_.c_str(), "wb");
+        if (!f) return false;
+        const bool ok = std::fwrite(data, 1, size, f) == size;
+        return std::fclose(f) == 0 && ok;
+    }
+
+  private:
+    std::string path_;
+};
 
 }  // namespace comp::fuzz

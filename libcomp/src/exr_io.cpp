@@ -3,6 +3,7 @@
 // with libdeflate, exr_write_zip.h), both straight to/from the Image's interleaved buffer.
 #include "exr_io.h"
 #include "exr_write_zip.h"
+#include "exr_core_error.h"
 #include "exr_zip.h"
 #include "exr_stream.h"
 
@@ -46,20 +47,6 @@
 
 namespace comp::exr {
 namespace {
-
-// OpenEXRCore reports details through a callback; keep the last one per thread so the
-// IoError can say more than the error code.
-thread_local std::string last_core_message;
-
-void remember_error(exr_const_context_t, exr_result_t code, const char* msg) {
-    last_core_message = std::string(exr_get_error_code_as_string(code)) + ": " + (msg ? msg : "");
-}
-
-std::string core_error(exr_result_t rv) {
-    std::string m = last_core_message.empty() ? exr_get_default_error_message(rv) : last_core_message;
-    last_core_message.clear();
-    return m;
-}
 
 // The context, finished on every path out.
 struct Context {
@@ -488,7 +475,7 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
     auto s = std::make_unique<State>();
     s->path = path;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = &remember_error;
+    init.error_handler_fn = &remember_core_error;
     last_core_message.clear();
     check_attribute_sizes(path);
     if (exr_start_read(&s->c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return nullptr;

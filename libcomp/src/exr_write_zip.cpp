@@ -15,22 +15,11 @@
 #include <vector>
 
 #include "comp/error.h"
+#include "exr_core_error.h"
 #include "exr_zip.h"
 
 namespace comp::exr {
 namespace {
-
-thread_local std::string last_message;  // OpenEXRCore's last word, for the IoError
-
-void remember_message(exr_const_context_t, exr_result_t code, const char* msg) {
-    last_message = std::string(exr_get_error_code_as_string(code)) + ": " + (msg ? msg : "");
-}
-
-std::string take_message(exr_result_t rv) {
-    std::string m = last_message.empty() ? exr_get_default_error_message(rv) : last_message;
-    last_message.clear();
-    return m;
-}
 
 // OpenEXR's magic number and version field (the flags its header needs, such as long
 // names) are written by a protected member of the C++ output files.
@@ -124,7 +113,7 @@ struct ZipChunkWriter::State {
         if (ctx) exr_finish(&ctx);
     }
     [[noreturn]] void fail(const std::string& what, exr_result_t rv) const {
-        throw IoError(file->target(), "cannot write EXR: " + what + ": " + take_message(rv));
+        throw IoError(file->target(), "cannot write EXR: " + what + ": " + core_error(rv));
     }
     int chunk_end(int y) const {  // in 64 bits: a window may end near INT32_MAX
         const std::int64_t end = std::int64_t(y0) + ((std::int64_t(y) - y0) / lines + 1) * lines;
@@ -258,7 +247,7 @@ ZipChunkWriter::ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& head
         throw IoError(file.target(), std::string("cannot write EXR: ") + e.what());
     }
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = &remember_message;
+    init.error_handler_fn = &remember_core_error;
     init.user_data = &serialized;
     init.read_fn = &SerializedHeader::read;
     init.size_fn = &SerializedHeader::size;
@@ -266,7 +255,7 @@ ZipChunkWriter::ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& head
     exr_result_t rv = exr_start_read(&source, file.target().c_str(), &init);
     if (rv != EXR_ERR_SUCCESS) s.fail("reading back its header", rv);
     init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = &remember_message;
+    init.error_handler_fn = &remember_core_error;
     init.user_data = &file;
     init.write_fn = &write_to_file;
     int part = 0;

@@ -903,6 +903,56 @@ TEST_F(Hostile, ADeepExrDeclaringMorePixelsThanItsSizeCanHoldIsRefusedBeforeItsC
     EXPECT_TRUE(has(e, "at its compression's best ratio (1 to 1)")) << e;
 }
 
+// The scanline reader on OpenEXRCore (deep_core.cpp) checks each chunk's count table: the
+// running totals of a row must not fall (OpenEXR itself only checks their sum).
+TEST_F(Hostile, ADeepExrWhoseCountsAreNotRunningTotalsIsRefusedNamingTheChunk) {
+    comp::DeepImage d(comp::Box{0, 0, 2, 1}, comp::Box{0, 0, 2, 1}, {1, 1});
+    for (comp::DeepSample& x : d.all_samples()) x = comp::DeepSample{0.5f, 0.5f, 0.5f, 0.5f, 1.f, 1.f};
+    comp::write_deep(d, path("falls.exr"), "half", "none");
+    std::string bytes = slurp(path("falls.exr"));
+    const std::size_t at = bytes.rfind(le32(1) + le32(2));  // the row's running totals
+    ASSERT_NE(at, std::string::npos);
+    bytes.replace(at, 8, le32(2) + le32(1));  // 2 then 1: the second pixel would have -1 samples
+    comp::test::write_text(path("falls.exr"), bytes);
+    const std::string e = error_of([&] { comp::read_deep(path("falls.exr")); });
+    EXPECT_TRUE(has(e, path("falls.exr") + ": the deep EXR's chunk 0 is corrupt: its sample counts are not running totals"))
+        << e;
+}
+
+// Every byte of a ZIPS deep file's last chunk (its zlib streams) changed in turn: each read
+// ends in the image or in an error naming the file, never a crash, and some of the errors
+// come from the reader's own chunk checks (deep_core.cpp), not only from OpenEXR's.
+TEST_F(Hostile, EveryByteOfADeepZipsChunkCorruptedGivesAnErrorNamingTheFile) {
+    std::vector<std::uint32_t> counts;
+    for (int i = 0; i < 24; ++i) counts.push_back(std::uint32_t(i % 3));
+    comp::DeepImage d(comp::Box{0, 0, 6, 4}, comp::Box{0, 0, 6, 4}, counts);
+    float v = 0.01f;
+    for (comp::DeepSample& x : d.all_samples()) {
+        x = comp::DeepSample{v, v, v, 2 * v, 1.f + v, 1.f + v};
+        v += 0.01f;
+    }
+    comp::write_deep(d, path("good.exr"), "float", "zips");
+    const std::string good = slurp(path("good.exr"));
+    int errors = 0, by_the_chunk_checks = 0;
+    const std::size_t first = good.size() > 120 ? good.size() - 120 : 0;
+    for (std::size_t i = first; i < good.size(); ++i) {
+        std::string bytes = good;
+        bytes[i] = char(bytes[i] ^ 0x5a);
+        comp::test::write_text(path("bad.exr"), bytes);
+        try {
+            comp::DeepReader reader(path("bad.exr"));
+            (void)reader.read_rows(0, 4);
+        } catch (const comp::Error& e) {
+            ++errors;
+            const std::string m = e.what();
+            EXPECT_TRUE(has(m, path("bad.exr"))) << "byte " << i << ": " << m;
+            by_the_chunk_checks += has(m, "chunk");
+        }
+    }
+    EXPECT_GT(errors, 0);
+    EXPECT_GT(by_the_chunk_checks, 0) << "none of the " << errors << " errors came from the chunk checks";
+}
+
 // The chunk's count becomes 10^8 (2.4 GB of samples in a file of a few hundred bytes), and
 // its unpacked size 1.6 GB to agree, which is all OpenEXR checks a chunk's counts against.
 TEST_F(Hostile, ADeepExrWhoseCountsDeclareMoreSamplesThanItsSizeIsRefusedBeforeTheSamples) {

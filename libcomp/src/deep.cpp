@@ -16,6 +16,7 @@
 
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "pages.h"
 
 namespace comp {
 
@@ -32,6 +33,7 @@ void DeepImage::reset(const Box& display, const Box& data, const std::vector<std
     const std::size_t pixels = counts.size();
     reserve_memory(checked_mul<std::size_t>(pixels + 1, sizeof(std::uint64_t), "a deep image's offsets"),
                    "the sample offsets of a deep image of " + std::to_string(pixels) + " pixels");
+    detail::reserve_fresh(offsets_, pixels + 1);  // a reused image keeps its arrays; a new one gets huge pages
     offsets_.resize(pixels + 1);
     std::uint64_t total = 0;
     for (std::size_t i = 0; i < pixels; ++i) {
@@ -41,7 +43,7 @@ void DeepImage::reset(const Box& display, const Box& data, const std::vector<std
     offsets_[pixels] = total;
     const std::size_t bytes = checked_mul<std::size_t>(std::size_t(total), sizeof(DeepSample), "a deep image's samples");
     reserve_memory(bytes, "a deep image of " + std::to_string(total) + " samples");
-    if (total > samples_.capacity()) samples_.reserve(std::size_t(total + total / 4));  // room for the next band's
+    if (total > samples_.capacity()) detail::reserve_fresh(samples_, std::size_t(total + total / 4));  // and the next band's
     samples_.assign(std::size_t(total), DeepSample{});
 }
 
@@ -344,18 +346,19 @@ DeepImage deep_holdout(const DeepImage& a, const DeepImage& b) {
 
 namespace {
 
-// A flat image over `data` whose pixel (x, y) is the front-to-back over, in double, of the
-// runs resolve(x, y, resolver) leaves; its depth the Z of the nearest run with alpha > 0.
+// Fills `out` over its data window: pixel (x, y) is the front-to-back over, in double, of
+// the runs resolve(x, y, resolver) leaves; its depth (when out has a depth channel) the Z
+// of the nearest run with alpha > 0. Every pixel is written.
 template <class Resolve>
-Image flatten_with(const Box& display, const Box& data, Resolve resolve) {
-    Image out(display, data, Init::Zero, true);
+void flatten_with(Image& out, Resolve resolve) {
+    const Box data = out.data();
     const int w = data.width();
     tbb::enumerable_thread_specific<Resolver> resolvers;
     tbb::parallel_for(tbb::blocked_range<int>(data.y0, data.y1, 4), [&](const tbb::blocked_range<int>& r) {
         Resolver& res = resolvers.local();
         for (int y = r.begin(); y != r.end(); ++y) {
             float* row = out.row(y);
-            float* zrow = out.depth_row(y);
+            float* zrow = out.has_depth() ? out.depth_row(y) : nullptr;
             for (int col = 0; col < w; ++col) {
                 resolve(data.x0 + col, y, res);
                 double c[4] = {0, 0, 0, 0};
@@ -370,28 +373,40 @@ Image flatten_with(const Box& display, const Box& data, Resolve resolve) {
                     if (z == inf && m.alpha > 0) z = f->z;
                 });
                 for (int k = 0; k < 4; ++k) row[4 * col + k] = float(c[k]);
-                zrow[col] = z;
+                if (zrow) zrow[col] = z;
             }
         }
     });
-    return out;
 }
 
 }  // namespace
 
-Image flatten(const DeepImage& d) {
-    return flatten_with(d.display(), d.data(), [&](int x, int y, Resolver& res) {
+void flatten_into(const DeepImage& d, Image& out) {
+    flatten_with(out, [&](int x, int y, Resolver& res) {
         Pixels p = pixel_of(d, x, y);
         res.resolve(p.s, p.n, nullptr, 0);
     });
 }
 
-Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data) {
+void flatten_merge_into(const DeepImage& a, const DeepImage& b, Image& out) {
     require_same_display(a, b, "deep merge");
-    return flatten_with(a.display(), data.empty() ? hull(a.data(), b.data()) : data, [&](int x, int y, Resolver& res) {
+    flatten_with(out, [&](int x, int y, Resolver& res) {
         Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
         res.resolve(pa.s, pa.n, pb.s, pb.n);
     });
+}
+
+Image flatten(const DeepImage& d) {
+    Image out(d.display(), d.data(), Init::Uninitialized, true);
+    flatten_into(d, out);
+    return out;
+}
+
+Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data) {
+    require_same_display(a, b, "deep merge");
+    Image out(a.display(), data.empty() ? hull(a.data(), b.data()) : data, Init::Uninitialized, true);
+    flatten_merge_into(a, b, out);
+    return out;
 }
 
 std::int64_t count_nonfinite(const DeepImage& d) {

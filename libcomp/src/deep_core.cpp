@@ -173,7 +173,7 @@ void CoreDeepReader::State::read_chunk_counts(Scratch& s, int chunk, std::uint32
                            std::to_string(c.unpacked_size) + " bytes of samples");
 }
 
-void CoreDeepReader::read_counts(std::vector<std::uint32_t>& counts) {
+void CoreDeepReader::read_counts(PageVector<std::uint32_t>& counts) {
     State& st = *s_;
     const std::size_t w = std::size_t(st.data.width());
     counts.resize(w * std::size_t(st.data.height()));

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "comp/deep.h"
+#include "pages.h"
 
 namespace comp::detail {
 
@@ -31,7 +32,7 @@ class CoreDeepReader {
 
     int lines_per_chunk() const;
     // Every pixel's sample count, row-major over the data window (counts.size() == area).
-    void read_counts(std::vector<std::uint32_t>& counts);
+    void read_counts(PageVector<std::uint32_t>& counts);
     // The samples of d's rows (whole chunks of the data window, d's counts those
     // read_counts gave) into d's flat array; fields the file lacks are left as they are.
     void read_samples(DeepImage& d);

@@ -33,6 +33,7 @@
 #include "deep_core.h"
 #include "exr_io.h"
 #include "exr_stream.h"
+#include "pages.h"
 
 namespace comp {
 namespace {
@@ -132,7 +133,7 @@ void check_declared_pixels(const std::string& path) {
 
 // After the counts are read: the samples they declare, at their channels' stored size, must
 // fit in the file at the compression's best ratio, before a band's sample array is allocated.
-void check_declared_samples(const std::string& path, const Imf::Header& h, const std::vector<std::uint32_t>& counts) {
+void check_declared_samples(const std::string& path, const Imf::Header& h, const detail::PageVector<std::uint32_t>& counts) {
     std::uint64_t total = 0, bytes_per_sample = 0;
     for (std::uint32_t c : counts) total = checked_add<std::uint64_t>(total, c, "a deep EXR's sample count");
     for (auto it = h.channels().begin(); it != h.channels().end(); ++it)
@@ -159,7 +160,7 @@ struct DeepReader::State {
     std::unique_ptr<detail::CoreDeepReader> core;  // a scanline part it can read, in place of `scanline`
     std::array<std::string, 6> names;
     Box data, display;
-    std::vector<std::uint32_t> counts;  // every pixel's, read at open
+    detail::PageVector<std::uint32_t> counts;  // every pixel's, read at open (huge pages: 8 MB for 1080p)
     int tile_h = 1;  // rows of a tile, or of a chunk for `core`
 
     void set(const Imf::DeepFrameBuffer& fb) {
@@ -293,6 +294,7 @@ std::vector<std::string> DeepReader::channels() const { return s_->file_channels
 const std::string& DeepReader::data_type() const { return s_->data_type; }
 const Box& DeepReader::data() const { return s_->data; }
 const Box& DeepReader::display() const { return s_->display; }
+const std::string& DeepReader::path() const { return s_->path; }
 
 DeepImage DeepReader::read_rows(int y0, int y1) {
     DeepImage band;
@@ -340,13 +342,19 @@ DeepImage read_deep(const std::string& path) {
 DeepImage read_deep(const std::string& path, ReadReport& report) {
     DeepReader reader(path);
     DeepImage d = reader.read_rows(reader.data().y0, reader.data().y1);
-    report.nonfinite = reader.nonfinite();
+    report = reader.report();
+    return d;
+}
+
+ReadReport DeepReader::report() const {
+    ReadReport report;
+    report.nonfinite = nonfinite();
     // A deep image's pixels have coverage whatever its samples hold (no samples: alpha 0),
     // so its flattened form needs alpha as an image read with alpha does.
     report.had_alpha = true;
-    report.channels = reader.channels();
-    report.data_type = reader.data_type();
-    return d;
+    report.channels = channels();
+    report.data_type = data_type();
+    return report;
 }
 
 namespace {

@@ -66,8 +66,10 @@ void Image::FreeDeleter::operator()(float* p) const {
 namespace detail {
 
 void* allocate_pages(std::size_t bytes) {
+    // From 1 MiB, rounded up to whole 2 MiB pages: one fault for a band's 1.97 MB of RGBA
+    // (64 rows of 1920) instead of 480, for at most 1 MiB more of address space.
     constexpr std::size_t align = 64, huge = std::size_t(2) << 20;
-    const bool big = bytes >= huge;
+    const bool big = bytes >= huge / 2;
     const std::size_t a = big ? huge : align;
     bytes = (bytes + a - 1) / a * a;
     void* p = std::aligned_alloc(a, bytes);
@@ -76,6 +78,17 @@ void* allocate_pages(std::size_t bytes) {
     if (big) madvise(p, bytes, MADV_HUGEPAGE);
 #endif
     return p;
+}
+
+void advise_huge_pages(void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+    constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
+    const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) & ~(huge - 1),
+                         end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(huge - 1);
+    if (p && end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+    (void)p, (void)bytes;
+#endif
 }
 
 }  // namespace detail

@@ -297,7 +297,8 @@ struct Session {
     comp::WriteOptions write;
     std::map<std::string, CachedInput> images;  // whole inputs by path: unchanged paths are read once
     bool whole = false;  // read inputs whole, not band by band: a reformat() scales (Script::scales)
-    // or a value is deep or computed by the depth library (Script::uses_depth)
+    // or a value is deep or computed by the depth library (Script::uses_depth) in a way that
+    // cannot be streamed (Script::deep_streams)
     std::vector<std::string> deep_inputs;  // bindings to deep EXRs (CompileOptions::deep_inputs)
 
     // How a bound input is read: its --colorspace, --layer and --part, if any.
@@ -474,7 +475,17 @@ struct StreamedInputs {
     }
     expr::BandExtents extents;
     expr::Inputs inputs;
+    expr::DeepFiles deep_files;  // deep bindings: the Lowered's streamed values read them
 };
+
+// Each deep file a streamed value read, with its report as it stands (NaN/Inf so far).
+void add_deep_reads(std::vector<comp::cli::ReadInput>& read, const expr::Lowered& low) {
+    for (const expr::StreamedValue& v : low.streamed) {
+        const std::vector<const comp::DeepReader*> files = v.source->bands().files();
+        for (std::size_t k = 0; k < files.size(); ++k)
+            read.push_back({v.inputs.at(k), files[k]->path(), files[k]->report(), v.band.get()});
+    }
+}
 
 StreamedInputs open_inputs(Session& s, int f) {
     const Job& job = s.job;
@@ -486,6 +497,10 @@ StreamedInputs open_inputs(Session& s, int f) {
         const Binding& b = job.bindings[i];
         const std::string path = job.at_frame(b.file, f);
         const comp::ReadOptions ro = s.read_options(b.name);
+        if (std::find(s.deep_inputs.begin(), s.deep_inputs.end(), b.name) != s.deep_inputs.end()) {
+            in.deep_files[b.name] = path;  // read band by band by the flatten() that names it
+            continue;
+        }
         if (job.sequence && job.frames.size() > 1 && !expr::has_frame_pattern(b.file)) {
             const CachedInput& cached = read_cached(s.images, next, path, ro);
             in.inputs[b.name] = &cached.image;
@@ -508,7 +523,9 @@ StreamedInputs open_inputs(Session& s, int f) {
 std::size_t streamed_frame_bytes(const expr::Lowered& low, const StreamedInputs& in, const comp::StreamStats& st) {
     std::size_t bytes = st.peak_bytes;
     for (const comp::Image* im : low.graph.inputs_read({low.result})) {
-        const bool band = std::any_of(in.bands.begin(), in.bands.end(), [&](const comp::Image& b) { return &b == im; });
+        const bool band = std::any_of(in.bands.begin(), in.bands.end(), [&](const comp::Image& b) { return &b == im; }) ||
+                          std::any_of(low.streamed.begin(), low.streamed.end(),
+                                      [&](const expr::StreamedValue& v) { return v.band.get() == im; });
         if (!band) bytes += image_bytes(*im);
     }
     return bytes;
@@ -525,11 +542,13 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     for (std::size_t j = 0; j < in.sources.size(); ++j) streamed.push_back({in.sources[j].get(), &in.bands[j]});
     auto opened = std::chrono::steady_clock::now();
 
-    expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents);  // renders what the script needs
+    expr::Lowered low = s.evaluator.lower(in.inputs, f, in.extents, in.deep_files);  // renders what the script needs
+    for (const expr::StreamedValue& v : low.streamed) streamed.push_back({v.source.get(), v.band.get()});
     auto lowered = std::chrono::steady_clock::now();
     const comp::Box data = low.graph.extent(low.result);
     const comp::Box frame = low.graph.display(low.result);
     std::vector<comp::cli::ReadInput> read = in.reads();
+    add_deep_reads(read, low);
     add_script_reads(read, low.reads);
     std::unique_ptr<comp::BandSink> sink =
         comp::open_band_sink(out_path, frame, data,
@@ -537,6 +556,7 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     // NaN/Inf in a streamed input is known only once its last band is read.
     auto all_read = [&] {
         read = in.reads();
+        add_deep_reads(read, low);
         add_script_reads(read, low.reads);
         if (s.options.strict) comp::cli::refuse_nonfinite(read);
     };
@@ -571,7 +591,7 @@ class FrameWriter : public comp::cli::FrameWorker {
     FrameWriter(const Options& o, const Job& job, const expr::Script& script, std::unique_ptr<expr::Evaluator> e,
                 const comp::EvalOptions& eval, const comp::WriteOptions& wo)
         : evaluator_(std::move(e)), session_{o, job, script.input_used, *evaluator_, eval, wo, {}, false, {}} {
-        session_.whole = script.scales() || script.uses_depth();
+        session_.whole = script.scales() || (script.uses_depth() && !script.deep_streams());
         session_.deep_inputs = script.options.deep_inputs;
     }
     std::size_t write_frame(int f) override {

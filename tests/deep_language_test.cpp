@@ -336,6 +336,52 @@ TEST(DeepCommand, BindsDeepFilesAndWritesADeepResult) {
     EXPECT_NE(r.err.find("E206"), std::string::npos) << r.err;
 }
 
+// flatten() of deep inputs streams: the files are read a band of rows at a time
+// (comp::DeepBands) and the frame goes through comp::stream, with the same pixels and Z
+// as the whole-image library calls, over several bands and unequal data windows.
+TEST(DeepCommand, FlattenOfDeepInputsStreamsBandByBand) {
+    TempDir dir("comp-deep-stream");
+    const Box frame{0, 0, 2100, 70};  // wide enough for bands of 32 rows (comp::stream's ~1 MiB)
+    const DeepImage d = random_deep(11, frame), e = random_deep(12, Box{3, 9, 2037, 61});
+    const DeepImage d_framed(frame, d.data(), d.offsets(), d.all_samples());
+    const DeepImage e_framed(frame, e.data(), e.offsets(), e.all_samples());  // a smaller data window
+    comp::write_deep(d_framed, dir.file("d.exr"), "float");
+    comp::write_deep(e_framed, dir.file("e.exr"), "float");
+    Image plate(frame, frame);
+    for (int y = 0; y < frame.y1; ++y)
+        for (int x = 0; x < frame.x1; ++x) plate.set(x, y, {0.1f, 0.2f, 0.3f, 1});
+    comp::write(plate, dir.file("p.exr"));
+    struct Case {
+        std::string script;
+        Image want;
+    };
+    const Image plate_read = comp::read(dir.file("p.exr"));
+    const Case cases[] = {
+        {"flatten(D over E)", comp::flatten(comp::deep_merge(d_framed, e_framed))},
+        {"M = tidy(E) out D\nflatten(M) over P", comp::over(comp::flatten(comp::deep_holdout(comp::tidy(e_framed), d_framed)),
+                                                            plate_read)},
+    };
+    for (const Case& c : cases) {
+        auto r = comp::test::run_comp({"-v", "-e", c.script, "D=d.exr", "E=e.exr", "P=p.exr", "--data-type", "float",
+                                       "-o", "f.exr"},
+                                      dir.path());
+        ASSERT_EQ(r.status, 0) << c.script << "\n" << r.err;
+        EXPECT_NE(r.err.find("streamed: 3 bands of 32 rows"), std::string::npos) << c.script << "\n" << r.err;
+        const Image got = comp::read(dir.file("f.exr"));
+        EXPECT_TRUE(got.data() == c.want.data()) << c.script << ": " << comp::to_string(got.data());
+        EXPECT_LE(max_abs_error(got, c.want), 0.f) << c.script;
+    }
+    // A flatten() result keeps its Z, as the whole path writes it.
+    auto r = comp::test::run_comp({"-e", "flatten(D over E)", "D=d.exr", "E=e.exr", "--data-type", "float", "-o", "z.exr"},
+                                  dir.path());
+    ASSERT_EQ(r.status, 0) << r.err;
+    const Image flat = comp::read(dir.file("z.exr"));
+    const Image want = comp::flatten(comp::deep_merge(d_framed, e_framed));
+    ASSERT_TRUE(flat.has_depth());
+    for (int y = 0; y < frame.y1; y += 3)
+        for (int x = 0; x < frame.x1; x += 7) EXPECT_EQ(flat.depth_at(x, y), want.depth_at(x, y)) << x << "," << y;
+}
+
 TEST(DeepCommand, SavesADeepValueAsADeepEXR) {
     TempDir dir("comp-deep-save");
     const Box data{0, 0, 5, 3};

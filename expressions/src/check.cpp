@@ -86,6 +86,27 @@ bool Script::uses_depth() const {
     return false;
 }
 
+bool Script::deep_of_inputs(ExprId id) const {
+    const CheckedExpr& c = checked.at(id);
+    if (c.refers.kind == Reference::Kind::Statement)
+        return deep_of_inputs(ast.statements[std::size_t(c.refers.index)].expr);
+    if (c.refers.kind == Reference::Kind::Input) return true;  // the checker typed it deep: a deep binding
+    if (!c.function) return false;
+    if (c.function->kind == FunctionKind::Tidy) return deep_of_inputs(c.args.x);
+    return c.function->kind == FunctionKind::Binary && deep_of_inputs(c.args.a) && deep_of_inputs(c.args.b);
+}
+
+bool Script::deep_streams() const {
+    if (deep_result()) return false;
+    for (ExprId call : checked.live_calls) {
+        const CheckedExpr& c = checked.at(call);
+        if (!c.function) continue;
+        if (c.function->kind == FunctionKind::Zover || c.function->kind == FunctionKind::Deepen) return false;
+        if (c.function->kind == FunctionKind::Flatten && !deep_of_inputs(c.args.x)) return false;
+    }
+    return true;
+}
+
 namespace {
 
 struct Value {

@@ -49,16 +49,16 @@ struct Evaluator::Impl {
         return n;
     }
 
-    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands) {
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands, const DeepFiles& deep_files) {
         if (script.deep_result())
             throw Error("the script's result is a deep image: it is evaluated whole (Evaluator::run), not as a Graph");
         detail::FrameNumbers n = numbers(frame);
         const DeepInputs no_deep;
-        detail::Bindings bindings{inputs, bands, resources, no_deep};
+        detail::Bindings bindings{inputs, bands, resources, no_deep, deep_files};
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();
-        Lowered out{l.release_graph(), l.result(), {}, {}};
+        Lowered out{l.release_graph(), l.result(), {}, {}, l.release_streamed()};
         resources.draw_needed(out.graph, {out.result});
         out.reads = resources.frame_reads();
         out.description = number_lines(script, n.values) + "# result\n" + out.graph.describe(out.result);
@@ -69,7 +69,8 @@ struct Evaluator::Impl {
         detail::FrameNumbers n = numbers(frame);
         auto start = std::chrono::steady_clock::now();
         const BandExtents whole;  // every input is a whole image
-        detail::Bindings bindings{inputs, whole, resources, deep};
+        const DeepFiles no_files;  // and every deep one
+        detail::Bindings bindings{inputs, whole, resources, deep, no_files};
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();
@@ -171,8 +172,8 @@ Evaluation Evaluator::run(const Inputs& inputs, int frame, const DeepInputs& dee
     return impl_->run(inputs, frame, deep);
 }
 
-Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands) & {
-    return impl_->lower(inputs, frame, bands);
+Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands, const DeepFiles& deep) & {
+    return impl_->lower(inputs, frame, bands, deep);
 }
 
 void Evaluator::check_scenes() { impl_->resources.check_scenes(); }

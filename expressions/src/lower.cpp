@@ -212,6 +212,8 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         case FunctionKind::Crop:
         case FunctionKind::Reformat: return place(c.function->kind, args);
         case FunctionKind::Flatten:
+            if (!bindings_.deep_files.empty() && script_.deep_of_inputs(args.x)) return streamed_flatten(id, label);
+            [[fallthrough]];
         case FunctionKind::Zover: {
             // Computed outside the Graph, whole; an input of the fused pass from here on.
             std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
@@ -221,6 +223,36 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         case FunctionKind::Tidy: break;  // deep values: the checker keeps them out of the Graph
     }
     throw Error("comp::expr: cannot lower " + to_string(script_.ast, id));
+}
+
+NodeId Lowering::streamed_flatten(ExprId id, const std::string& label) {
+    StreamedValue v;
+    v.name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
+    v.source = std::make_unique<DeepFlattenSource>(deep_bands(script_.checked.at(id).args.x, v.inputs));
+    v.band = std::make_unique<Image>(v.source->display(), Box{});
+    const NodeId node = graph_.input_band(*v.band, v.source->data(), v.name);
+    streamed_.push_back(std::move(v));
+    return node;
+}
+
+// The deep value at `id` (Script::deep_of_inputs) as operations over its inputs' files.
+DeepBands Lowering::deep_bands(ExprId id, std::vector<std::string>& inputs) const {
+    const CheckedExpr& c = script_.checked.at(id);
+    if (c.refers.kind == Reference::Kind::Statement)
+        return deep_bands(script_.ast.statements[std::size_t(c.refers.index)].expr, inputs);
+    if (c.refers.kind == Reference::Kind::Input) {
+        const std::string& name = script_.options.inputs[std::size_t(c.refers.index)];
+        auto file = bindings_.deep_files.find(name);
+        if (file == bindings_.deep_files.end())
+            throw Error("input '" + name + "' has no deep file (bind it to a deep EXR: " + name + "=FILE.exr)");
+        inputs.push_back(name);
+        return DeepBands::file(file->second);
+    }
+    if (c.function->kind == FunctionKind::Tidy) return DeepBands::tidy(deep_bands(c.args.x, inputs));
+    DeepBands a = deep_bands(c.args.a, inputs);
+    DeepBands b = deep_bands(c.args.b, inputs);  // the checker lets only over and out through
+    return c.function->binary == BinaryOp::Out ? DeepBands::holdout(std::move(a), std::move(b))
+                                               : DeepBands::merge(std::move(a), std::move(b));
 }
 
 // The whole numbers were range-checked (place_problem) for this frame before lowering.

@@ -18,6 +18,7 @@ struct Bindings {
     const BandExtents& bands;  // the inputs among them that are band buffers (streaming), with their whole data windows
     Resources& resources;      // load() images and planned render()s
     const DeepInputs& deep;    // the deep inputs, by name
+    const DeepFiles& deep_files;  // streaming: the deep inputs' files, read band by band
 };
 
 // The numbers of one frame: every number statement's value (fold_statements).
@@ -49,6 +50,7 @@ class Lowering {
 
     const Graph& graph() const { return graph_; }
     Graph release_graph() { return std::move(graph_); }
+    std::vector<StreamedValue> release_streamed() { return std::move(streamed_); }
 
   private:
     NodeId lower(ExprId id, const std::string& label);
@@ -67,6 +69,10 @@ class Lowering {
     const DeepImage& deep_statement(int index);   // memoized for the frame
     const DeepImage& deep_input(int index) const;  // a bound deep input
     const Image& with_z(ExprId id, const std::string& label);
+    // flatten(D) of deep files, streamed (Bindings::deep_files): a band input whose source
+    // computes D band by band.
+    NodeId streamed_flatten(ExprId id, const std::string& label);
+    DeepBands deep_bands(ExprId id, std::vector<std::string>& inputs) const;
     Image evaluated(ExprId id);
 
     const Script& script_;
@@ -78,6 +84,7 @@ class Lowering {
     std::map<int, const DeepImage*> deep_statements_;  // deep statements evaluated so far
     std::map<ExprId, const Image*> with_z_;             // flatten() and zover() evaluated so far
     DeepImage deep_result_;
+    std::vector<StreamedValue> streamed_;
 };
 
 }  // namespace comp::expr::detail

@@ -164,13 +164,19 @@ int main(int argc, char** argv) {
     std::string work = std::filesystem::temp_directory_path() / "comp-deep-bench";
     int reps = 3, w = 1920, h = 1080;
     bool errors_only = false;  // the files of the last run: only the errors again
-    for (int i = 1; i + 1 < argc; i += 2) {
+    for (int i = 1; i < argc; i += 2) {
         const std::string k = argv[i];
+        const bool known = k == "--work" || k == "--reps" || k == "--width" || k == "--height" || k == "--errors-only";
+        if (!known || i + 1 >= argc) {
+            std::fprintf(stderr, "usage: deep_bench [--reps N] [--width W] [--height H] [--work DIR] [--errors-only 1]\n"
+                                 "  comp (the command and the library call) against oiiotool --deepmerge --flatten\n");
+            return k == "--help" ? 0 : 2;
+        }
         if (k == "--work") work = argv[i + 1];
         else if (k == "--reps") reps = std::stoi(argv[i + 1]);
         else if (k == "--width") w = std::stoi(argv[i + 1]);
         else if (k == "--height") h = std::stoi(argv[i + 1]);
-        else if (k == "--errors-only") errors_only = std::string(argv[i + 1]) == "1";
+        else errors_only = std::string(argv[i + 1]) == "1";
     }
     std::filesystem::create_directories(work);
     const std::string A = work + "/deep_a.exr", B = work + "/deep_b.exr";
@@ -188,28 +194,43 @@ int main(int argc, char** argv) {
     comp::write_deep(b, B, "float", "zips");
     const double spp = double(a.sample_count() + b.sample_count()) / (2.0 * w * h);
     const std::string merge = std::filesystem::canonical("/proc/self/exe").parent_path() / "deep_merge";
-    std::vector<double> tc, to, mc, mo, cc, co;
+    const std::string ol = work + "/flat_cli.exr";
+    // The comp command is what a user types; deep_merge is the library call
+    // (merge_flatten_files) in a program of its own. Both write float ZIPS, oiiotool its
+    // default ZIP: the same deflate of the same rows, in chunks of 1 and 16 lines.
+    const std::vector<std::string> comp_cmd{COMP_EXE, "-e", "flatten(A over B)", "A=" + A, "B=" + B,
+                                            "--data-type", "float", "--compression", "zips", "-o", ol};
+    std::vector<Run> cli, lib, peer;
     for (int r = 0; r < reps; ++r) {
-        Run c = run({merge, A, B, oc}, work);
-        Run o = run({"oiiotool", A, B, "--deepmerge", "--flatten", "-d", "float", "-o", oo}, work);
-        if (c.status != 0 || o.status != 0) {
-            std::fprintf(stderr, "deep_bench: a run failed (comp %d, oiiotool %d); see %s/log.txt\n", c.status, o.status,
-                         work.c_str());
+        cli.push_back(run(comp_cmd, work));
+        lib.push_back(run({merge, A, B, oc}, work));
+        peer.push_back(run({"oiiotool", A, B, "--deepmerge", "--flatten", "-d", "float", "-o", oo}, work));
+        if (cli.back().status != 0 || lib.back().status != 0 || peer.back().status != 0) {
+            std::fprintf(stderr, "deep_bench: a run failed (comp %d, deep_merge %d, oiiotool %d); see %s/log.txt\n",
+                         cli.back().status, lib.back().status, peer.back().status, work.c_str());
             return 1;
         }
-        tc.push_back(c.seconds), to.push_back(o.seconds), mc.push_back(c.rss_mb), mo.push_back(o.rss_mb);
-        cc.push_back(c.cpu_s), co.push_back(o.cpu_s);
     }
     const std::vector<double> ref = reference(a, b);
-    const std::vector<float> fc = read_rgba(oc, w, h), fo = read_rgba(oo, w, h);
-    const double Tc = median(tc), To = median(to), Mc = median(mc), Mo = median(mo), Cc = median(cc),
-                 Co = median(co);
+    const std::vector<float> fo = read_rgba(oo, w, h);
+    auto med = [](const std::vector<Run>& v, double Run::*field) {
+        std::vector<double> x;
+        for (const Run& r : v) x.push_back(r.*field);
+        return median(x);
+    };
+    const double To = med(peer, &Run::seconds), Co = med(peer, &Run::cpu_s), Mo = med(peer, &Run::rss_mb);
     std::printf("| workload | comp wall (CPU) | oiiotool wall (CPU) | ratio wall (CPU) | peak memory comp / oiiotool | "
                 "error comp vs float64 | oiiotool vs float64 | comp vs oiiotool |\n");
     std::printf("|---|---:|---:|---:|---|---|---|---|\n");
-    std::printf("| deep merge + flatten, 2 x %dx%d deep EXR (zips), %.2f samples/px each, median of %d | %.2f s (%.2f s) | "
-                "%.2f s (%.2f s) | %.1fx (%.1fx) | %.0f MB / %.0f MB (%.0f %%) | %.1e | %.1e | %.1e |\n",
-                w, h, spp, reps, Tc, Cc, To, Co, To / Tc, Co / Cc, Mc, Mo, 100 * Mc / Mo, max_error(fc, ref),
-                max_error(fo, ref), max_error(fc, fo));
+    const std::pair<const char*, const std::vector<Run>*> rows[] = {{"`comp -e 'flatten(A over B)'`", &cli},
+                                                                    {"`merge_flatten_files` (library)", &lib}};
+    for (const auto& [what, runs] : rows) {
+        const std::vector<float> fc = read_rgba(runs == &cli ? ol : oc, w, h);
+        const double Tc = med(*runs, &Run::seconds), Cc = med(*runs, &Run::cpu_s), Mc = med(*runs, &Run::rss_mb);
+        std::printf("| %s: deep merge + flatten, 2 x %dx%d deep EXR (zips), %.2f samples/px each, median of %d | "
+                    "%.2f s (%.2f s) | %.2f s (%.2f s) | %.1fx (%.1fx) | %.0f MB / %.0f MB (%.0f %%) | %.1e | %.1e | %.1e |\n",
+                    what, w, h, spp, reps, Tc, Cc, To, Co, To / Tc, Co / Cc, Mc, Mo, 100 * Mc / Mo, max_error(fc, ref),
+                    max_error(fo, ref), max_error(fc, fo));
+    }
     return 0;
 }

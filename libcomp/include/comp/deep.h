@@ -16,6 +16,7 @@
 
 #include "comp/image.h"
 #include "comp/io.h"
+#include "comp/stream.h"
 
 namespace comp {
 
@@ -93,6 +94,12 @@ Image flatten(const DeepImage& d);
 // float). `data`: the result's data window (empty: the union of A's and B's).
 Image flatten_merge(const DeepImage& a, const DeepImage& b, const Box& data = {});
 
+// The same two into `out`, over out's data window (any box; pixels outside the deep
+// images' data windows are empty), its depth channel too when it has one: for a band
+// buffer reused from band to band.
+void flatten_into(const DeepImage& d, Image& out);
+void flatten_merge_into(const DeepImage& a, const DeepImage& b, Image& out);
+
 // One sample per pixel that holds anything (colour or alpha not zero): the pixel with
 // Z = ZBack = its depth, or `z` where the image has no depth channel.
 DeepImage deepen(const Image& x, float z = 1.f);
@@ -137,10 +144,65 @@ class DeepReader {
     // ("half" or "float"; empty when it has none of them).
     std::vector<std::string> channels() const;
     const std::string& data_type() const;
+    const std::string& path() const;
+    // What read_deep(path, report) says of the file, with the NaN/Inf read so far.
+    ReadReport report() const;
 
   private:
     struct State;
     std::unique_ptr<State> s_;
+};
+
+// A deep value computed a band of rows at a time: deep EXRs read band by band (DeepReader)
+// and combined by deep_merge, deep_holdout and tidy, which work pixel by pixel and so need
+// no rows but the band's. What a script's flatten() of deep files streams through
+// (DeepFlattenSource) and merge_flatten_files use: peak memory is the files' sample counts
+// plus a band of samples per file, whatever the frame size.
+class DeepBands {
+  public:
+    static DeepBands file(const std::string& path);  // throws IoError, as DeepReader
+    static DeepBands merge(DeepBands a, DeepBands b);    // a over b (deep_merge); one display window
+    static DeepBands holdout(DeepBands a, DeepBands b);  // a out b (deep_holdout)
+    static DeepBands tidy(DeepBands a);
+    DeepBands(DeepBands&&) noexcept;
+    DeepBands& operator=(DeepBands&&) noexcept;
+    ~DeepBands();
+
+    const Box& display() const;
+    const Box& data() const;  // as the whole-image operation's result: merge the union, holdout A's
+    // Rows [y0, y1) of the value (clipped to data()), into `band`.
+    void read(int y0, int y1, DeepImage& band);
+    // The flattened value over out's data window (rows of data(), or any box), depth too
+    // when out has a depth channel: flatten(read(...)), or flatten_merge of a merge's two
+    // operands, which skips building the merged samples.
+    void flatten(Image& out);
+    // The files read, in the order they appear (a file named twice is read twice).
+    std::vector<const DeepReader*> files() const;
+    // What it holds besides the caller's band: the files' counts and its band buffers.
+    std::size_t resident_bytes() const;
+
+  private:
+    struct Node;
+    explicit DeepBands(std::unique_ptr<Node> node);
+    std::unique_ptr<Node> node_;
+};
+
+// flatten() of a DeepBands as an input of comp::stream: each band of rows flattened from
+// the band's samples, with Z. Its report() is its files' together (NaN/Inf summed, the
+// widest data type); bands().files() has each file's.
+class DeepFlattenSource : public BandSource {
+  public:
+    explicit DeepFlattenSource(DeepBands bands);
+    Box display() const override { return bands_.display(); }
+    Box data() const override { return bands_.data(); }
+    void read(Image& band) override { bands_.flatten(band); }
+    bool has_depth() const override { return true; }
+    std::size_t resident_bytes() const override;
+    ReadReport report() const override;
+    const DeepBands& bands() const { return bands_; }
+
+  private:
+    DeepBands bands_;
 };
 
 // Writes a deep scanline EXR (R,G,B,A in `data_type` "half" or "float" (empty: half),

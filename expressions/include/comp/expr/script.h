@@ -88,6 +88,13 @@ struct Script {
     // input): it is saved as a deep image (Evaluation::saved_deep).
     bool save_is_deep(std::size_t k) const;
     bool uses_depth() const;
+    // Whether its depth and deep values can all be computed a band of rows at a time, so
+    // the command streams the frame (docs/deep.md): every flatten() is of deep inputs
+    // combined by over, out and tidy (comp::DeepBands), the result is flat, and nothing
+    // else needs depth (zover, deepen, a deep load() or render()).
+    bool deep_streams() const;
+    // Whether the deep value at `id` is deep inputs combined by over, out and tidy only.
+    bool deep_of_inputs(ExprId id) const;
 };
 
 // Never throws for a bad script: the diagnostics say what is wrong. base_dir: the folder
@@ -146,6 +153,18 @@ struct Evaluation {
 // For streaming (the CLI's band-by-band path): bound inputs whose Image is a band buffer
 // that the caller refills, by name, with each input's whole data window.
 using BandExtents = std::map<std::string, Box, std::less<>>;
+// For streaming: the deep inputs' files, by name. A script whose deep values are inputs
+// combined by over, out and tidy (Script::deep_streams) reads them band by band.
+using DeepFiles = std::map<std::string, std::string, std::less<>>;
+
+// A value the lowered Graph reads a band at a time from a source of its own: a flatten()
+// of deep files (comp::DeepFlattenSource). The caller streams it with its own inputs.
+struct StreamedValue {
+    std::string name;                           // the flatten() call, as the script writes it
+    std::vector<std::string> inputs;            // the deep inputs it reads, in the order of source->bands().files()
+    std::unique_ptr<DeepFlattenSource> source;
+    std::unique_ptr<Image> band;                // the Graph's input (Graph::input_band)
+};
 
 // A script lowered to a Graph for one frame but not evaluated: the caller runs it (e.g.
 // band by band with comp::stream). It points into the Evaluator's renders and loads and
@@ -155,6 +174,7 @@ struct Lowered {
     NodeId result = -1;
     std::string description;  // Graph::describe of the result
     std::vector<ReadReport> reads;  // as Evaluation::reads
+    std::vector<StreamedValue> streamed;  // read with the inputs, band by band (comp::StreamInput)
 };
 
 // Evaluates a compiled script frame after frame. It keeps what does not change between
@@ -190,8 +210,9 @@ class Evaluator {
     // result is not a Graph: lowering it throws Error (run() evaluates it).
     // The Lowered graph points into this Evaluator's renders and loads, so a temporary
     // Evaluator cannot lower (`Evaluator(s).lower(...)` does not compile).
-    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}) &;
-    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}) && = delete;
+    // With `deep` (Script::deep_streams), each flatten() of deep inputs is a streamed value.
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}, const DeepFiles& deep = {}) &;
+    Lowered lower(const Inputs& inputs, int frame, const BandExtents& bands = {}, const DeepFiles& deep = {}) && = delete;
 
     // What the caches saved: how often each kind of work was actually done.
     struct Stats {

@@ -584,6 +584,43 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
     return streamed_frame_bytes(low, in, st);
 }
 
+// A deep result of deep inputs (Script::deep_streams) written band by band: each band of
+// rows read from the files, merged, held out or tidied, and written (comp::DeepWriter), so
+// peak memory is the files' sample counts plus a band of samples per file.
+std::size_t stream_deep_frame(Session& s, int f, const std::string& out_path) {
+    auto start = std::chrono::steady_clock::now();
+    expr::DeepFiles files;
+    for (std::size_t i = 0; i < s.job.bindings.size(); ++i)
+        if (s.used[i]) files[s.job.bindings[i].name] = s.job.at_frame(s.job.bindings[i].file, f);
+    std::vector<std::string> names;
+    comp::DeepBands value = s.evaluator.deep_result_bands(f, files, names);
+    check_deep_output(out_path, deep_result_text);
+    comp::DeepWriter out(out_path, value.display(), value.data(), s.write.data_type, s.write.compression);
+    constexpr int rows = 64;
+    comp::DeepImage band;
+    std::size_t band_bytes = 0;
+    int bands = 0;
+    for (int y0 = value.data().y0; y0 < value.data().y1; y0 += rows, ++bands) {
+        value.read(y0, std::min(value.data().y1, y0 + rows), band);
+        out.write(band);
+        band_bytes = std::max(band_bytes, std::size_t(band.sample_count()) * sizeof(comp::DeepSample));
+    }
+    std::vector<comp::cli::ReadInput> read;
+    const std::vector<const comp::DeepReader*> readers = value.files();
+    for (std::size_t k = 0; k < readers.size(); ++k)
+        read.push_back({names.at(k), readers[k]->path(), readers[k]->report(), nullptr});
+    std::cerr << comp::cli::input_notes(read, s.options.verbose);
+    if (s.options.strict) comp::cli::refuse_nonfinite(read);  // before anything is published
+    out.commit();
+    const std::size_t bytes = value.resident_bytes() + band_bytes;
+    if (s.options.verbose)
+        comp::cli::write_log(printed("streamed deep: %d bands of %d rows; band buffers and counts %.1f MiB; peak resident "
+                                     "%.1f MiB; %.1f ms -> %s\n",
+                                     bands, rows, double(bytes) / (1 << 20), peak_rss_mib(),
+                                     ms(start, std::chrono::steady_clock::now()), out_path.c_str()));
+    return bytes;
+}
+
 // Writes frames with an Evaluator and a Session of its own: frames in flight share nothing
 // they change (cli/sequence.h).
 class FrameWriter : public comp::cli::FrameWorker {
@@ -593,16 +630,18 @@ class FrameWriter : public comp::cli::FrameWorker {
         : evaluator_(std::move(e)), session_{o, job, script.input_used, *evaluator_, eval, wo, {}, false, {}} {
         session_.whole = script.scales() || (script.uses_depth() && !script.deep_streams());
         session_.deep_inputs = script.options.deep_inputs;
+        deep_result_ = script.deep_result();
     }
     std::size_t write_frame(int f) override {
         const std::string out_path = session_.job.at_frame(session_.options.output, f);
-        return session_.job.saves.empty() && !session_.whole ? stream_frame(session_, f, out_path)
-                                                             : whole_frame(session_, f, out_path);
+        if (!session_.job.saves.empty() || session_.whole) return whole_frame(session_, f, out_path);
+        return deep_result_ ? stream_deep_frame(session_, f, out_path) : stream_frame(session_, f, out_path);
     }
 
   private:
     std::unique_ptr<expr::Evaluator> evaluator_;
     Session session_;
+    bool deep_result_ = false;  // written by stream_deep_frame unless the frame is evaluated whole
 };
 
 // The frames of the job, k at once where that is faster (cli/sequence.h). The first worker

@@ -382,6 +382,37 @@ TEST(DeepCommand, FlattenOfDeepInputsStreamsBandByBand) {
         for (int x = 0; x < frame.x1; x += 7) EXPECT_EQ(flat.depth_at(x, y), want.depth_at(x, y)) << x << "," << y;
 }
 
+// A deep result of deep inputs is written band by band (comp::DeepWriter): the same file
+// contents as write_deep of the whole merge; with --strict and a NaN in an input, no file.
+TEST(DeepCommand, ADeepResultOfDeepInputsIsWrittenBandByBand) {
+    TempDir dir("comp-deep-write");
+    const Box frame{0, 0, 300, 150};
+    const DeepImage d = random_deep(13, frame), e0 = random_deep(14, Box{10, 5, 290, 140});
+    const DeepImage e(frame, e0.data(), e0.offsets(), e0.all_samples());
+    comp::write_deep(d, dir.file("d.exr"), "float");
+    comp::write_deep(e, dir.file("e.exr"), "float");
+    auto r = comp::test::run_comp({"-v", "-e", "tidy(D) out E", "D=d.exr", "E=e.exr", "--data-type", "float", "-o", "m.exr"},
+                                  dir.path());
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("streamed deep: 3 bands of 64 rows"), std::string::npos) << r.err;
+    EXPECT_TRUE(same(comp::read_deep(dir.file("m.exr")), comp::deep_holdout(comp::tidy(d), e)));
+    // Bands out of order are the caller's error, and an uncommitted writer leaves nothing.
+    {
+        comp::DeepWriter w(dir.file("w.exr"), frame, frame);
+        comp::DeepReader rd(dir.file("d.exr"));
+        EXPECT_THROW(w.write(rd.read_rows(64, 128)), comp::Error);
+        w.write(rd.read_rows(0, 64));
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "w.exr"));
+    DeepImage bad = d;
+    bad.all_samples()[bad.sample_count() - 1].g = std::numeric_limits<float>::quiet_NaN();
+    comp::write_deep(bad, dir.file("bad.exr"), "float");
+    r = comp::test::run_comp({"-e", "D over E", "D=bad.exr", "E=e.exr", "--strict", "-o", "s.exr"}, dir.path());
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.err.find("--strict: input D"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "s.exr"));
+}
+
 TEST(DeepCommand, SavesADeepValueAsADeepEXR) {
     TempDir dir("comp-deep-save");
     const Box data{0, 0, 5, 3};

@@ -97,7 +97,7 @@ bool Script::deep_of_inputs(ExprId id) const {
 }
 
 bool Script::deep_streams() const {
-    if (deep_result()) return false;
+    if (deep_result() && !deep_of_inputs(ast.statements[std::size_t(result)].expr)) return false;
     for (ExprId call : checked.live_calls) {
         const CheckedExpr& c = checked.at(call);
         if (!c.function) continue;

@@ -172,6 +172,19 @@ Evaluation Evaluator::run(const Inputs& inputs, int frame, const DeepInputs& dee
     return impl_->run(inputs, frame, deep);
 }
 
+DeepBands Evaluator::deep_result_bands(int frame, const DeepFiles& deep, std::vector<std::string>& inputs) {
+    const Script& script = impl_->script;
+    if (!script.deep_result() || !script.deep_streams())
+        throw Error("the script's result is not deep inputs combined by over, out and tidy: evaluate it with run()");
+    const detail::FrameNumbers n = impl_->numbers(frame);
+    const Inputs none;
+    const BandExtents no_bands;
+    const DeepInputs no_deep;
+    detail::Bindings bindings{none, no_bands, impl_->resources, no_deep, deep};
+    detail::Lowering l(script, bindings, n, impl_->options.graph);
+    return l.result_bands(inputs);
+}
+
 Lowered Evaluator::lower(const Inputs& inputs, int frame, const BandExtents& bands, const DeepFiles& deep) & {
     return impl_->lower(inputs, frame, bands, deep);
 }

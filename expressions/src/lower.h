@@ -51,6 +51,10 @@ class Lowering {
     const Graph& graph() const { return graph_; }
     Graph release_graph() { return std::move(graph_); }
     std::vector<StreamedValue> release_streamed() { return std::move(streamed_); }
+    // The deep result as operations over the deep files (Script::deep_streams).
+    DeepBands result_bands(std::vector<std::string>& inputs) const {
+        return deep_bands(script_.ast.statements[std::size_t(script_.result)].expr, inputs);
+    }
 
   private:
     NodeId lower(ExprId id, const std::string& label);

@@ -412,40 +412,88 @@ void write_band(Imf::DeepScanLineOutputFile& out, const DeepImage& d, const Box&
 
 }  // namespace
 
-void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type,
-                const std::string& compression) {
+struct DeepWriter::State {
+    std::string path;
+    Box data;
+    bool half = true;
+    bool blank = false;  // the caller's data window is empty: one pixel without samples stands in
+    int next_y = 0;      // the first row not written yet
+    detail::AtomicFile file;
+    exr::AtomicStream stream{file};
+    std::unique_ptr<Imf::DeepScanLineOutputFile> out;
+    std::vector<std::uint32_t> counts;
+    std::vector<Imath::half> halves;
+
+    explicit State(const std::string& p) : path(p), file(p) {}
+    template <class F>
+    void naming(F f) {
+        try {
+            f();
+        } catch (const IoError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw IoError(path, std::string("cannot write deep EXR: ") + e.what());
+        }
+    }
+};
+
+DeepWriter::DeepWriter(const std::string& path, const Box& display, const Box& data, const std::string& data_type,
+                       const std::string& compression) {
     const Imf::Compression comp = deep_compression(compression);
     const bool half = half_type(data_type);
+    s_ = std::make_unique<State>(path);
+    State& s = *s_;
+    s.half = half;
     // OpenEXR cannot store an empty data window: one pixel without samples is the same picture.
-    std::optional<DeepImage> blank;
-    if (d.pixel_count() == 0) {
-        const Box frame = d.display().empty() ? Box{0, 0, 1, 1} : d.display();
-        blank.emplace(frame, Box{frame.x0, frame.y0, frame.x0 + 1, frame.y0 + 1}, std::vector<std::uint32_t>(1, 0));
-    }
-    const DeepImage& src = blank ? *blank : d;
-    const Box data = src.data(), display = src.display().empty() ? data : src.display();
-    Imf::Header header(Imath::Box2i({display.x0, display.y0}, {display.x1 - 1, display.y1 - 1}),
-                       Imath::Box2i({data.x0, data.y0}, {data.x1 - 1, data.y1 - 1}));
+    s.blank = data.empty();
+    const Box frame = display.empty() ? (data.empty() ? Box{0, 0, 1, 1} : data) : display;
+    s.data = s.blank ? Box{frame.x0, frame.y0, frame.x0 + 1, frame.y0 + 1} : data;
+    s.next_y = s.data.y0;
+    Imf::Header header(Imath::Box2i({frame.x0, frame.y0}, {frame.x1 - 1, frame.y1 - 1}),
+                       Imath::Box2i({s.data.x0, s.data.y0}, {s.data.x1 - 1, s.data.y1 - 1}));
     header.compression() = comp;
     header.setType(Imf::DEEPSCANLINE);
     for (int c = 0; c < 6; ++c)
         header.channels().insert(sample_channels[c], Imf::Channel(half && c < 4 ? Imf::HALF : Imf::FLOAT));
-    detail::AtomicFile file(path);
-    try {
-        exr::AtomicStream stream(file);
-        {
-            Imf::DeepScanLineOutputFile out(stream, header, Imf::globalThreadCount());
-            std::vector<std::uint32_t> counts;
-            std::vector<Imath::half> halves;
-            for (int y0 = data.y0; y0 < data.y1; y0 += rows_per_band)
-                write_band(out, src, Box{data.x0, y0, data.x1, std::min(data.y1, y0 + rows_per_band)}, half, counts, halves);
-        }
-        file.commit();
-    } catch (const IoError&) {
-        throw;
-    } catch (const std::exception& e) {
-        throw IoError(path, std::string("cannot write deep EXR: ") + e.what());
+    s.naming([&] { s.out = std::make_unique<Imf::DeepScanLineOutputFile>(s.stream, header, Imf::globalThreadCount()); });
+}
+
+DeepWriter::~DeepWriter() = default;  // without commit(): the temporary is removed
+
+void DeepWriter::write(const DeepImage& band) {
+    State& s = *s_;
+    const Box rows = band.data();
+    if (s.blank && band.pixel_count() == 0) return;
+    if (rows.x0 != s.data.x0 || rows.x1 != s.data.x1 || rows.y0 != s.next_y || rows.y1 > s.data.y1)
+        throw Error("DeepWriter: band " + to_string(rows) + " is not the next rows of " + to_string(s.data) + " (from row " +
+                    std::to_string(s.next_y) + ")");
+    s.naming([&] {
+        for (int y0 = rows.y0; y0 < rows.y1; y0 += rows_per_band)
+            write_band(*s.out, band, Box{rows.x0, y0, rows.x1, std::min(rows.y1, y0 + rows_per_band)}, s.half, s.counts,
+                       s.halves);
+    });
+    s.next_y = rows.y1;
+}
+
+void DeepWriter::commit() {
+    State& s = *s_;
+    if (s.blank && s.next_y == s.data.y0) {
+        const DeepImage none(s.data, s.data, std::vector<std::uint32_t>(1, 0));
+        s.blank = false;
+        write(none);
     }
+    if (s.next_y != s.data.y1)
+        throw Error("DeepWriter: rows " + std::to_string(s.next_y) + " to " + std::to_string(s.data.y1) +
+                    " of " + s.path + " were never written");
+    s.naming([&] { s.out.reset(); });  // writes the offset table
+    s.file.commit();
+}
+
+void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type,
+                const std::string& compression) {
+    DeepWriter out(path, d.display(), d.data(), data_type, compression);
+    out.write(d);
+    out.commit();
 }
 
 }  // namespace comp

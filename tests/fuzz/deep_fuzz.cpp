@@ -3,7 +3,8 @@
 // for, or comp::Error — never a read out of bounds, an overflow, or an allocation past the
 // budget that a header or a sample count asked for. Each band read is also flattened (the
 // deep operations take whatever values the file holds: NaN depths, zback < z, alpha > 1).
-// The bytes go through a file, as the reader takes a path. Build and run: tests/fuzz/README.md.
+// The file is also merged with itself band by band (comp::DeepBands). The bytes go through a
+// file, as the reader takes a path. Build and run: tests/fuzz/README.md.
 #include <unistd.h>
 
 #include <cstddef>
@@ -35,6 +36,19 @@ void read_in_bands(comp::DeepReader& reader) {
     }
 }
 
+// The file merged with itself a band of rows at a time (comp::DeepBands, what the command
+// streams flatten(A over B) through): every band flattened into a reused buffer with Z.
+void merge_in_bands(const std::string& path) {
+    comp::DeepBands both = comp::DeepBands::merge(comp::DeepBands::file(path), comp::DeepBands::file(path));
+    const comp::Box data = both.data();
+    comp::Image band(both.display(), comp::Box{}, comp::Init::Uninitialized);
+    for (std::int64_t y = data.y0; y < data.y1; y += 7) {
+        band.reset_data_window(comp::Box{data.x0, int(y), data.x1, int(std::min<std::int64_t>(data.y1, y + 7))});
+        band.add_depth();
+        both.flatten(band);
+    }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -45,6 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         (void)comp::is_deep_exr(scratch.path());  // the sniffing the CLI does first
         comp::DeepReader reader(scratch.path());
         read_in_bands(reader);
+        merge_in_bands(scratch.path());
     } catch (const comp::Error&) {
     }
     return 0;

@@ -212,6 +212,25 @@ class DeepFlattenSource : public BandSource {
 void write_deep(const DeepImage& d, const std::string& path, const std::string& data_type = {},
                 const std::string& compression = {});
 
+// write_deep a band of rows at a time: each write() takes the next rows of `data` (whole
+// rows, in increasing y), commit() publishes the file once every row is written. Destroyed
+// without commit(), it leaves no file behind and any existing file untouched. Throws as
+// write_deep, and Error for a band out of order.
+class DeepWriter {
+  public:
+    DeepWriter(const std::string& path, const Box& display, const Box& data, const std::string& data_type = {},
+               const std::string& compression = {});
+    ~DeepWriter();
+    DeepWriter(const DeepWriter&) = delete;
+    DeepWriter& operator=(const DeepWriter&) = delete;
+    void write(const DeepImage& band);
+    void commit();
+
+  private:
+    struct State;
+    std::unique_ptr<State> s_;
+};
+
 // Merges the deep EXRs `inputs` (one or more, one display window) and writes the flattened
 // result to `output` (any format comp writes; colour and alpha, not Z), band by band: peak
 // memory is every input's sample counts plus a few bands of samples. The same pixels as

@@ -89,9 +89,9 @@ struct Script {
     bool save_is_deep(std::size_t k) const;
     bool uses_depth() const;
     // Whether its depth and deep values can all be computed a band of rows at a time, so
-    // the command streams the frame (docs/deep.md): every flatten() is of deep inputs
-    // combined by over, out and tidy (comp::DeepBands), the result is flat, and nothing
-    // else needs depth (zover, deepen, a deep load() or render()).
+    // the command streams the frame (docs/deep.md): every flatten() and a deep result are
+    // deep inputs combined by over, out and tidy (comp::DeepBands), and nothing else needs
+    // depth (zover, deepen, a deep load() or render()).
     bool deep_streams() const;
     // Whether the deep value at `id` is deep inputs combined by over, out and tidy only.
     bool deep_of_inputs(ExprId id) const;
@@ -206,6 +206,10 @@ class Evaluator {
     void check_scenes();
 
     Evaluation run(const Inputs& inputs, int frame = 0, const DeepInputs& deep = {});
+    // A deep result of deep inputs combined by over, out and tidy (Script::deep_streams), as
+    // those operations over the files `deep` names, for writing band by band
+    // (comp::DeepWriter); `inputs` receives the input each file is bound to, in files() order.
+    DeepBands deep_result_bands(int frame, const DeepFiles& deep, std::vector<std::string>& inputs);
     // The result's Graph at `frame`, not evaluated (--save values are not part of it). A deep
     // result is not a Graph: lowering it throws Error (run() evaluates it).
     // The Lowered graph points into this Evaluator's renders and loads, so a temporary

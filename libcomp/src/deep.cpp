@@ -346,11 +346,46 @@ DeepImage deep_holdout(const DeepImage& a, const DeepImage& b) {
 
 namespace {
 
+// One merged run composited under what is in front of it (front-to-back over, in double):
+// the one step every flatten takes, so the two paths below do the same arithmetic.
+void composite_under(double c[4], float& z, const Merged& m, float front) {
+    const double t = 1 - clamp01(c[3]);  // alpha clamped in the factor only
+    c[0] += t * m.r;
+    c[1] += t * m.g;
+    c[2] += t * m.b;
+    c[3] += t * m.a;
+    if (z == inf && m.alpha > 0) z = front;
+}
+
+// The flatten of a pixel whose samples are points, each operand's in increasing depth with
+// none at the same depth (a renderer's tidy output: the common case), without splitting
+// or sorting: the two lists merged by depth, each sample a run of one piece, composited as
+// it comes, the same arithmetic in the same order as resolve() and for_each_group() give.
+// False, with c and z to be discarded, where that does not hold (a volume, a NaN depth,
+// samples out of order or at one depth): the caller takes the general path.
+bool flatten_points(const Pixels& a, const Pixels& b, double c[4], float& z) {
+    std::size_t i = 0, j = 0;
+    float last = -inf;
+    for (bool first = true; i < a.n || j < b.n; first = false) {
+        const DeepSample* s;
+        if (j == b.n || (i < a.n && a.s[i].z < b.s[j].z)) s = &a.s[i++];
+        else if (i == a.n || b.s[j].z < a.s[i].z) s = &b.s[j++];
+        else return false;  // coincident (or NaN) depths: merged by the general path
+        if (!(s->z == s->zback) || (!first && !(s->z > last))) return false;
+        last = s->z;
+        Merged m;
+        m.r = s->r, m.g = s->g, m.b = s->b, m.a = s->a;
+        m.alpha = clamp01(s->a);
+        composite_under(c, z, m, s->z);
+    }
+    return true;
+}
+
 // Fills `out` over its data window: pixel (x, y) is the front-to-back over, in double, of
-// the runs resolve(x, y, resolver) leaves; its depth (when out has a depth channel) the Z
-// of the nearest run with alpha > 0. Every pixel is written.
-template <class Resolve>
-void flatten_with(Image& out, Resolve resolve) {
+// the runs of the samples pixels(x, y) gives (one operand's, or two merged); its depth (when
+// out has a depth channel) the Z of the nearest run with alpha > 0. Every pixel is written.
+template <class PixelsAt>
+void flatten_with(Image& out, PixelsAt pixels) {
     const Box data = out.data();
     const int w = data.width();
     tbb::enumerable_thread_specific<Resolver> resolvers;
@@ -360,18 +395,16 @@ void flatten_with(Image& out, Resolve resolve) {
             float* row = out.row(y);
             float* zrow = out.has_depth() ? out.depth_row(y) : nullptr;
             for (int col = 0; col < w; ++col) {
-                resolve(data.x0 + col, y, res);
+                const auto [pa, pb] = pixels(data.x0 + col, y);
                 double c[4] = {0, 0, 0, 0};
                 float z = inf;
-                res.for_each_group([&](const Piece* f, const Piece* e) {
-                    const Merged m = merge_group(f, e, -1);
-                    const double t = 1 - clamp01(c[3]);  // alpha clamped in the factor only
-                    c[0] += t * m.r;
-                    c[1] += t * m.g;
-                    c[2] += t * m.b;
-                    c[3] += t * m.a;
-                    if (z == inf && m.alpha > 0) z = f->z;
-                });
+                if (!flatten_points(pa, pb, c, z)) {
+                    std::fill_n(c, 4, 0.0);
+                    z = inf;
+                    res.resolve(pa.s, pa.n, pb.s, pb.n);
+                    res.for_each_group(
+                        [&](const Piece* f, const Piece* e) { composite_under(c, z, merge_group(f, e, -1), f->z); });
+                }
                 for (int k = 0; k < 4; ++k) row[4 * col + k] = float(c[k]);
                 if (zrow) zrow[col] = z;
             }
@@ -382,18 +415,12 @@ void flatten_with(Image& out, Resolve resolve) {
 }  // namespace
 
 void flatten_into(const DeepImage& d, Image& out) {
-    flatten_with(out, [&](int x, int y, Resolver& res) {
-        Pixels p = pixel_of(d, x, y);
-        res.resolve(p.s, p.n, nullptr, 0);
-    });
+    flatten_with(out, [&](int x, int y) { return std::pair{pixel_of(d, x, y), Pixels{}}; });
 }
 
 void flatten_merge_into(const DeepImage& a, const DeepImage& b, Image& out) {
     require_same_display(a, b, "deep merge");
-    flatten_with(out, [&](int x, int y, Resolver& res) {
-        Pixels pa = pixel_of(a, x, y), pb = pixel_of(b, x, y);
-        res.resolve(pa.s, pa.n, pb.s, pb.n);
-    });
+    flatten_with(out, [&](int x, int y) { return std::pair{pixel_of(a, x, y), pixel_of(b, x, y)}; });
 }
 
 Image flatten(const DeepImage& d) {

@@ -303,6 +303,46 @@ TEST(DeepFlatten, OfDeepenIsTheImageWithItsDepth) {
     EXPECT_EQ(comp::deepen(nodepth, 4).samples(0)[0].z, 4);
 }
 
+// Pixels of point samples in depth order take flatten's fast path (no split, no sort); the
+// same pixels with an empty volume far behind them take the general one. The two must agree
+// bit for bit, for one operand and for a merge of two (and unsorted pixels still sort).
+TEST(DeepFlatten, PointsInDepthOrderFlattenAsTheGeneralPathDoes) {
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    const Box data{0, 0, 64, 16};
+    Pixels sorted_a, sorted_b, slow_a, reversed_a;
+    for (int i = 0; i < data.area(); ++i) {
+        for (Pixels* p : {&sorted_a, &sorted_b}) {
+            std::vector<DeepSample> s;
+            float z = 1;
+            for (int k = int(u(rng) * 6); k > 0; --k) {
+                z += 0.01f + u(rng);
+                const float a = u(rng) < 0.2f ? 1.f : u(rng);
+                s.push_back({u(rng) * a, u(rng) * a, u(rng) * a, a, z, z});
+            }
+            p->push_back(s);
+        }
+        slow_a.push_back(sorted_a.back());
+        slow_a.back().push_back(volume(0, 0, 1e6f, 2e6f));  // alpha 0, no colour: changes nothing
+        reversed_a.push_back(std::vector<DeepSample>(sorted_a.back().rbegin(), sorted_a.back().rend()));
+    }
+    const DeepImage a = make_deep(data, sorted_a), b = make_deep(data, sorted_b);
+    const DeepImage slow = make_deep(data, slow_a), reversed = make_deep(data, reversed_a);
+    auto same_pixels = [&](const comp::Image& x, const comp::Image& y) {
+        for (int yy = 0; yy < data.y1; ++yy)
+            for (int xx = 0; xx < data.x1; ++xx) {
+                for (int k = 0; k < 4; ++k)
+                    if (x.pixel(xx, yy)[k] != y.pixel(xx, yy)[k]) return false;
+                if (x.depth_at(xx, yy) != y.depth_at(xx, yy)) return false;
+            }
+        return true;
+    };
+    EXPECT_TRUE(same_pixels(comp::flatten(a), comp::flatten(slow)));
+    EXPECT_TRUE(same_pixels(comp::flatten(a), comp::flatten(reversed)));
+    EXPECT_TRUE(same_pixels(comp::flatten_merge(a, b), comp::flatten_merge(slow, b)));
+    EXPECT_TRUE(same_pixels(comp::flatten_merge(a, b), comp::flatten_merge(b, reversed)));
+}
+
 // --- files ---------------------------------------------------------------------------
 
 TEST(DeepExr, RoundTripsEveryCompressionInFloatAndHalf) {

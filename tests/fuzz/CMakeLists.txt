@@ -77,11 +77,14 @@ target_compile_definitions(jpeg_fuzz PRIVATE COMP_FUZZ_JPEG)
 #   cmake --build build-fuzz --target deep_fuzz
 #   build-fuzz/tests/fuzz/deep_fuzz -max_total_time=300 -max_len=65536 fuzz-corpus/deep tests/fuzz/seeds/deep
 #
-# The deep reader and the deep operations it feeds (flatten) carry the instrumentation;
-# OpenEXR's deep API is Debian's, as comp runs it.
+# The deep readers (the C++ API's and OpenEXRCore's chunk reader with its inflate), the
+# band-by-band operations and the deep operations they feed (flatten) carry the
+# instrumentation; OpenEXR's deep API is Debian's, as comp runs it.
 add_executable(deep_fuzz deep_fuzz.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/deep_exr.cpp
+  ${PROJECT_SOURCE_DIR}/libcomp/src/deep_core.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/exr_zip.cpp
+  ${PROJECT_SOURCE_DIR}/libcomp/src/deep_stream.cpp
   ${PROJECT_SOURCE_DIR}/libcomp/src/deep.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/limits.cpp)
 target_include_directories(deep_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
 target_compile_options(deep_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 target_link_options(deep_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(deep_fuzz PRIVATE comp PkgConfig::OPENEXR TBB::tbb)
+target_link_libraries(deep_fuzz PRIVATE comp PkgConfig::OPENEXR PkgConfig::DEFLATE TBB::tbb)

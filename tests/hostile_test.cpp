@@ -761,6 +761,25 @@ TEST_F(Hostile, AnExrAttributeClaimingMoreBytesThanTheFileIsNotAllocated) {
         EXPECT_TRUE(has(e, lie + ": EXR header attribute 'compression' (compression) claims 1660000000 bytes")) << e;
 }
 
+// OpenEXR's C++ reader takes a channel list and a fixed-size value by their contents, not
+// by the size declared before them: a declared size that differs would make it read the
+// following attributes from bytes the size check never walked (deep_fuzz found a channel
+// list 3 bytes past its size, after which OpenEXR read a 1.86 GB string length). Refused.
+TEST_F(Hostile, AnExrAttributeWhoseDeclaredSizeIsNotItsValuesIsRefused) {
+    // comp writes A, B, G, R: four names and entries, and the empty name, 73 bytes.
+    const std::string chlist = patched_exr(path("chlist.exr"), std::string("channels\0chlist\0", 16) + le32(73),
+                                           std::string("channels\0chlist\0", 16) + le32(70));
+    const std::string box = patched_exr(path("box.exr"), std::string("dataWindow\0box2i\0", 17) + le32(16),
+                                        std::string("dataWindow\0box2i\0", 17) + le32(12));
+    for (const std::string& f : {chlist, box})
+        for (const std::string& e : {error_of([&] { comp::read(f); }), error_of([&] { comp::open_band_source(f); }),
+                                     error_of([&] { comp::DeepReader r(f); })})
+            EXPECT_TRUE(has(e, f + ": EXR header attribute '")) << e;
+    EXPECT_TRUE(has(error_of([&] { comp::read(chlist); }), "'channels' (chlist) declares 70 bytes but its value takes 73"));
+    EXPECT_TRUE(has(error_of([&] { comp::read(box); }), "'dataWindow' (box2i) declares 12 bytes but its value takes 16"));
+    EXPECT_FALSE(comp::is_deep_exr(chlist));
+}
+
 TEST_F(Hostile, TheLongestLegalOutputNameCanBeWritten) {
     const std::string name = std::string(245, 'n') + ".exr";  // 249 characters
     comp::write(comp::Image(2, 2), path(name));

@@ -113,9 +113,45 @@ bool read_name(std::FILE* f, std::string& name) {
     return false;
 }
 
+// The size OpenEXR's C++ reader takes for an attribute of a fixed-size type, whatever size
+// the file declares (it reads the value by its type: a box2i is 16 bytes); 0 for types read
+// by their declared size or by their contents.
+std::int32_t fixed_size(const std::string& type) {
+    static const std::pair<const char*, std::int32_t> sizes[] = {
+        {"int", 4},         {"float", 4},          {"double", 8},     {"box2i", 16},     {"box2f", 16},
+        {"v2i", 8},         {"v2f", 8},            {"v2d", 16},       {"v3i", 12},       {"v3f", 12},
+        {"v3d", 24},        {"m33f", 36},          {"m33d", 72},      {"m44f", 64},      {"m44d", 128},
+        {"compression", 1}, {"lineOrder", 1},      {"envmap", 1},     {"deepImageState", 1},
+        {"tiledesc", 9},    {"chromaticities", 32}, {"keycode", 28},  {"timecode", 8},   {"rational", 8}};
+    for (const auto& [name, size] : sizes)
+        if (type == name) return size;
+    return 0;
+}
+
+// The bytes a channel list takes as OpenEXR's C++ reader parses it: names and 16-byte
+// entries up to an empty name, read without regard to the declared size. -1 if the file
+// ends first or a name runs past 255 characters.
+std::int64_t channel_list_bytes(std::FILE* f) {
+    const long start = std::ftell(f);
+    std::string name;
+    for (;;) {
+        if (!read_name(f, name)) return -1;
+        if (name.empty()) break;
+        if (std::fseek(f, 16, SEEK_CUR) != 0) return -1;
+    }
+    const long end = std::ftell(f);
+    std::fseek(f, start, SEEK_SET);
+    return end - start;
+}
+
 // Walks the header's attributes (every header of a multi-part file) before OpenEXR reads
 // them, refusing one whose size claims more bytes than the file has: OpenEXR would allocate
-// what the attribute claims (a 383-byte file can claim a 1.66 GB string). Each attribute
+// what the attribute claims (a 383-byte file can claim a 1.66 GB string). OpenEXR's C++
+// reader takes a fixed-size value (an int, a box2i) and a channel list by their contents,
+// not by the size declared before them, so an attribute whose declared size differs is
+// refused too: otherwise this walk and OpenEXR's part ways, and OpenEXR reads the next
+// attribute's bytes from somewhere this walk never checked (a fuzzed deep file whose channel
+// list ran 3 bytes past its size made OpenEXR read a 1.86 GB string length). Each attribute
 // takes at least 6 bytes, so the walk is bounded by the file's size.
 void check_attribute_sizes(const std::string& path) {
     std::FILE* f = std::fopen(path.c_str(), "rb");
@@ -140,9 +176,14 @@ void check_attribute_sizes(const std::string& path) {
         const std::int32_t size = std::int32_t(std::uint32_t(size_bytes[0]) | std::uint32_t(size_bytes[1]) << 8 |
                                                std::uint32_t(size_bytes[2]) << 16 | std::uint32_t(size_bytes[3]) << 24);
         const std::uint64_t left = file_size - std::uint64_t(std::ftell(f));
+        const std::string what = "EXR header attribute '" + name + "' (" + type + ")";
         if (size < 0 || std::uint64_t(size) > left)
-            throw IoError(path, "EXR header attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
-                                    " bytes, more than the " + std::to_string(left) + " bytes left in the file");
+            throw IoError(path, what + " claims " + std::to_string(size) + " bytes, more than the " +
+                                    std::to_string(left) + " bytes left in the file");
+        const std::int64_t takes = type == "chlist" ? channel_list_bytes(f) : fixed_size(type);
+        if (takes != 0 && takes != size)
+            throw IoError(path, what + " declares " + std::to_string(size) + " bytes but its value takes " +
+                                    (takes < 0 ? std::string("more than the file holds") : std::to_string(takes)));
         if (std::fseek(f, size, SEEK_CUR) != 0) return;
     }
 }

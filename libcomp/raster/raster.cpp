@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "raster/lanes.h"
+
 namespace comp::raster {
 
 namespace {
@@ -174,6 +176,28 @@ COMP_RASTER_HOT void interpolate_edges(const TriangleList& list, const Triangle&
         out[k] = float(r[0]), out[k + 1] = float(r[1]);
     }
     for (; k < range.count; ++k) out[k] = float((l[0] * a0[k] + l[1] * a1[k] + l[2] * a2[k]) * iq);
+}
+
+COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle& t, const std::int64_t (*e)[8],
+                                       AttrRange range, float (*out)[8]) {
+    typedef float F4 __attribute__((vector_size(16)));
+    const int stride = list.n_attr;
+    const double* a0 = list.attrs.data() + t.attr + range.first;
+    const double *a1 = a0 + stride, *a2 = a1 + stride;
+    for (int half = 0; half < 2; ++half) {  // lanes 0-3, then 4-7: four doubles a register
+        const int h = 4 * half;
+        D4 l[3], q{};
+        for (int i = 0; i < 3; ++i) {
+            l[i] = D4{double(e[i][h]), double(e[i][h + 1]), double(e[i][h + 2]), double(e[i][h + 3])} * t.inv_area;
+            q += l[i] * double(t.inv_w[i]);
+        }
+        const D4 iq = 1.0 / q;
+        for (int k = 0; k < range.count; ++k) {
+            D4 r = (l[0] * a0[k] + l[1] * a1[k] + l[2] * a2[k]) * iq;
+            F4 r4 = __builtin_convertvector(r, F4);
+            std::memcpy(out[k] + 4 * half, &r4, sizeof r4);
+        }
+    }
 }
 
 float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {

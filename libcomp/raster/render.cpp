@@ -31,12 +31,17 @@
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
 #include "raster/fragment_ops.h"
+#include "raster/lanes.h"
 #include "raster/raster.h"
 #include "raster/render_budget.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
 #include "raster/shadow.h"
 #include "raster/texture.h"
+
+// The batches' vector types (lanes.h) live only inside inlined code; GCC reports their ABI
+// note at the end of the file, so it is silenced for the whole file.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace comp::raster {
 
@@ -115,6 +120,7 @@ struct Drawing {
     std::vector<Item> in_order;
     std::vector<FragmentState> states;  // per frame object
     std::vector<LitTerms> terms;        // per frame object: its material's light products (lit passes)
+    std::vector<char> batched;          // per frame object: shaded eight fragments at a time (shade_batch)
 };
 
 // The colour, deep and shadow passes light their fragments; matte and depth do not.
@@ -249,19 +255,19 @@ Pixel shade_shadow(const Drawing& d, const Object& o, const LitTerms& terms, con
     return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
 }
 
-// A lit object's colour at a fragment: lit here (Phong) or interpolated from the vertices
-// (Gouraud, flat), each light's direct part dimmed by its shadow.
-Vec3 lit_color(const Drawing& d, const Object& o, const LitTerms& terms, const float* a, Vec3 p) {
-    const Scene& s = *d.frame.scene;
+// Gouraud and flat objects: the lighting interpolated from the vertices.
+Lighting interpolated_lighting(const Scene& s, const float* a) {
     Lighting l;
-    if (o.shading == Shading::Phong) {
-        Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-        l = light_fragment(s, terms, p, n);
-    } else {
-        l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
-        for (std::size_t i = 0; i < s.lights.size(); ++i)
-            l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
-    }
+    l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
+    for (std::size_t i = 0; i < s.lights.size(); ++i)
+        l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
+    return l;
+}
+
+// A lit object's colour at a fragment from its lighting (lit here, Phong, or interpolated
+// from the vertices, Gouraud and flat): each light's direct part dimmed by its shadow.
+Vec3 shadowed_color(const Drawing& d, const Object& o, const Lighting& l, Vec3 p) {
+    const Scene& s = *d.frame.scene;
     Vec3 c = l.ambient;
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         float vis = 1.f;
@@ -307,17 +313,16 @@ Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 
     return {c.x, c.y, c.z, al};
 }
 
-// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied,
+// The colour pass from a fragment's attributes, its lighting (lit objects) and its filtered
+// texel (textured ones): the lit or unlit colour, then the texture, then fog; premultiplied,
 // or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
-Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sample& sample, bool straight = false) {
-    const Frame& f = d.frame;
-    const Object& o = *f.objects[std::size_t(t.object)].obj;
-    const Scene& s = *f.scene;
+Pixel color_fragment(const Drawing& d, const Object& o, const float* a, const Lighting& l, Vec4 tex, bool straight) {
+    const Scene& s = *d.frame.scene;
     Vec3 p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
     Vec3 c;
     float al;
     if (o.lit) {
-        c = lit_color(d, o, d.terms[std::size_t(t.object)], a, p);
+        c = shadowed_color(d, o, l, p);
         if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
         al = o.alpha;
     } else {
@@ -325,8 +330,6 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sam
         al = opacity(o, a);
     }
     Pixel out;
-    Vec4 tex{1, 1, 1, 1};
-    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sample);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];
@@ -356,6 +359,20 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sam
     return out;
 }
 
+// The colour pass at one sample (straight: see color_fragment).
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sample& sample, bool straight = false) {
+    const Frame& f = d.frame;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
+    Lighting l;
+    if (o.lit && o.shading == Shading::Phong)
+        l = light_fragment(*f.scene, d.terms[std::size_t(t.object)], {a[a_pos], a[a_pos + 1], a[a_pos + 2]},
+                           normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]}));
+    else if (o.lit)
+        l = interpolated_lighting(*f.scene, a);
+    Vec4 tex = o.texture ? texel(f, t, *o.texture, a + a_uv, sample) : Vec4{1, 1, 1, 1};
+    return color_fragment(d, o, a, l, tex, straight);
+}
+
 // The fragment of triangle t at a sample, in the frame's pass (straight: see shade_color).
 COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& sample, bool straight = false) {
     const Frame& f = d.frame;
@@ -372,6 +389,77 @@ COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& s
     if (f.pass == Pass::Shadow)
         return shade_shadow(d, o, d.terms[std::size_t(t.object)], a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
     return shade_color(d, t, a, sample, straight);
+}
+
+// ---- Batches: up to eight fragments of one triangle shaded at once -------------------------
+// The colour pass of objects lit per fragment (Phong) or unlit interpolates their attributes
+// and lights them eight fragments at a time (lanes.h: each lane the scalar arithmetic, so
+// the same bits as shade()); shadows, texture filtering and fog then run per fragment.
+
+struct Batch {
+    int n = 0;
+    std::int64_t e[3][lanes];  // each lane's edge values; lanes from n on repeat lane 0's
+    int pixel[lanes];
+    float z[lanes];
+};
+
+// Whether shade_batch() can take an object's fragments.
+bool batchable(const Frame& f, const Object& o) {
+    return f.pass == Pass::Color && !o.premultiplied && (!o.lit || o.shading == Shading::Phong);
+}
+
+void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+    b.pixel[b.n] = pixel, b.z[b.n] = z;
+    b.e[0][b.n] = e0, b.e[1][b.n] = e1, b.e[2][b.n] = e2;
+    ++b.n;
+}
+
+// Phong lighting of the batch's lanes from their interpolated attributes a[k][lane]
+// (inlined into shade_batch's clones, as the vector types need; see lanes.h on -Wpsabi).
+[[gnu::always_inline]] inline void light_batch(const Drawing& d, const Triangle& t, const float (*a)[lanes], Lighting* out) {
+    const Scene& s = *d.frame.scene;
+    V3<F8> p{load8(a[a_pos]), load8(a[a_pos + 1]), load8(a[a_pos + 2])};
+    V3<F8> n = normalize(V3<F8>{load8(a[a_nrm]), load8(a[a_nrm + 1]), load8(a[a_nrm + 2])});
+    LightingLanes<F8> l;
+    light_lanes<F8>(s, d.terms[std::size_t(t.object)], p, n, l);
+    for (int j = 0; j < lanes; ++j) {
+        out[j].ambient = {l.ambient.x[j], l.ambient.y[j], l.ambient.z[j]};
+        for (std::size_t i = 0; i < s.lights.size(); ++i)
+            out[j].direct[i] = {l.direct[i].x[j], l.direct[i].y[j], l.direct[i].z[j]};
+    }
+}
+
+// The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
+void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float (*ux)[lanes], float (*uy)[lanes]) {
+    std::int64_t ex[3][lanes], ey[3][lanes];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < lanes; ++j)
+            ex[i][j] = b.e[i][j] + t.edge[i].a * subpixel, ey[i][j] = b.e[i][j] + t.edge[i].b * subpixel;
+    interpolate_batch(f.list, t, ex, {a_uv, 2}, ux);
+    interpolate_batch(f.list, t, ey, {a_uv, 2}, uy);
+}
+
+// shade() of each of the batch's lanes, into out[0 .. b.n - 1].
+COMP_RASTER_HOT void shade_batch(const Drawing& d, const Triangle& t, Batch& b, Pixel* out) {
+    const Frame& f = d.frame;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
+    for (int i = 0; i < 3; ++i)
+        for (int j = b.n; j < lanes; ++j) b.e[i][j] = b.e[i][0];
+    float a[a_amb][lanes], ux[2][lanes], uy[2][lanes];
+    interpolate_batch(f.list, t, b.e, {0, a_amb}, a);
+    Lighting light[lanes];
+    if (o.lit) light_batch(d, t, a, light);
+    if (o.texture) texture_neighbours(f, t, b, ux, uy);
+    for (int j = 0; j < b.n; ++j) {
+        float aj[a_amb];
+        for (int k = 0; k < a_amb; ++k) aj[k] = a[k][j];
+        Vec4 tex{1, 1, 1, 1};
+        if (o.texture) {
+            const float u = aj[a_uv], v = aj[a_uv + 1];
+            tex = sample_texture(*o.texture, u, v, {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v});
+        }
+        out[j] = color_fragment(d, o, aj, light[j], tex, false);
+    }
 }
 
 // ---- The tile loop ------------------------------------------------------------------------
@@ -432,9 +520,21 @@ void draw_opaque(const Drawing& d, Tile& tile, int ox, int oy) {
     }
 }
 
-// Each visible sample is shaded once, whatever the overdraw was.
+// The batch's fragments shaded into the tile's colour; the batch is emptied.
+void flush_visible(const Drawing& d, Tile& tile, Batch& b, int tri) {
+    if (b.n == 0) return;
+    Pixel c[lanes];
+    shade_batch(d, d.frame.list.tris[std::size_t(tri)], b, c);
+    for (int j = 0; j < b.n; ++j) tile.color[b.pixel[j]] = c[j];
+    b.n = 0;
+}
+
+// Each visible sample is shaded once, whatever the overdraw was; those of a batched object
+// eight of one triangle at a time.
 void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
     const Frame& f = d.frame;
+    Batch batch;
+    int batch_tri = -1;
     for (int py = tile.box.y0; py < tile.box.y1; ++py)
         for (int px = tile.box.x0; px < tile.box.x1; ++px) {
             int k = tile.index(px, py);
@@ -446,10 +546,16 @@ void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
                 interpolate_edges(f.list, t, sample.e, {a_pos + 2, 1}, &z);
                 tile.zmin[k] = std::min(tile.zmin[k], -z);  // eye distance along the view axis
                 tile.color[k] = {1, 1, 1, 1};
+            } else if (d.batched[std::size_t(t.object)]) {
+                if (tile.vis[k] != batch_tri) flush_visible(d, tile, batch, batch_tri);
+                batch_tri = tile.vis[k];
+                add_lane(batch, k, 0.f, sample.e[0], sample.e[1], sample.e[2]);
+                if (batch.n == lanes) flush_visible(d, tile, batch, batch_tri);
             } else {
                 tile.color[k] = shade(d, t, sample);
             }
         }
+    flush_visible(d, tile, batch, batch_tri);
 }
 
 // Premultiplied over, glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA).
@@ -458,31 +564,50 @@ void blend_over(Pixel& dst, const Pixel& c) {
     for (int ch = 0; ch < 4; ++ch) dst[ch] = c[ch] + keep * dst[ch];
 }
 
+// A transparent fragment that passed the depth test: kept (order-independent) or blended.
+void transparent_fragment(const Drawing& d, const Object& o, Tile& tile, int k, float z, const Pixel& c,
+                          std::uint32_t& order) {
+    if (d.oit) {
+        if (tile.frags.size() == tile.frags.capacity())
+            reserve_fragments(*d.frame.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
+                              d.tiles_at_once);
+        tile.frags.push_back({k, z, order++, c});
+        return;
+    }
+    blend_over(tile.color[k], c);
+    if (o.depth_write) tile.depth[k] = z;
+}
+
 // 2. Transparent objects, blended as they come or, order-independent, kept as fragments.
+// A triangle covers each sample once, so its fragments may be shaded in batches before
+// they are blended: none of them reads what another writes.
 void draw_transparent(const Drawing& d, Tile& tile, int ox, int oy) {
     const Frame& f = d.frame;
     std::uint32_t order = 0;
     tile.frags.clear();
+    Batch b;
+    Pixel c[lanes];
     for (const Item& item : d.transparent) {
         const Object& o = *f.objects[std::size_t(item.object)].obj;
+        const bool batched = d.batched[std::size_t(item.object)];
         for (std::uint32_t ti : tile.bins[std::size_t(item.object)]) {
             const Triangle& t = f.list.tris[ti];
             if (!passes_cull(item.cull, t.front)) continue;
+            auto flush = [&] {
+                if (b.n == 0) return;
+                shade_batch(d, t, b, c);
+                for (int j = 0; j < b.n; ++j) transparent_fragment(d, o, tile, b.pixel[j], b.z[j], c[j], order);
+                b.n = 0;
+            };
             scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
                 int k = tile.index(px, py);
                 float z = depth_at(t, e0, e1, e2);
                 if (o.depth_test && !(z < tile.depth[k])) return;
-                Pixel c = shade(d, t, {{e0, e1, e2}});
-                if (d.oit) {
-                    if (tile.frags.size() == tile.frags.capacity())
-                        reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
-                                          d.tiles_at_once);
-                    tile.frags.push_back({k, z, order++, c});
-                    return;
-                }
-                blend_over(tile.color[k], c);
-                if (o.depth_write) tile.depth[k] = z;
+                if (!batched) return transparent_fragment(d, o, tile, k, z, shade(d, t, {{e0, e1, e2}}), order);
+                add_lane(b, k, z, e0, e1, e2);
+                if (b.n == lanes) flush();
             });
+            flush();
         }
     }
 }
@@ -803,6 +928,7 @@ void prepare(Drawing& d, tbb::task_arena& arena) {
     build_shadow_maps(d, arena);
     if (lit_pass(d.frame.pass))
         for (const DrawObject& o : d.frame.objects) d.terms.push_back(lit_terms(*d.frame.scene, o.obj->material));
+    for (const DrawObject& o : d.frame.objects) d.batched.push_back(batchable(d.frame, *o.obj));
 }
 
 }  // namespace

@@ -22,43 +22,11 @@ LitTerms lit_terms(const Scene& scene, const Material& m) {
 }
 
 COMP_RASTER_HOT Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n) {
+    LightingLanes<float> l;
+    light_lanes<float>(scene, m, {p.x, p.y, p.z}, {n.x, n.y, n.z}, l);
     Lighting out;
-    out.ambient = m.base;
-    Vec3 v{0.f};
-    bool have_v = false;  // the view vector, only where a light has a specular term
-    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-        const Light& l = scene.lights[i];
-        Vec3 L;
-        float att = 1.f, spot = 1.f;
-        if (l.type == LightType::Directional) {
-            L = l.direction_eye;
-        } else {
-            Vec3 to_light = l.position_eye - p;
-            float d = length(to_light);
-            L = d > 0 ? to_light * (1.f / d) : Vec3{0, 0, 1};
-            att = 1.f / (l.k0 + l.k1 * d + l.k2 * d * d);
-            if (l.type == LightType::Spot) {
-                // The angle between the spot axis and the ray from the light to p.
-                float c = dot(-L, l.direction_eye);
-                spot = c < l.cos_cutoff ? 0.f : std::pow(std::max(c, 0.f), l.exponent);
-            }
-        }
-        float k = att * spot;
-        out.ambient += k * m.ambient[i];
-        float ndotl = dot(n, L);
-        Vec3 direct{0.f};
-        if (ndotl > 0) {
-            direct = ndotl * m.diffuse[i];
-            // A black specular term adds exactly +0: skipped with its half vector and pow.
-            if (m.shiny[i]) {
-                if (!have_v) v = normalize(-p), have_v = true;  // local viewer: the eye is at the origin
-                Vec3 h = normalize(L + v);
-                float ndoth = std::max(dot(n, h), 0.f);
-                direct += std::pow(ndoth, m.shininess) * m.specular[i];
-            }
-        }
-        out.direct[i] = k * direct;
-    }
+    out.ambient = {l.ambient.x, l.ambient.y, l.ambient.z};
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) out.direct[i] = {l.direct[i].x, l.direct[i].y, l.direct[i].z};
     return out;
 }
 

@@ -12,6 +12,7 @@
 // only light i's ambient term.
 #pragma once
 
+#include "raster/lanes.h"
 #include "raster/scene.h"
 
 namespace comp::raster {
@@ -33,7 +34,58 @@ struct LitTerms {
 };
 LitTerms lit_terms(const Scene& scene, const Material& m);
 
-// p and n in eye coordinates; n must be unit length.
+// The lighting formula above for one fragment (F = float) or eight (F = F8, lanes.h): the
+// one place it is written. p and n in eye coordinates; n must be unit length.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // inlined, as everything of lanes.h
+template <class F>
+struct LightingLanes {
+    V3<F> ambient;
+    std::array<V3<F>, max_lights> direct;
+};
+
+template <class F>
+[[gnu::always_inline]] inline void light_lanes(const Scene& scene, const LitTerms& m, const V3<F>& p, const V3<F>& n,
+                                               LightingLanes<F>& out) {
+    const F zero{}, one = broadcast<F>(1.f);
+    out.ambient = broadcast3<F>(m.base);
+    V3<F> v{zero, zero, zero};
+    bool have_v = false;  // the view vector, only where a light has a specular term
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& l = scene.lights[i];
+        V3<F> L;
+        F att = one, spot = one;
+        if (l.type == LightType::Directional) {
+            L = broadcast3<F>(l.direction_eye);
+        } else {
+            V3<F> to_light = broadcast3<F>(l.position_eye) - p;
+            F d = length(to_light);
+            L = select3(d > zero, to_light * (one / d), V3<F>{zero, zero, one});
+            att = one / (broadcast<F>(l.k0) + broadcast<F>(l.k1) * d + broadcast<F>(l.k2) * d * d);
+            if (l.type == LightType::Spot) {
+                // The angle between the spot axis and the ray from the light to p.
+                F c = dot(-L, broadcast3<F>(l.direction_eye));
+                // An exponent of 0 gives exactly 1 (std::pow(x, 0) is 1 for every x).
+                F s = l.exponent == 0 ? one : lane_pow(lane_max(c, zero), l.exponent);
+                spot = select(c < broadcast<F>(l.cos_cutoff), zero, s);
+            }
+        }
+        F k = att * spot;
+        out.ambient = out.ambient + k * broadcast3<F>(m.ambient[i]);
+        F ndotl = dot(n, L);
+        V3<F> direct = ndotl * broadcast3<F>(m.diffuse[i]);
+        // A black specular term adds exactly +0: skipped with its half vector and pow.
+        if (m.shiny[i]) {
+            if (!have_v) v = normalize(-p), have_v = true;  // local viewer: the eye is at the origin
+            V3<F> h = normalize(L + v);
+            F ndoth = lane_max(dot(n, h), zero);
+            direct = direct + lane_pow(ndoth, m.shininess) * broadcast3<F>(m.specular[i]);
+        }
+        out.direct[i] = k * select3(ndotl > zero, direct, V3<F>{zero, zero, zero});
+    }
+}
+#pragma GCC diagnostic pop
+
 Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n);
 inline Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
     return light_fragment(scene, lit_terms(scene, m), p, n);

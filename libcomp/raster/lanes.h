@@ -32,6 +32,7 @@ struct D8 {
 
 [[gnu::always_inline]] inline float select(bool m, float a, float b) { return m ? a : b; }
 [[gnu::always_inline]] inline F8 select(M8 m, F8 a, F8 b) { return m ? a : b; }
+[[gnu::always_inline]] inline M8 select(M8 m, M8 a, M8 b) { return m ? a : b; }
 
 // std::max(a, b) and std::min(a, b), NaN included: (a < b) ? b : a and (b < a) ? b : a.
 template <class F>

@@ -450,15 +450,19 @@ COMP_RASTER_HOT void shade_batch(const Drawing& d, const Triangle& t, Batch& b, 
     Lighting light[lanes];
     if (o.lit) light_batch(d, t, a, light);
     if (o.texture) texture_neighbours(f, t, b, ux, uy);
+    Vec4 tex[lanes];
+    if (o.texture) {
+        TexDerivs dv[lanes];
+        for (int j = 0; j < b.n; ++j) {
+            const float u = a[a_uv][j], v = a[a_uv + 1][j];
+            dv[j] = {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v};
+        }
+        sample_texture_batch(*o.texture, a[a_uv], a[a_uv + 1], dv, b.n, tex);
+    }
     for (int j = 0; j < b.n; ++j) {
         float aj[a_amb];
         for (int k = 0; k < a_amb; ++k) aj[k] = a[k][j];
-        Vec4 tex{1, 1, 1, 1};
-        if (o.texture) {
-            const float u = aj[a_uv], v = aj[a_uv + 1];
-            tex = sample_texture(*o.texture, u, v, {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v});
-        }
-        out[j] = color_fragment(d, o, aj, light[j], tex, false);
+        out[j] = color_fragment(d, o, aj, light[j], o.texture ? tex[j] : Vec4{1, 1, 1, 1}, false);
     }
 }
 

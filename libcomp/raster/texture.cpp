@@ -3,12 +3,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/io.h"
 #include "comp/limits.h"
+#include "raster/lanes.h"
 #include "raster/scene_limits.h"
+
+// The batch's vector types (lanes.h) live only inside inlined code; GCC reports their ABI
+// note at the end of the file, so it is silenced for the whole file.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace comp::raster {
 
@@ -163,9 +169,83 @@ COMP_RASTER_HOT Vec4 sample_level(const Texture& tex, const MipLevel& l, float s
     return lerp(bottom, top, b);
 }
 
-}  // namespace
+// Which level or levels a fragment samples for its lambda, and how, as GL 1.x section 3.8.8
+// chooses them: `second` >= 0 means a blend of two levels, weight f on the second.
+struct LevelChoice {
+    int first, second;
+    float f;
+    bool linear;
+};
 
-float texture_lod(const Texture& tex, const TexDerivs& d) {
+[[gnu::always_inline]] inline LevelChoice choose_levels(const Texture& tex, float lambda) {
+    // lambda <= 0: a texel covers at least a pixel, magnification.
+    if (lambda <= 0.f) return {0, -1, 0.f, tex.mag_filter == Filter::Linear};
+    int last = int(tex.levels.size()) - 1;
+    switch (tex.min_filter) {
+        case Filter::Nearest: return {0, -1, 0.f, false};
+        case Filter::Linear: return {0, -1, 0.f, true};
+        case Filter::NearestMipmapNearest:
+        case Filter::LinearMipmapNearest: {
+            // The level nearest to lambda: d = ceil(lambda + 1/2) - 1, as the GL spec rounds.
+            // (lambda is clamped first: it is +inf for an infinite footprint.)
+            int lv = int(std::ceil(std::min(lambda, float(last)) + 0.5f)) - 1;
+            return {std::max(lv, 0), -1, 0.f, tex.min_filter == Filter::LinearMipmapNearest};
+        }
+        case Filter::NearestMipmapLinear:
+        case Filter::LinearMipmapLinear: {
+            bool lin = tex.min_filter == Filter::LinearMipmapLinear;
+            if (lambda >= float(last)) return {last, -1, 0.f, lin};
+            int lv = int(std::floor(lambda));
+            return {lv, lv + 1, lambda - float(lv), lin};
+        }
+    }
+    return {0, -1, 0.f, false};
+}
+
+// texel_floor() lane by lane.
+[[gnu::always_inline]] inline M8 texel_floor8(F8 x) {
+    const F8 lim = splat(float(1 << 30));
+    F8 c = select(x < -lim, -lim, select(lim < x, lim, x));  // std::clamp
+    M8 i = __builtin_convertvector(c, M8);                   // truncation, as int(c)
+    i += c < __builtin_convertvector(i, F8);                 // -1 where truncation rounded up
+    return select(x != x, M8{}, i);                          // NaN reads as 0
+}
+
+// sample_level(linear) for eight lanes, lane j on level lv[j] at (s[j], t[j]): the texel
+// coordinates, floors and weights eight at a time, each lane's four taps blended four
+// channels at a time.
+[[gnu::always_inline]] inline void bilinear_batch(const Texture& tex, const int* lv, const float* s, const float* t,
+                                                  Vec4* out) {
+    typedef float F4 __attribute__((vector_size(16)));
+    F8 wf, hf;
+    for (int j = 0; j < lanes; ++j) {
+        const MipLevel& l = tex.levels[std::size_t(lv[j])];
+        wf[j] = float(l.width), hf[j] = float(l.height);
+    }
+    const F8 fu = load8(s) * wf - 0.5f, fv = load8(t) * hf - 0.5f;
+    const M8 i0 = texel_floor8(fu), j0 = texel_floor8(fv);
+    const F8 a = fu - __builtin_convertvector(i0, F8), b = fv - __builtin_convertvector(j0, F8);
+    F4 border;
+    std::memcpy(&border, &tex.border, sizeof border);
+    for (int j = 0; j < lanes; ++j) {
+        const MipLevel& l = tex.levels[std::size_t(lv[j])];
+        int s0 = wrap_index(i0[j], l.width, tex.wrap_s), s1 = wrap_index(i0[j] + 1, l.width, tex.wrap_s);
+        int t0 = wrap_index(j0[j], l.height, tex.wrap_t), t1 = wrap_index(j0[j] + 1, l.height, tex.wrap_t);
+        auto at = [&](int ws, int wt) {
+            if (ws < 0 || wt < 0) return border;
+            F4 p;
+            std::memcpy(&p, l.texel(ws, wt), sizeof p);
+            return p;
+        };
+        const F4 t00 = at(s0, t0), t10 = at(s1, t0), t01 = at(s0, t1), t11 = at(s1, t1);
+        const F4 bottom = t00 + (t10 - t00) * a[j], top = t01 + (t11 - t01) * a[j];
+        const F4 r = bottom + (top - bottom) * b[j];
+        out[j] = {r[0], r[1], r[2], r[3]};
+    }
+}
+
+// texture_lod(), inlined where fragments are sampled.
+[[gnu::always_inline]] inline float lod(const Texture& tex, const TexDerivs& d) {
     float w = float(tex.levels[0].width), h = float(tex.levels[0].height);
     // hypot of floats in double, which cannot overflow or lose precision there, rounded once.
     auto hypot = [](float a, float b) { return float(std::sqrt(double(a) * double(a) + double(b) * double(b))); };
@@ -174,31 +254,38 @@ float texture_lod(const Texture& tex, const TexDerivs& d) {
     return rho > 0 ? std::log2(rho) : -1e30f;
 }
 
+}  // namespace
+
+float texture_lod(const Texture& tex, const TexDerivs& d) { return lod(tex, d); }
+
 COMP_RASTER_HOT Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
-    float lambda = texture_lod(tex, d);
-    // lambda <= 0: a texel covers at least a pixel, magnification.
-    if (lambda <= 0.f) return sample_level(tex, tex.levels[0], s, t, tex.mag_filter == Filter::Linear);
-    int last = int(tex.levels.size()) - 1;
-    switch (tex.min_filter) {
-        case Filter::Nearest: return sample_level(tex, tex.levels[0], s, t, false);
-        case Filter::Linear: return sample_level(tex, tex.levels[0], s, t, true);
-        case Filter::NearestMipmapNearest:
-        case Filter::LinearMipmapNearest: {
-            // The level nearest to lambda: d = ceil(lambda + 1/2) - 1, as the GL spec rounds.
-            // (lambda is clamped first: it is +inf for an infinite footprint.)
-            int lv = int(std::ceil(std::min(lambda, float(last)) + 0.5f)) - 1;
-            return sample_level(tex, tex.levels[std::max(lv, 0)], s, t, tex.min_filter == Filter::LinearMipmapNearest);
-        }
-        case Filter::NearestMipmapLinear:
-        case Filter::LinearMipmapLinear: {
-            bool lin = tex.min_filter == Filter::LinearMipmapLinear;
-            if (lambda >= float(last)) return sample_level(tex, tex.levels[last], s, t, lin);
-            int lv = int(std::floor(lambda));
-            float f = lambda - float(lv);
-            return lerp(sample_level(tex, tex.levels[lv], s, t, lin), sample_level(tex, tex.levels[lv + 1], s, t, lin), f);
-        }
+    const LevelChoice c = choose_levels(tex, lod(tex, d));
+    Vec4 r = sample_level(tex, tex.levels[std::size_t(c.first)], s, t, c.linear);
+    if (c.second < 0) return r;
+    return lerp(r, sample_level(tex, tex.levels[std::size_t(c.second)], s, t, c.linear), c.f);
+}
+
+COMP_RASTER_HOT void sample_texture_batch(const Texture& tex, const float* s, const float* t, const TexDerivs* d, int n,
+                                          Vec4* out) {
+    LevelChoice c[lanes];
+    bool linear = true, two = false;
+    for (int j = 0; j < n; ++j) {
+        c[j] = choose_levels(tex, lod(tex, d[j]));
+        linear &= c[j].linear, two |= c[j].second >= 0;
     }
-    return {};
+    if (!linear) {  // nearest lanes: one at a time
+        for (int j = 0; j < n; ++j) out[j] = sample_texture(tex, s[j], t[j], d[j]);
+        return;
+    }
+    int lv[lanes];
+    Vec4 first[lanes], second[lanes];
+    for (int j = 0; j < lanes; ++j) lv[j] = c[j < n ? j : 0].first;
+    bilinear_batch(tex, lv, s, t, first);
+    if (two) {
+        for (int j = 0; j < lanes; ++j) lv[j] = c[j < n ? j : 0].second >= 0 ? c[j < n ? j : 0].second : lv[j];
+        bilinear_batch(tex, lv, s, t, second);
+    }
+    for (int j = 0; j < n; ++j) out[j] = c[j].second < 0 ? first[j] : lerp(first[j], second[j], c[j].f);
 }
 
 }  // namespace comp::raster

@@ -29,5 +29,9 @@ struct TexDerivs {
 float texture_lod(const Texture& tex, const TexDerivs& d);
 // The filtered premultiplied texel at (s, t) for the fragment's derivatives.
 Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d);
+// sample_texture() of n <= 8 fragments, the same arithmetic lane by lane: out[j] for
+// (s[j], t[j]) with derivatives d[j]. s and t hold 8 values each (lanes from n on are read
+// but not returned; any coordinates do).
+void sample_texture_batch(const Texture& tex, const float* s, const float* t, const TexDerivs* d, int n, Vec4* out);
 
 }  // namespace comp::raster

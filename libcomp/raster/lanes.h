@@ -45,6 +45,13 @@ template <class F>
     return r;
 }
 
+[[gnu::always_inline]] inline float lane_exp(float x) { return std::exp(x); }
+[[gnu::always_inline]] inline F8 lane_exp(F8 x) {
+    F8 r;
+    for (int i = 0; i < lanes; ++i) r[i] = std::exp(x[i]);
+    return r;
+}
+
 [[gnu::always_inline]] inline F8 splat(float x) { return F8{} + x; }
 [[gnu::always_inline]] inline F8 load8(const float* p) {
     F8 v;
@@ -108,6 +115,8 @@ template <class F>
 [[gnu::always_inline]] inline V3<F> operator*(const V3<F>& a, F s) { return {a.x * s, a.y * s, a.z * s}; }
 template <class F>
 [[gnu::always_inline]] inline V3<F> operator*(F s, const V3<F>& a) { return a * s; }
+template <class F>
+[[gnu::always_inline]] inline V3<F> operator*(const V3<F>& a, const V3<F>& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 template <class F>
 [[gnu::always_inline]] inline F dot(const V3<F>& a, const V3<F>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 template <class F>

@@ -264,17 +264,52 @@ Lighting interpolated_lighting(const Scene& s, const float* a) {
     return l;
 }
 
-// A lit object's colour at a fragment from its lighting (lit here, Phong, or interpolated
-// from the vertices, Gouraud and flat): each light's direct part dimmed by its shadow.
-Vec3 shadowed_color(const Drawing& d, const Object& o, const Lighting& l, Vec3 p) {
-    const Scene& s = *d.frame.scene;
-    Vec3 c = l.ambient;
-    for (std::size_t i = 0; i < s.lights.size(); ++i) {
-        float vis = 1.f;
-        if (o.receive_shadows && d.map_of_light[i] >= 0) vis = d.maps[std::size_t(d.map_of_light[i])].visibility(p);
-        c += vis * l.direct[i];
+// Light's shadow at one fragment, or at eight.
+// (Inlined, as the vector types need: lanes.h.)
+[[gnu::always_inline]] inline float lane_visibility(const LightShadow& shadow, const V3<float>& p) {
+    return shadow.visibility({p.x, p.y, p.z});
+}
+[[gnu::always_inline]] inline F8 lane_visibility(const LightShadow& shadow, const V3<F8>& p) {
+    F8 v;
+    for (int j = 0; j < lanes; ++j) v[j] = shadow.visibility({p.x[j], p.y[j], p.z[j]});
+    return v;
+}
+
+// The colour pass's straight colour and alpha before texturing, for one fragment or eight:
+// a lit object's lighting (lit here, Phong, or interpolated from the vertices, Gouraud and
+// flat) with each light's direct part dimmed by its shadow, then GL's clamp when asked;
+// an unlit one's colour times the vertex colour (vcol, va).
+template <class F>
+[[gnu::always_inline]] inline void base_color(const Drawing& d, const Object& o, const LightingLanes<F>& l,
+                                              const V3<F>& p, const V3<F>& vcol, F va, V3<F>& c, F& al) {
+    if (!o.lit) {
+        c = broadcast3<F>(o.color.xyz()) * vcol;
+        al = broadcast<F>(o.color.w * o.alpha) * va;  // opacity()
+        return;
     }
-    return c;
+    c = l.ambient;
+    for (std::size_t i = 0; i < d.frame.scene->lights.size(); ++i) {
+        F vis = broadcast<F>(1.f);
+        if (o.receive_shadows && d.map_of_light[i] >= 0)
+            vis = lane_visibility(d.maps[std::size_t(d.map_of_light[i])], p);
+        c = c + vis * l.direct[i];
+    }
+    if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
+    al = broadcast<F>(o.alpha);
+}
+
+// The premultiplied fragment colour out (r, g, b, a) after fog, in premultiplied form, and
+// GL's colour clamp when asked, for one fragment or eight.
+template <class F>
+[[gnu::always_inline]] inline void fog_and_clamp(const Scene& s, const Object& o, const V3<F>& p, F* out) {
+    if (s.fog.mode != FogMode::None) {
+        // f * C + (1 - f) * C_fog, both weighted by alpha.
+        F ff = fog_factor(s.fog, length(p));
+        for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (broadcast<F>(1.f) - ff) * broadcast<F>(s.fog.color[k]) * out[3];
+    }
+    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
+    if (o.clamp_color)
+        for (int k = 0; k < 3; ++k) out[k] = select(out[k] < F{}, F{}, select(out[3] < out[k], out[3], out[k]));
 }
 
 // A sample: the edge functions' values there (which scan() gives), from which every
@@ -318,17 +353,7 @@ Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 
 // or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
 Pixel color_fragment(const Drawing& d, const Object& o, const float* a, const Lighting& l, Vec4 tex, bool straight) {
     const Scene& s = *d.frame.scene;
-    Vec3 p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
-    Vec3 c;
-    float al;
-    if (o.lit) {
-        c = shadowed_color(d, o, l, p);
-        if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
-        al = o.alpha;
-    } else {
-        c = Vec3{o.color.x, o.color.y, o.color.z} * Vec3{a[a_col], a[a_col + 1], a[a_col + 2]};
-        al = opacity(o, a);
-    }
+    const V3<float> p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
     Pixel out;
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
@@ -340,22 +365,17 @@ Pixel color_fragment(const Drawing& d, const Object& o, const float* a, const Li
         }
         out = {pc.x * o.alpha, pc.y * o.alpha, pc.z * o.alpha, pc.w * o.alpha};
     } else {
-        if (o.texture) {
-            Vec4 r = apply_texture(o.texture->env, o.texture->env_color, c, al, tex);
-            c = r.xyz();
-            al = r.w;
-        }
-        if (straight) return straight_fragment(s, o, c, al, p);
+        LightingLanes<float> ll;
+        ll.ambient = {l.ambient.x, l.ambient.y, l.ambient.z};
+        for (std::size_t i = 0; i < s.lights.size(); ++i) ll.direct[i] = {l.direct[i].x, l.direct[i].y, l.direct[i].z};
+        V3<float> c;
+        float al;
+        base_color<float>(d, o, ll, p, {a[a_col], a[a_col + 1], a[a_col + 2]}, a[a_col + 3], c, al);
+        if (o.texture) texture_env<float>(o.texture->env, o.texture->env_color, c, al, {tex.x, tex.y, tex.z}, tex.w);
+        if (straight) return straight_fragment(s, o, {c.x, c.y, c.z}, al, {p.x, p.y, p.z});
         out = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
     }
-    if (s.fog.mode != FogMode::None) {
-        // Fog in premultiplied form: f * C + (1 - f) * C_fog, both weighted by alpha.
-        float ff = fog_factor(s.fog, length(p));
-        for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (1.f - ff) * s.fog.color[k] * out[3];
-    }
-    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
-    if (o.clamp_color)
-        for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k], 0.f, out[3]);
+    fog_and_clamp<float>(s, o, p, out.data());
     return out;
 }
 
@@ -414,19 +434,9 @@ void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, st
     ++b.n;
 }
 
-// Phong lighting of the batch's lanes from their interpolated attributes a[k][lane]
-// (inlined into shade_batch's clones, as the vector types need; see lanes.h on -Wpsabi).
-[[gnu::always_inline]] inline void light_batch(const Drawing& d, const Triangle& t, const float (*a)[lanes], Lighting* out) {
-    const Scene& s = *d.frame.scene;
-    V3<F8> p{load8(a[a_pos]), load8(a[a_pos + 1]), load8(a[a_pos + 2])};
-    V3<F8> n = normalize(V3<F8>{load8(a[a_nrm]), load8(a[a_nrm + 1]), load8(a[a_nrm + 2])});
-    LightingLanes<F8> l;
-    light_lanes<F8>(s, d.terms[std::size_t(t.object)], p, n, l);
-    for (int j = 0; j < lanes; ++j) {
-        out[j].ambient = {l.ambient.x[j], l.ambient.y[j], l.ambient.z[j]};
-        for (std::size_t i = 0; i < s.lights.size(); ++i)
-            out[j].direct[i] = {l.direct[i].x[j], l.direct[i].y[j], l.direct[i].z[j]};
-    }
+// The batch's attribute k, eight lanes.
+[[gnu::always_inline]] inline V3<F8> load3(const float (*a)[lanes], int k) {
+    return {load8(a[k]), load8(a[k + 1]), load8(a[k + 2])};
 }
 
 // The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
@@ -439,31 +449,49 @@ void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float
     interpolate_batch(f.list, t, ey, {a_uv, 2}, uy);
 }
 
-// shade() of each of the batch's lanes, into out[0 .. b.n - 1].
+// The batch's texels, eight lanes (rgb, alpha).
+void sample_batch(const Frame& f, const Triangle& t, const Texture& texture, const Batch& b, const float (*a)[lanes],
+                  V3<F8>& tc, F8& ta) {
+    float ux[2][lanes], uy[2][lanes];
+    texture_neighbours(f, t, b, ux, uy);
+    TexDerivs dv[lanes];
+    for (int j = 0; j < b.n; ++j) {
+        const float u = a[a_uv][j], v = a[a_uv + 1][j];
+        dv[j] = {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v};
+    }
+    Vec4 tex[lanes];
+    sample_texture_batch(texture, a[a_uv], a[a_uv + 1], dv, b.n, tex);
+    for (int j = 0; j < lanes; ++j) {
+        const Vec4& x = tex[j < b.n ? j : 0];
+        tc.x[j] = x.x, tc.y[j] = x.y, tc.z[j] = x.z, ta[j] = x.w;
+    }
+}
+
+// shade() of each of the batch's lanes, into out[0 .. b.n - 1]: color_fragment's steps,
+// eight lanes at a time.
 COMP_RASTER_HOT void shade_batch(const Drawing& d, const Triangle& t, Batch& b, Pixel* out) {
     const Frame& f = d.frame;
+    const Scene& s = *f.scene;
     const Object& o = *f.objects[std::size_t(t.object)].obj;
     for (int i = 0; i < 3; ++i)
         for (int j = b.n; j < lanes; ++j) b.e[i][j] = b.e[i][0];
-    float a[a_amb][lanes], ux[2][lanes], uy[2][lanes];
+    float a[a_amb][lanes];
     interpolate_batch(f.list, t, b.e, {0, a_amb}, a);
-    Lighting light[lanes];
-    if (o.lit) light_batch(d, t, a, light);
-    if (o.texture) texture_neighbours(f, t, b, ux, uy);
-    Vec4 tex[lanes];
+    const V3<F8> p = load3(a, a_pos);
+    LightingLanes<F8> light;
+    if (o.lit) light_lanes<F8>(s, d.terms[std::size_t(t.object)], p, normalize(load3(a, a_nrm)), light);
+    V3<F8> c;
+    F8 al;
+    base_color<F8>(d, o, light, p, load3(a, a_col), load8(a[a_col + 3]), c, al);
     if (o.texture) {
-        TexDerivs dv[lanes];
-        for (int j = 0; j < b.n; ++j) {
-            const float u = a[a_uv][j], v = a[a_uv + 1][j];
-            dv[j] = {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v};
-        }
-        sample_texture_batch(*o.texture, a[a_uv], a[a_uv + 1], dv, b.n, tex);
+        V3<F8> tc;
+        F8 ta;
+        sample_batch(f, t, *o.texture, b, a, tc, ta);
+        texture_env<F8>(o.texture->env, o.texture->env_color, c, al, tc, ta);
     }
-    for (int j = 0; j < b.n; ++j) {
-        float aj[a_amb];
-        for (int k = 0; k < a_amb; ++k) aj[k] = a[k][j];
-        out[j] = color_fragment(d, o, aj, light[j], o.texture ? tex[j] : Vec4{1, 1, 1, 1}, false);
-    }
+    F8 rgba[4] = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
+    fog_and_clamp<F8>(s, o, p, rgba);
+    for (int j = 0; j < b.n; ++j) out[j] = {rgba[0][j], rgba[1][j], rgba[2][j], rgba[3][j]};
 }
 
 // ---- The tile loop ------------------------------------------------------------------------

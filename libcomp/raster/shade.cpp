@@ -31,27 +31,9 @@ COMP_RASTER_HOT Lighting light_fragment(const Scene& scene, const LitTerms& m, V
 }
 
 Vec4 apply_texture(TexEnv env, Vec3 env_color, Vec3 c, float a, Vec4 t) {
-    // The GL formulas are written for straight texel colours Ct = t.rgb / t.a.
-    Vec3 tc{t.x, t.y, t.z};
-    Vec3 ts = t.w > 0 ? tc * (1.f / t.w) : Vec3{0.f};
-    switch (env) {
-        case TexEnv::Replace: return {ts, t.w};
-        case TexEnv::Modulate: return {c * ts, a * t.w};
-        case TexEnv::Decal: return {c * (1.f - t.w) + tc, a};  // Ct * At = the premultiplied texel
-        case TexEnv::Blend: return {c * (Vec3{1.f} - ts) + env_color * ts, a * t.w};
-    }
-    return {c, a};
-}
-
-float fog_factor(const Fog& fog, float d) {
-    float f = 1.f;
-    switch (fog.mode) {
-        case FogMode::None: return 1.f;
-        case FogMode::Linear: f = (fog.end - d) / (fog.end - fog.start); break;
-        case FogMode::Exp: f = std::exp(-fog.density * d); break;
-        case FogMode::Exp2: f = std::exp(-(fog.density * d) * (fog.density * d)); break;
-    }
-    return std::clamp(f, 0.f, 1.f);
+    V3<float> r{c.x, c.y, c.z};
+    texture_env<float>(env, env_color, r, a, {t.x, t.y, t.z}, t.w);
+    return {r.x, r.y, r.z, a};
 }
 
 }  // namespace comp::raster

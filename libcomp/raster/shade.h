@@ -15,6 +15,10 @@
 #include "raster/lanes.h"
 #include "raster/scene.h"
 
+// The templates below are inlined, as everything of lanes.h (see there on -Wpsabi).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace comp::raster {
 
 struct Lighting {
@@ -36,8 +40,6 @@ LitTerms lit_terms(const Scene& scene, const Material& m);
 
 // The lighting formula above for one fragment (F = float) or eight (F = F8, lanes.h): the
 // one place it is written. p and n in eye coordinates; n must be unit length.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"  // inlined, as everything of lanes.h
 template <class F>
 struct LightingLanes {
     V3<F> ambient;
@@ -84,7 +86,6 @@ template <class F>
         out.direct[i] = k * select3(ndotl > zero, direct, V3<F>{zero, zero, zero});
     }
 }
-#pragma GCC diagnostic pop
 
 Lighting light_fragment(const Scene& scene, const LitTerms& m, Vec3 p, Vec3 n);
 inline Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Vec3 n) {
@@ -95,15 +96,53 @@ inline Lighting light_fragment(const Scene& scene, const Material& m, Vec3 p, Ve
 inline float luminance(Vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
 // Each channel clamped to [0, 1], as GL's fixed function clamps a lit colour.
-inline Vec3 clamp01(Vec3 c) {
-    auto k = [](float x) { return x < 0.f ? 0.f : (x > 1.f ? 1.f : x); };
+template <class F>
+[[gnu::always_inline]] inline V3<F> clamp01(const V3<F>& c) {
+    const F zero{}, one = broadcast<F>(1.f);
+    auto k = [&](F x) { return select(x < zero, zero, select(x > one, one, x)); };
     return {k(c.x), k(c.y), k(c.z)};
 }
+inline Vec3 clamp01(Vec3 c) {
+    V3<float> r = clamp01(V3<float>{c.x, c.y, c.z});
+    return {r.x, r.y, r.z};
+}
 
-// OpenGL's texture environment on a straight colour (c, a) with a premultiplied texel t.
+// OpenGL's texture environment on a straight colour (c, a) with a premultiplied texel
+// (tc, ta), in place, for one fragment or eight.
+template <class F>
+[[gnu::always_inline]] inline void texture_env(TexEnv env, Vec3 env_color, V3<F>& c, F& a, const V3<F>& tc, F ta) {
+    const F zero{}, one = broadcast<F>(1.f);
+    // The GL formulas are written for straight texel colours Ct = t.rgb / t.a.
+    const V3<F> ts = select3(ta > zero, tc * (one / ta), V3<F>{zero, zero, zero});
+    switch (env) {
+        case TexEnv::Replace: c = ts, a = ta; return;
+        case TexEnv::Modulate: c = c * ts, a = a * ta; return;
+        case TexEnv::Decal: c = c * (one - ta) + tc; return;  // Ct * At = the premultiplied texel
+        case TexEnv::Blend:
+            c = c * (broadcast3<F>(Vec3{1.f}) - ts) + broadcast3<F>(env_color) * ts, a = a * ta;
+            return;
+    }
+}
 Vec4 apply_texture(TexEnv env, Vec3 env_color, Vec3 c, float a, Vec4 t);
 
-// The fog blend factor f (1 = no fog) at eye distance d.
-float fog_factor(const Fog& fog, float d);
+// The fog blend factor f (1 = no fog) at eye distance d, for one fragment or eight.
+template <class F>
+[[gnu::always_inline]] inline F fog_factor(const Fog& fog, F d) {
+    const F zero{}, one = broadcast<F>(1.f);
+    F f = one;
+    switch (fog.mode) {
+        case FogMode::None: return one;
+        case FogMode::Linear: f = (broadcast<F>(fog.end) - d) / broadcast<F>(fog.end - fog.start); break;
+        case FogMode::Exp: f = lane_exp(broadcast<F>(-fog.density) * d); break;
+        case FogMode::Exp2: {
+            F x = broadcast<F>(fog.density) * d;
+            f = lane_exp(-x * x);
+            break;
+        }
+    }
+    return select(f < zero, zero, select(one < f, one, f));  // std::clamp(f, 0, 1)
+}
 
 }  // namespace comp::raster
+
+#pragma GCC diagnostic pop

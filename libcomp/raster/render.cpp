@@ -476,13 +476,15 @@ COMP_RASTER_HOT void shade_batch(const Drawing& d, const Triangle& t, Batch& b, 
     for (int i = 0; i < 3; ++i)
         for (int j = b.n; j < lanes; ++j) b.e[i][j] = b.e[i][0];
     float a[a_amb][lanes];
-    interpolate_batch(f.list, t, b.e, {0, a_amb}, a);
+    // A lit object reads no vertex colour (its colour is the lighting's).
+    interpolate_batch(f.list, t, b.e, {0, o.lit ? int(a_col) : int(a_amb)}, a);
     const V3<F8> p = load3(a, a_pos);
     LightingLanes<F8> light;
     if (o.lit) light_lanes<F8>(s, d.terms[std::size_t(t.object)], p, normalize(load3(a, a_nrm)), light);
     V3<F8> c;
     F8 al;
-    base_color<F8>(d, o, light, p, load3(a, a_col), load8(a[a_col + 3]), c, al);
+    if (o.lit) base_color<F8>(d, o, light, p, V3<F8>{}, F8{}, c, al);
+    else base_color<F8>(d, o, light, p, load3(a, a_col), load8(a[a_col + 3]), c, al);
     if (o.texture) {
         V3<F8> tc;
         F8 ta;

@@ -211,36 +211,60 @@ struct LevelChoice {
     return select(x != x, M8{}, i);                          // NaN reads as 0
 }
 
+typedef float F4 __attribute__((vector_size(16)));
+
+[[gnu::always_inline]] inline F4 load4(const float* p) {
+    F4 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// Whether every lane's level repeats with a power-of-two side and its texel offsets fit an
+// int: then wrapping is a mask, eight lanes at a time (wrap_index() gives the same).
+[[gnu::always_inline]] inline bool masks_wrap(const Texture& tex, M8 w, M8 h) {
+    if (tex.wrap_s != Wrap::Repeat || tex.wrap_t != Wrap::Repeat) return false;
+    if (std::int64_t(tex.levels[0].width) * tex.levels[0].height > (std::int64_t(1) << 28)) return false;
+    const M8 odd = (w & (w - 1)) | (h & (h - 1));
+    for (int j = 0; j < lanes; ++j)
+        if (odd[j]) return false;
+    return true;
+}
+
 // sample_level(linear) for eight lanes, lane j on level lv[j] at (s[j], t[j]): the texel
-// coordinates, floors and weights eight at a time, each lane's four taps blended four
-// channels at a time.
+// coordinates, floors, weights (and masked wraps) eight at a time, each lane's four taps
+// blended four channels at a time.
 [[gnu::always_inline]] inline void bilinear_batch(const Texture& tex, const int* lv, const float* s, const float* t,
                                                   Vec4* out) {
-    typedef float F4 __attribute__((vector_size(16)));
-    F8 wf, hf;
+    M8 w, h;
     for (int j = 0; j < lanes; ++j) {
         const MipLevel& l = tex.levels[std::size_t(lv[j])];
-        wf[j] = float(l.width), hf[j] = float(l.height);
+        w[j] = l.width, h[j] = l.height;
     }
-    const F8 fu = load8(s) * wf - 0.5f, fv = load8(t) * hf - 0.5f;
+    const F8 fu = load8(s) * __builtin_convertvector(w, F8) - 0.5f, fv = load8(t) * __builtin_convertvector(h, F8) - 0.5f;
     const M8 i0 = texel_floor8(fu), j0 = texel_floor8(fv);
     const F8 a = fu - __builtin_convertvector(i0, F8), b = fv - __builtin_convertvector(j0, F8);
-    F4 border;
-    std::memcpy(&border, &tex.border, sizeof border);
+    auto blend = [&](int j, F4 t00, F4 t10, F4 t01, F4 t11) {
+        const F4 bottom = t00 + (t10 - t00) * a[j], top = t01 + (t11 - t01) * a[j];
+        const F4 r = bottom + (top - bottom) * b[j];
+        out[j] = {r[0], r[1], r[2], r[3]};
+    };
+    if (masks_wrap(tex, w, h)) {
+        const M8 s0 = i0 & (w - 1), s1 = (i0 + 1) & (w - 1);
+        const M8 r0 = (j0 & (h - 1)) * w, r1 = ((j0 + 1) & (h - 1)) * w;
+        const M8 o00 = (r0 + s0) * 4, o10 = (r0 + s1) * 4, o01 = (r1 + s0) * 4, o11 = (r1 + s1) * 4;
+        for (int j = 0; j < lanes; ++j) {
+            const float* p = tex.levels[std::size_t(lv[j])].rgba.data();
+            blend(j, load4(p + o00[j]), load4(p + o10[j]), load4(p + o01[j]), load4(p + o11[j]));
+        }
+        return;
+    }
+    const F4 border = {tex.border.x, tex.border.y, tex.border.z, tex.border.w};
     for (int j = 0; j < lanes; ++j) {
         const MipLevel& l = tex.levels[std::size_t(lv[j])];
         int s0 = wrap_index(i0[j], l.width, tex.wrap_s), s1 = wrap_index(i0[j] + 1, l.width, tex.wrap_s);
         int t0 = wrap_index(j0[j], l.height, tex.wrap_t), t1 = wrap_index(j0[j] + 1, l.height, tex.wrap_t);
-        auto at = [&](int ws, int wt) {
-            if (ws < 0 || wt < 0) return border;
-            F4 p;
-            std::memcpy(&p, l.texel(ws, wt), sizeof p);
-            return p;
-        };
-        const F4 t00 = at(s0, t0), t10 = at(s1, t0), t01 = at(s0, t1), t11 = at(s1, t1);
-        const F4 bottom = t00 + (t10 - t00) * a[j], top = t01 + (t11 - t01) * a[j];
-        const F4 r = bottom + (top - bottom) * b[j];
-        out[j] = {r[0], r[1], r[2], r[3]};
+        auto at = [&](int ws, int wt) { return ws < 0 || wt < 0 ? border : load4(l.texel(ws, wt)); };
+        blend(j, at(s0, t0), at(s1, t0), at(s0, t1), at(s1, t1));
     }
 }
 

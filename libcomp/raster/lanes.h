@@ -39,9 +39,51 @@ template <class F>
 [[gnu::always_inline]] inline F lane_max(F a, F b) { return select(a < b, b, a); }
 
 [[gnu::always_inline]] inline float lane_sqrt(float x) { return std::sqrt(x); }
+typedef float F4 __attribute__((vector_size(16)));
+typedef double D2 __attribute__((vector_size(16)));
+// Square roots four floats or two doubles an instruction (SSE's, correctly rounded as
+// std::sqrt is); elsewhere lane by lane.
 [[gnu::always_inline]] inline F8 lane_sqrt(F8 x) {
+#if defined(__SSE2__)
+    F4 lo = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 0, 1, 2, 3));
+    F4 hi = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 4, 5, 6, 7));
+    return __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+#else
     F8 r;
-    for (int i = 0; i < lanes; ++i) r[i] = __builtin_sqrtf(x[i]);
+    for (int i = 0; i < lanes; ++i) r[i] = std::sqrt(x[i]);
+    return r;
+#endif
+}
+[[gnu::always_inline]] inline D4 lane_sqrt(D4 x) {
+#if defined(__SSE2__)
+    D2 lo = __builtin_ia32_sqrtpd(__builtin_shufflevector(x, x, 0, 1));
+    D2 hi = __builtin_ia32_sqrtpd(__builtin_shufflevector(x, x, 2, 3));
+    return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
+#else
+    D4 r;
+    for (int i = 0; i < 4; ++i) r[i] = std::sqrt(x[i]);
+    return r;
+#endif
+}
+
+// hypot(a, b) of floats in double, which cannot overflow or lose precision there, rounded once.
+[[gnu::always_inline]] inline float lane_hypot(float a, float b) {
+    return float(std::sqrt(double(a) * double(a) + double(b) * double(b)));
+}
+[[gnu::always_inline]] inline F8 lane_hypot(F8 a, F8 b) {
+    auto half = [](F4 x, F4 y) {
+        D4 dx = __builtin_convertvector(x, D4), dy = __builtin_convertvector(y, D4);
+        return __builtin_convertvector(lane_sqrt(dx * dx + dy * dy), F4);
+    };
+    F4 lo = half(__builtin_shufflevector(a, a, 0, 1, 2, 3), __builtin_shufflevector(b, b, 0, 1, 2, 3));
+    F4 hi = half(__builtin_shufflevector(a, a, 4, 5, 6, 7), __builtin_shufflevector(b, b, 4, 5, 6, 7));
+    return __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+}
+
+[[gnu::always_inline]] inline float lane_log2(float x) { return std::log2(x); }
+[[gnu::always_inline]] inline F8 lane_log2(F8 x) {
+    F8 r;
+    for (int i = 0; i < lanes; ++i) r[i] = std::log2(x[i]);
     return r;
 }
 
@@ -86,8 +128,8 @@ inline double pow_int(double x, int n) {
         D4 rl = D4{} + 1.0, rh = D4{} + 1.0;
         for (int n = int(y); n > 0; n >>= 1, lo *= lo, hi *= hi)
             if (n & 1) rl *= lo, rh *= hi;
-        auto fl = __builtin_convertvector(rl, float __attribute__((vector_size(16))));
-        auto fh = __builtin_convertvector(rh, float __attribute__((vector_size(16))));
+        auto fl = __builtin_convertvector(rl, F4);
+        auto fh = __builtin_convertvector(rh, F4);
         return __builtin_shufflevector(fl, fh, 0, 1, 2, 3, 4, 5, 6, 7);
     }
     for (int i = 0; i < lanes; ++i) r[i] = std::pow(x[i], y);

@@ -180,7 +180,6 @@ COMP_RASTER_HOT void interpolate_edges(const TriangleList& list, const Triangle&
 
 COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle& t, const std::int64_t (*e)[8],
                                        AttrRange range, float (*out)[8]) {
-    typedef float F4 __attribute__((vector_size(16)));
     const int stride = list.n_attr;
     const double* a0 = list.attrs.data() + t.attr + range.first;
     const double *a1 = a0 + stride, *a2 = a1 + stride;

@@ -440,7 +440,7 @@ void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, st
 }
 
 // The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
-void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float (*ux)[lanes], float (*uy)[lanes]) {
+[[gnu::always_inline]] inline void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float (*ux)[lanes], float (*uy)[lanes]) {
     std::int64_t ex[3][lanes], ey[3][lanes];
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < lanes; ++j)
@@ -450,7 +450,7 @@ void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float
 }
 
 // The batch's texels, eight lanes (rgb, alpha).
-void sample_batch(const Frame& f, const Triangle& t, const Texture& texture, const Batch& b, const float (*a)[lanes],
+[[gnu::always_inline]] inline void sample_batch(const Frame& f, const Triangle& t, const Texture& texture, const Batch& b, const float (*a)[lanes],
                   V3<F8>& tc, F8& ta) {
     float ux[2][lanes], uy[2][lanes];
     texture_neighbours(f, t, b, ux, uy);

@@ -211,8 +211,6 @@ struct LevelChoice {
     return select(x != x, M8{}, i);                          // NaN reads as 0
 }
 
-typedef float F4 __attribute__((vector_size(16)));
-
 [[gnu::always_inline]] inline F4 load4(const float* p) {
     F4 v;
     std::memcpy(&v, p, sizeof v);
@@ -268,14 +266,16 @@ typedef float F4 __attribute__((vector_size(16)));
     }
 }
 
-// texture_lod(), inlined where fragments are sampled.
+// texture_lod() for one fragment or eight, from the derivatives of s and t along x and y.
+template <class F>
+[[gnu::always_inline]] inline F lod(const Texture& tex, F dsdx, F dtdx, F dsdy, F dtdy) {
+    const F w = broadcast<F>(float(tex.levels[0].width)), h = broadcast<F>(float(tex.levels[0].height));
+    F rx = lane_hypot(dsdx * w, dtdx * h), ry = lane_hypot(dsdy * w, dtdy * h);
+    F rho = lane_max(rx, ry);
+    return select(rho > F{}, lane_log2(rho), broadcast<F>(-1e30f));
+}
 [[gnu::always_inline]] inline float lod(const Texture& tex, const TexDerivs& d) {
-    float w = float(tex.levels[0].width), h = float(tex.levels[0].height);
-    // hypot of floats in double, which cannot overflow or lose precision there, rounded once.
-    auto hypot = [](float a, float b) { return float(std::sqrt(double(a) * double(a) + double(b) * double(b))); };
-    float rx = hypot(d.dsdx * w, d.dtdx * h), ry = hypot(d.dsdy * w, d.dtdy * h);
-    float rho = std::max(rx, ry);
-    return rho > 0 ? std::log2(rho) : -1e30f;
+    return lod<float>(tex, d.dsdx, d.dtdx, d.dsdy, d.dtdy);
 }
 
 }  // namespace
@@ -293,8 +293,14 @@ COMP_RASTER_HOT void sample_texture_batch(const Texture& tex, const float* s, co
                                           Vec4* out) {
     LevelChoice c[lanes];
     bool linear = true, two = false;
+    F8 dsdx, dtdx, dsdy, dtdy;
+    for (int j = 0; j < lanes; ++j) {
+        const TexDerivs& dj = d[j < n ? j : 0];
+        dsdx[j] = dj.dsdx, dtdx[j] = dj.dtdx, dsdy[j] = dj.dsdy, dtdy[j] = dj.dtdy;
+    }
+    const F8 lambda = lod<F8>(tex, dsdx, dtdx, dsdy, dtdy);
     for (int j = 0; j < n; ++j) {
-        c[j] = choose_levels(tex, lod(tex, d[j]));
+        c[j] = choose_levels(tex, lambda[j]);
         linear &= c[j].linear, two |= c[j].second >= 0;
     }
     if (!linear) {  // nearest lanes: one at a time

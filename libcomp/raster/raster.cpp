@@ -178,7 +178,7 @@ COMP_RASTER_HOT void interpolate_edges(const TriangleList& list, const Triangle&
     for (; k < range.count; ++k) out[k] = float((l[0] * a0[k] + l[1] * a1[k] + l[2] * a2[k]) * iq);
 }
 
-COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle& t, const std::int64_t (*e)[8],
+COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle& t, const double (*e)[8],
                                        AttrRange range, float (*out)[8]) {
     const int stride = list.n_attr;
     const double* a0 = list.attrs.data() + t.attr + range.first;
@@ -187,7 +187,9 @@ COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle&
         const int h = 4 * half;
         D4 l[3], q{};
         for (int i = 0; i < 3; ++i) {
-            l[i] = D4{double(e[i][h]), double(e[i][h + 1]), double(e[i][h + 2]), double(e[i][h + 3])} * t.inv_area;
+            D4 ei;
+            std::memcpy(&ei, e[i] + h, sizeof ei);
+            l[i] = ei * t.inv_area;
             q += l[i] * double(t.inv_w[i]);
         }
         const D4 iq = 1.0 / q;
@@ -197,10 +199,6 @@ COMP_RASTER_HOT void interpolate_batch(const TriangleList& list, const Triangle&
             std::memcpy(out[k] + 4 * half, &r4, sizeof r4);
         }
     }
-}
-
-float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
-    return float((double(e0) * t.z[0] + double(e1) * t.z[1] + double(e2) * t.z[2]) * t.inv_area);
 }
 
 float depth_slope(const Triangle& t) {

@@ -107,16 +107,19 @@ struct AttrRange {
 void interpolate(const TriangleList& list, const Triangle& t, GridPoint at, AttrRange range, float* out);
 // The same from the edge functions' values there (exact integers, as scan() gives them).
 void interpolate_edges(const TriangleList& list, const Triangle& t, const std::int64_t e[3], AttrRange range, float* out);
-// interpolate_edges() for eight samples of t at once (their edge values e[i][lane]), with
-// the same arithmetic in each lane: out[k][lane] is attribute range.first + k there.
-void interpolate_batch(const TriangleList& list, const Triangle& t, const std::int64_t (*e)[8], AttrRange range,
+// interpolate_edges() for eight samples of t at once (their edge values e[i][lane], exact
+// integers held in doubles), with the same arithmetic in each lane: out[k][lane] is
+// attribute range.first + k there.
+void interpolate_batch(const TriangleList& list, const Triangle& t, const double (*e)[8], AttrRange range,
                        float (*out)[8]);
 // The edge functions' values at grid point (sx, sy).
 inline void edge_values(const Triangle& t, std::int64_t sx, std::int64_t sy, std::int64_t e[3]) {
     for (int i = 0; i < 3; ++i) e[i] = t.edge[i].at(sx, sy);
 }
 // Window depth at (sx, sy): linear in window space, as OpenGL interpolates it.
-float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2);
+inline float depth_at(const Triangle& t, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+    return float((double(e0) * t.z[0] + double(e1) * t.z[1] + double(e2) * t.z[2]) * t.inv_area);
+}
 // max(|dz/dx|, |dz/dy|) per pixel: the slope glPolygonOffset's factor multiplies.
 float depth_slope(const Triangle& t);
 

@@ -418,7 +418,7 @@ COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& s
 
 struct Batch {
     int n = 0;
-    std::int64_t e[3][lanes];  // each lane's edge values; lanes from n on repeat lane 0's
+    double e[3][lanes];  // each lane's edge values (exact integers); lanes from n on repeat lane 0's
     int pixel[lanes];
     float z[lanes];
 };
@@ -430,7 +430,7 @@ bool batchable(const Frame& f, const Object& o) {
 
 void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
     b.pixel[b.n] = pixel, b.z[b.n] = z;
-    b.e[0][b.n] = e0, b.e[1][b.n] = e1, b.e[2][b.n] = e2;
+    b.e[0][b.n] = double(e0), b.e[1][b.n] = double(e1), b.e[2][b.n] = double(e2);
     ++b.n;
 }
 
@@ -441,10 +441,12 @@ void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, st
 
 // The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
 [[gnu::always_inline]] inline void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float (*ux)[lanes], float (*uy)[lanes]) {
-    std::int64_t ex[3][lanes], ey[3][lanes];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < lanes; ++j)
-            ex[i][j] = b.e[i][j] + t.edge[i].a * subpixel, ey[i][j] = b.e[i][j] + t.edge[i].b * subpixel;
+    // Integers far below 2^53: these sums are exact, as the scan's integer steps are.
+    double ex[3][lanes], ey[3][lanes];
+    for (int i = 0; i < 3; ++i) {
+        const double dx = double(t.edge[i].a * subpixel), dy = double(t.edge[i].b * subpixel);
+        for (int j = 0; j < lanes; ++j) ex[i][j] = b.e[i][j] + dx, ey[i][j] = b.e[i][j] + dy;
+    }
     interpolate_batch(f.list, t, ex, {a_uv, 2}, ux);
     interpolate_batch(f.list, t, ey, {a_uv, 2}, uy);
 }

@@ -10,8 +10,10 @@
 //    (gl_peer.h), medians of --reps timed draws, with comp's error against llvmpipe's image.
 //
 //     raster_bench [scene.json ...] [--threads N]       table 1
-//     raster_bench --versus-gl [--reps N] [--plot-data F]  table 2, as markdown; F: its rows
-//                                                         as tab-separated values for raster_plot.gp
+//     raster_bench --versus-gl [--reps N] [--plot-data F] [name ...]
+//                                                       table 2, as markdown; F: its rows as
+//                                                       tab-separated values for raster_plot.gp;
+//                                                       names (fog_floor, shadow, ...): only those scenes
 // Without scene arguments it runs the scenes in examples/scenes (relative to the working
 // directory).
 #include <algorithm>
@@ -20,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -131,7 +134,8 @@ struct GlScene {
 };
 
 // Table 2: comp against llvmpipe, side by side.
-int versus_gl(int reps, const std::string& plot_data) {
+// only: scene file stems to run (e.g. fog_floor); empty runs all four.
+int versus_gl(int reps, const std::string& plot_data, const std::vector<std::string>& only) {
     const std::string examples = COMP_BENCH_SCENES;
     const std::string bench = examples + "/../../tests/bench/scenes";
     const GlScene scenes[] = {
@@ -150,6 +154,11 @@ int versus_gl(int reps, const std::string& plot_data) {
     if (!plot_data.empty() && !plot) std::fprintf(stderr, "raster_bench: cannot write %s\n", plot_data.c_str());
     int index = 0;
     for (const GlScene& gs : scenes) {
+        const std::string stem = std::filesystem::path(gs.path).stem().string();
+        if (!only.empty() && std::find(only.begin(), only.end(), stem) == only.end()) {
+            ++index;
+            continue;
+        }
         auto loaded = load_scene(gs.path);
         for (int size : {512, 2048}) {
             Scene s = *loaded;
@@ -216,7 +225,7 @@ int main(int argc, char** argv) {
     }
     if (gl) {
 #ifdef COMP_HAVE_OSMESA
-        return versus_gl(reps, plot_data);
+        return versus_gl(reps, plot_data, scenes);
 #else
         std::fprintf(stderr, "raster_bench: built without OSMesa (libosmesa6-dev); no OpenGL peer\n");
         return 1;

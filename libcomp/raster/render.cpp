@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "comp/error.h"
@@ -452,21 +453,17 @@ void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, st
 }
 
 // The batch's texels, eight lanes (rgb, alpha).
-[[gnu::always_inline]] inline void sample_batch(const Frame& f, const Triangle& t, const Texture& texture, const Batch& b, const float (*a)[lanes],
-                  V3<F8>& tc, F8& ta) {
+[[gnu::always_inline]] inline void sample_batch(const Frame& f, const Triangle& t, const Texture& texture,
+                                                const Batch& b, const float (*a)[lanes], V3<F8>& tc, F8& ta) {
     float ux[2][lanes], uy[2][lanes];
     texture_neighbours(f, t, b, ux, uy);
-    TexDerivs dv[lanes];
-    for (int j = 0; j < b.n; ++j) {
-        const float u = a[a_uv][j], v = a[a_uv + 1][j];
-        dv[j] = {ux[0][j] - u, ux[1][j] - v, uy[0][j] - u, uy[1][j] - v};
-    }
-    Vec4 tex[lanes];
-    sample_texture_batch(texture, a[a_uv], a[a_uv + 1], dv, b.n, tex);
-    for (int j = 0; j < lanes; ++j) {
-        const Vec4& x = tex[j < b.n ? j : 0];
-        tc.x[j] = x.x, tc.y[j] = x.y, tc.z[j] = x.z, ta[j] = x.w;
-    }
+    const F8 u = load8(a[a_uv]), v = load8(a[a_uv + 1]);
+    const F8 deriv[4] = {load8(ux[0]) - u, load8(ux[1]) - v, load8(uy[0]) - u, load8(uy[1]) - v};
+    float d8[4][lanes], rgba[4][lanes];
+    std::memcpy(d8, deriv, sizeof d8);
+    sample_texture_batch(texture, a[a_uv], a[a_uv + 1], d8, b.n, rgba);
+    tc = {load8(rgba[0]), load8(rgba[1]), load8(rgba[2])};
+    ta = load8(rgba[3]);
 }
 
 // shade() of each of the batch's lanes, into out[0 .. b.n - 1]: color_fragment's steps,

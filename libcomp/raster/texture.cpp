@@ -232,7 +232,7 @@ struct LevelChoice {
 // coordinates, floors, weights (and masked wraps) eight at a time, each lane's four taps
 // blended four channels at a time.
 [[gnu::always_inline]] inline void bilinear_batch(const Texture& tex, const int* lv, const float* s, const float* t,
-                                                  Vec4* out) {
+                                                  F4* out) {
     M8 w, h;
     for (int j = 0; j < lanes; ++j) {
         const MipLevel& l = tex.levels[std::size_t(lv[j])];
@@ -243,8 +243,7 @@ struct LevelChoice {
     const F8 a = fu - __builtin_convertvector(i0, F8), b = fv - __builtin_convertvector(j0, F8);
     auto blend = [&](int j, F4 t00, F4 t10, F4 t01, F4 t11) {
         const F4 bottom = t00 + (t10 - t00) * a[j], top = t01 + (t11 - t01) * a[j];
-        const F4 r = bottom + (top - bottom) * b[j];
-        out[j] = {r[0], r[1], r[2], r[3]};
+        out[j] = bottom + (top - bottom) * b[j];
     };
     if (masks_wrap(tex, w, h)) {
         const M8 s0 = i0 & (w - 1), s1 = (i0 + 1) & (w - 1);
@@ -289,33 +288,35 @@ COMP_RASTER_HOT Vec4 sample_texture(const Texture& tex, float s, float t, const 
     return lerp(r, sample_level(tex, tex.levels[std::size_t(c.second)], s, t, c.linear), c.f);
 }
 
-COMP_RASTER_HOT void sample_texture_batch(const Texture& tex, const float* s, const float* t, const TexDerivs* d, int n,
-                                          Vec4* out) {
+COMP_RASTER_HOT void sample_texture_batch(const Texture& tex, const float* s, const float* t, const float (*deriv)[8],
+                                          int n, float (*rgba)[8]) {
+    const F8 lambda = lod<F8>(tex, load8(deriv[0]), load8(deriv[1]), load8(deriv[2]), load8(deriv[3]));
     LevelChoice c[lanes];
     bool linear = true, two = false;
-    F8 dsdx, dtdx, dsdy, dtdy;
     for (int j = 0; j < lanes; ++j) {
-        const TexDerivs& dj = d[j < n ? j : 0];
-        dsdx[j] = dj.dsdx, dtdx[j] = dj.dtdx, dsdy[j] = dj.dsdy, dtdy[j] = dj.dtdy;
-    }
-    const F8 lambda = lod<F8>(tex, dsdx, dtdx, dsdy, dtdy);
-    for (int j = 0; j < n; ++j) {
-        c[j] = choose_levels(tex, lambda[j]);
+        c[j] = choose_levels(tex, lambda[j < n ? j : 0]);
         linear &= c[j].linear, two |= c[j].second >= 0;
     }
     if (!linear) {  // nearest lanes: one at a time
-        for (int j = 0; j < n; ++j) out[j] = sample_texture(tex, s[j], t[j], d[j]);
+        for (int j = 0; j < n; ++j) {
+            Vec4 r = sample_texture(tex, s[j], t[j], {deriv[0][j], deriv[1][j], deriv[2][j], deriv[3][j]});
+            for (int k = 0; k < 4; ++k) rgba[k][j] = r[k];
+        }
         return;
     }
     int lv[lanes];
-    Vec4 first[lanes], second[lanes];
-    for (int j = 0; j < lanes; ++j) lv[j] = c[j < n ? j : 0].first;
+    F4 first[lanes], second[lanes];
+    for (int j = 0; j < lanes; ++j) lv[j] = c[j].first;
     bilinear_batch(tex, lv, s, t, first);
     if (two) {
-        for (int j = 0; j < lanes; ++j) lv[j] = c[j < n ? j : 0].second >= 0 ? c[j < n ? j : 0].second : lv[j];
+        for (int j = 0; j < lanes; ++j) lv[j] = c[j].second >= 0 ? c[j].second : lv[j];
         bilinear_batch(tex, lv, s, t, second);
     }
-    for (int j = 0; j < n; ++j) out[j] = c[j].second < 0 ? first[j] : lerp(first[j], second[j], c[j].f);
+    for (int j = 0; j < n; ++j) {
+        // lerp() of the two levels, four channels at once.
+        const F4 r = c[j].second < 0 ? first[j] : first[j] + (second[j] - first[j]) * c[j].f;
+        for (int k = 0; k < 4; ++k) rgba[k][j] = r[k];
+    }
 }
 
 }  // namespace comp::raster

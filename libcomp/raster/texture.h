@@ -29,9 +29,10 @@ struct TexDerivs {
 float texture_lod(const Texture& tex, const TexDerivs& d);
 // The filtered premultiplied texel at (s, t) for the fragment's derivatives.
 Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d);
-// sample_texture() of n <= 8 fragments, the same arithmetic lane by lane: out[j] for
-// (s[j], t[j]) with derivatives d[j]. s and t hold 8 values each (lanes from n on are read
-// but not returned; any coordinates do).
-void sample_texture_batch(const Texture& tex, const float* s, const float* t, const TexDerivs* d, int n, Vec4* out);
+// sample_texture() of n <= 8 fragments, the same arithmetic lane by lane: rgba[channel][j]
+// for (s[j], t[j]) with derivatives deriv[0..3][j] (dsdx, dtdx, dsdy, dtdy). Every array
+// holds 8 valid values (lanes from n on are computed but not returned; any values do).
+void sample_texture_batch(const Texture& tex, const float* s, const float* t, const float (*deriv)[8], int n,
+                          float (*rgba)[8]);
 
 }  // namespace comp::raster

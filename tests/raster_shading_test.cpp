@@ -2,13 +2,17 @@
 // shadow pass), transparency (sorted against order-independent) and the lecture's demos.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <sstream>
 #include <string>
 
 #include "comp/error.h"
 #include "comp/raster/render.h"
 #include "raster/math.h"  // private: the renderer's perspective, look_at and inverse, to find where a point lands
+#include "raster/shade.h"  // private: the lighting formula, one fragment and eight lanes
 #include "support/files.h"
 #include "support/scenes.h"
 
@@ -406,4 +410,58 @@ TEST(RasterShadow, ShadowOverUnshadowedPlateIsTheShadowedPicture) {
             }
         }
     EXPECT_GT(dark, 50);  // the cube's shadow is there (about 100 pixels)
+}
+
+// The lighting formula for eight fragments at once (light_lanes<F8>, which the colour pass
+// batches use) gives each lane the bits light_fragment() gives it alone: directional, point
+// and spot lights (integer and fractional exponents), shiny and matte materials.
+TEST(RasterLighting, EightLanesAreLightFragmentLaneByLane) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    Scene s;
+    Light sun, bulb, spot, spot2;
+    sun.type = LightType::Directional, sun.direction_eye = normalize(Vec3{0.3f, 1.f, 0.4f});
+    bulb.type = LightType::Point, bulb.position_eye = {1, 2, -3}, bulb.k1 = 0.2f, bulb.k2 = 0.05f;
+    spot.type = LightType::Spot, spot.position_eye = {0, 3, -2}, spot.direction_eye = normalize(Vec3{0, -1, -0.2f});
+    spot.exponent = 12, spot.cos_cutoff = std::cos(0.6f);
+    spot2 = spot, spot2.exponent = 2.5f, spot2.specular = {0, 0, 0};
+    for (Light* l : {&sun, &bulb, &spot, &spot2}) s.lights.push_back(*l);
+    for (float shininess : {16.f, 76.8f, 0.f}) {
+        Material m;
+        m.specular = {0.5f, 0.4f, 0.3f}, m.shininess = shininess, m.emissive = {0.01f, 0.02f, 0.03f};
+        const LitTerms terms = lit_terms(s, m);
+        for (int round = 0; round < 200; ++round) {
+            Vec3 p[8], n[8];
+            V3<F8> pl, nl;
+            for (int j = 0; j < 8; ++j) {
+                p[j] = {4 * u(rng), 4 * u(rng), -5 + 4 * u(rng)}, n[j] = normalize(Vec3{u(rng), u(rng), u(rng)});
+                pl.x[j] = p[j].x, pl.y[j] = p[j].y, pl.z[j] = p[j].z, nl.x[j] = n[j].x, nl.y[j] = n[j].y, nl.z[j] = n[j].z;
+            }
+            LightingLanes<F8> l;
+            light_lanes<F8>(s, terms, pl, nl, l);
+            for (int j = 0; j < 8; ++j) {
+                Lighting e = light_fragment(s, terms, p[j], n[j]);
+                auto same = [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); };
+                ASSERT_TRUE(same(l.ambient.x[j], e.ambient.x) && same(l.ambient.z[j], e.ambient.z)) << round;
+                for (std::size_t i = 0; i < s.lights.size(); ++i)
+                    ASSERT_TRUE(same(l.direct[i].x[j], e.direct[i].x) && same(l.direct[i].y[j], e.direct[i].y) &&
+                                same(l.direct[i].z[j], e.direct[i].z))
+                        << "light " << i << " lane " << j << " shininess " << shininess;
+            }
+        }
+    }
+}
+
+// Integer exponents (GL's shininess, spot exponents) are raised by repeated squaring in
+// double, rounded once: within one ulp of std::pow, and exactly 1 for the exponent 0.
+TEST(RasterLighting, IntegerPowersAreWithinAnUlpOfPow) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    for (int n : {0, 1, 2, 5, 16, 20, 77, 128})
+        for (int i = 0; i < 2000; ++i) {
+            float x = u(rng), got = lane_pow(x, float(n)), want = std::pow(x, float(n));
+            EXPECT_LE(std::abs(got - want), std::nextafter(want, 2.f) - want) << x << "^" << n;
+        }
+    EXPECT_EQ(lane_pow(0.f, 0.f), 1.f);
+    EXPECT_EQ(lane_pow(0.5f, 3.f), 0.125f);
 }

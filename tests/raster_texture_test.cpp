@@ -1,7 +1,10 @@
 // Textures (wrap, filters, mipmap LOD, environment modes) and the per-vertex shading modes.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <set>
 #include <string>
 
@@ -266,4 +269,41 @@ TEST(RasterLights, PointLightInsideTheSceneShadowsAllAround) {
     EXPECT_EQ(alpha_at({3, 0, 3}), 0.f);
     EXPECT_EQ(alpha_at({0, 0, 0.3f}), 0.f);
     EXPECT_EQ(alpha_at({-4, 0, 4}), 0.f);
+}
+
+// The batched sampler (eight fragments at once, lanes.h) gives each lane the bits that
+// sample_texture() gives it alone: every filter and wrap mode, magnified and minified, on
+// a power-of-two texture (masked wraps) and an odd-sized one, with partial batches.
+TEST(RasterTexture, BatchedSamplingIsSampleTextureLaneByLane) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> coord(-2.5f, 2.5f), deriv(-0.2f, 0.2f), tiny(-1e-3f, 1e-3f);
+    const Filter filters[] = {Filter::Nearest, Filter::Linear, Filter::NearestMipmapNearest,
+                              Filter::LinearMipmapNearest, Filter::NearestMipmapLinear, Filter::LinearMipmapLinear};
+    int lanes_checked = 0;
+    for (int size : {64, 24})
+        for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::ClampToBorder})
+            for (Filter min : filters)
+                for (Filter mag : {Filter::Nearest, Filter::Linear}) {
+                    Texture t;
+                    t.levels = build_mipmaps(make_checker(size, 6, {1, 0.5f, 0, 1}, {0, 0.2f, 1, 0.4f}));
+                    t.wrap_s = t.wrap_t = w;
+                    t.border = {0, 0.5f, 0, 0.5f};
+                    t.min_filter = min, t.mag_filter = mag;
+                    for (int round = 0; round < 40; ++round) {
+                        const int n = 1 + round % 8;
+                        float s[8], tt[8], d[4][8], rgba[4][8];
+                        for (int j = 0; j < 8; ++j) {
+                            s[j] = coord(rng), tt[j] = coord(rng);
+                            for (int k = 0; k < 4; ++k) d[k][j] = round % 3 ? deriv(rng) : tiny(rng);
+                        }
+                        sample_texture_batch(t, s, tt, d, n, rgba);
+                        for (int j = 0; j < n; ++j, ++lanes_checked) {
+                            Vec4 e = sample_texture(t, s[j], tt[j], {d[0][j], d[1][j], d[2][j], d[3][j]});
+                            for (int k = 0; k < 4; ++k)
+                                ASSERT_EQ(std::bit_cast<std::uint32_t>(rgba[k][j]), std::bit_cast<std::uint32_t>(e[k]))
+                                    << "size " << size << " lane " << j << " channel " << k;
+                        }
+                    }
+                }
+    EXPECT_GT(lanes_checked, 10000);
 }

@@ -234,9 +234,15 @@ struct LevelChoice {
 [[gnu::always_inline]] inline void bilinear_batch(const Texture& tex, const int* lv, const float* s, const float* t,
                                                   F4* out) {
     M8 w, h;
-    for (int j = 0; j < lanes; ++j) {
-        const MipLevel& l = tex.levels[std::size_t(lv[j])];
-        w[j] = l.width, h[j] = l.height;
+    bool one_level = true;  // the usual case: the batch's lanes share a level
+    for (int j = 1; j < lanes; ++j) one_level &= lv[j] == lv[0];
+    if (one_level) {
+        w = M8{} + tex.levels[std::size_t(lv[0])].width, h = M8{} + tex.levels[std::size_t(lv[0])].height;
+    } else {
+        for (int j = 0; j < lanes; ++j) {
+            const MipLevel& l = tex.levels[std::size_t(lv[j])];
+            w[j] = l.width, h[j] = l.height;
+        }
     }
     const F8 fu = load8(s) * __builtin_convertvector(w, F8) - 0.5f, fv = load8(t) * __builtin_convertvector(h, F8) - 0.5f;
     const M8 i0 = texel_floor8(fu), j0 = texel_floor8(fv);
@@ -249,8 +255,9 @@ struct LevelChoice {
         const M8 s0 = i0 & (w - 1), s1 = (i0 + 1) & (w - 1);
         const M8 r0 = (j0 & (h - 1)) * w, r1 = ((j0 + 1) & (h - 1)) * w;
         const M8 o00 = (r0 + s0) * 4, o10 = (r0 + s1) * 4, o01 = (r1 + s0) * 4, o11 = (r1 + s1) * 4;
+        const float* p0 = tex.levels[std::size_t(lv[0])].rgba.data();
         for (int j = 0; j < lanes; ++j) {
-            const float* p = tex.levels[std::size_t(lv[j])].rgba.data();
+            const float* p = one_level ? p0 : tex.levels[std::size_t(lv[j])].rgba.data();
             blend(j, load4(p + o00[j]), load4(p + o10[j]), load4(p + o01[j]), load4(p + o11[j]));
         }
         return;

@@ -18,6 +18,8 @@
 //      (closed ones far faces first, then near faces) or order-independent (the fragments
 //      of each sample sorted by depth, then composited);
 //   3. the pass's colour is added into the tile's accumulator.
+// In the colour pass, the fragments of Phong-lit and unlit objects are shaded eight of one
+// triangle at a time (shade_batch, lanes.h), with the bits they would have one at a time.
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>

@@ -14,7 +14,7 @@ set ylabel "mean abs error of comp vs llvmpipe's image (log)"
 set title "comp's rasterizer against Mesa llvmpipe: time vs error per scene (512^2 and 2048^2, 1 and 2 threads)"
 set grid
 set key inside left top box opaque
-set xrange [0.1:4]
+set xrange [0.05:4]
 set arrow from 1, graph 0 to 1, graph 1 nohead dashtype 2 lc rgb "#555555"
 colors = "#1f77b4 #d62728 #2ca02c #9467bd"
 t0 = "lit transparent cube"; t1 = "textured floor, fog, mipmaps"; t2 = "shadow-mapped cube"; t3 = "intersecting transparency (OIT)"

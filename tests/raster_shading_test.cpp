@@ -452,16 +452,22 @@ TEST(RasterLighting, EightLanesAreLightFragmentLaneByLane) {
     }
 }
 
-// Integer exponents (GL's shininess, spot exponents) are raised by repeated squaring in
-// double, rounded once: within one ulp of std::pow, and exactly 1 for the exponent 0.
-TEST(RasterLighting, IntegerPowersAreWithinAnUlpOfPow) {
+// Specular and spot powers (lanes.h: integer exponents by repeated squaring, others as
+// 2^(y log2 x), in double, rounded once) are within one ulp of std::pow, one fragment and
+// eight alike; exactly 1 for the exponent 0 and at x = 1, 0 at x = 0.
+TEST(RasterLighting, PowersAreWithinAnUlpOfPow) {
     std::mt19937 rng(3);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    for (int n : {0, 1, 2, 5, 16, 20, 77, 128})
-        for (int i = 0; i < 2000; ++i) {
-            float x = u(rng), got = lane_pow(x, float(n)), want = std::pow(x, float(n));
-            EXPECT_LE(std::abs(got - want), std::nextafter(want, 2.f) - want) << x << "^" << n;
-        }
+    std::uniform_real_distribution<float> u(0.f, 1.f), frac(0.01f, 128.f);
+    for (int i = 0; i < 20000; ++i) {
+        const float y = i % 4 == 0 ? float(i % 129) : (i % 4 == 1 ? 76.8f : frac(rng));
+        const float x = i % 7 ? u(rng) : 2 * u(rng);
+        const float got = lane_pow(x, y), want = std::pow(x, y);
+        ASSERT_TRUE(got == want || std::abs(got - want) <= std::nextafter(want, INFINITY) - want) << x << "^" << y;
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(lane_pow(splat(x), y)[i % 8]), std::bit_cast<std::uint32_t>(got));
+    }
+    for (float y : {0.f, 2.5f, 76.8f}) EXPECT_EQ(lane_pow(1.f, y), 1.f);
     EXPECT_EQ(lane_pow(0.f, 0.f), 1.f);
+    EXPECT_EQ(lane_pow(0.f, 2.5f), 0.f);
     EXPECT_EQ(lane_pow(0.5f, 3.f), 0.125f);
+    EXPECT_EQ(lane_pow(0.25f, 0.5f), 0.5f);
 }

@@ -106,10 +106,13 @@ template <class F>
     else return splat(x);
 }
 
-// x^y for x >= 0 (a specular or spot term). An integer y up to 128, as GL's shininess and
-// spot exponents usually are, by repeated squaring in double, rounded once: within half an
-// ulp and a hair of the exact power, as std::pow is (nearly always the same float). Other
-// exponents: std::pow lane by lane.
+// x^y for x >= 0 and 0 <= y <= 128 (a specular or spot term), in double and rounded once,
+// within a hair of half an ulp of the exact power, as std::pow is (nearly always the same
+// float), and the same in every lane and for one fragment. An integer y by repeated
+// squaring; any other as 2^(y log2 x): x = 2^e m with m in [sqrt(1/2), sqrt(2)),
+// log2 m = 2 atanh(z) / ln 2 with z = (m - 1) / (m + 1), |z| < 0.172, summed to z^17; then
+// 2^t = 2^n e^(f ln 2), n = round(t), |f ln 2| < 0.35, e^g summed to g^13 (the first terms
+// left out are below 1e-14 of the sums). x = 0, infinite or NaN lanes take std::pow.
 inline bool small_integer(float y) { return y >= 0 && y <= 128 && y == float(int(y)); }
 inline double pow_int(double x, int n) {
     double r = 1, b = x;
@@ -117,22 +120,56 @@ inline double pow_int(double x, int n) {
         if (n & 1) r *= b;
     return r;
 }
+typedef long long L4 __attribute__((vector_size(32)));
+template <class D, class L>
+[[gnu::always_inline]] inline D pow_positive(D x, double y) {
+    const double magic = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
+    const L bits = (L)x;
+    const L big = (L)((D)((bits & 0x000fffffffffffffLL) | 0x3ff0000000000000LL) > 1.4142135623730951);
+    D m = (D)((bits & 0x000fffffffffffffLL) | 0x3ff0000000000000LL);  // in [1, 2)
+    m = (D)((L)m - (big & 0x0010000000000000LL));                       // halved above sqrt(2)
+    const L e = (bits >> 52) - 1023 - big;                              // big is -1 there
+    const D z = (m - 1.0) / (m + 1.0), z2 = z * z;
+    D p = D{} + 2.0 / 17;
+    for (double c : {2.0 / 15, 2.0 / 13, 2.0 / 11, 2.0 / 9, 2.0 / 7, 2.0 / 5, 2.0 / 3, 2.0}) p = p * z2 + c;
+    const D log2x = ((D)(e + 0x4338000000000000LL) - magic) + p * z * 1.4426950408889634;  // 1 / ln 2
+    D t = y * log2x;
+    t = t < -200.0 ? D{} - 200.0 : (t > 200.0 ? D{} + 200.0 : t);  // beyond, a float is 0 or inf
+    const D n = (t + magic) - magic, g = (t - n) * 0.6931471805599453;
+    D q = D{} + 1.0 / 6227020800;  // 1 / 13!
+    for (double c : {1.0 / 479001600, 1.0 / 39916800, 1.0 / 3628800, 1.0 / 362880, 1.0 / 40320, 1.0 / 5040,
+                     1.0 / 720, 1.0 / 120, 1.0 / 24, 1.0 / 6, 0.5, 1.0, 1.0})
+        q = q * g + c;
+    const L scale = ((L)(n + (magic + 1023)) - 0x4338000000000000LL) << 52;  // 2^n's bits
+    return q * (D)scale;
+}
 [[gnu::always_inline]] inline float lane_pow(float x, float y) {
-    return small_integer(y) ? float(pow_int(double(x), int(y))) : std::pow(x, y);
+    if (small_integer(y)) return float(pow_int(double(x), int(y)));
+    if (!(x > 0) || x == INFINITY || !(y > 0 && y <= 128)) return std::pow(x, y);
+    typedef double D1 __attribute__((vector_size(8)));
+    typedef long long L1 __attribute__((vector_size(8)));
+    return float(pow_positive<D1, L1>(D1{double(x)}, double(y))[0]);
 }
 [[gnu::always_inline]] inline F8 lane_pow(F8 x, float y) {
-    F8 r;
+    D4 lo = __builtin_convertvector(__builtin_shufflevector(x, x, 0, 1, 2, 3), D4);
+    D4 hi = __builtin_convertvector(__builtin_shufflevector(x, x, 4, 5, 6, 7), D4);
     if (small_integer(y)) {
-        D4 lo = __builtin_convertvector(__builtin_shufflevector(x, x, 0, 1, 2, 3), D4);
-        D4 hi = __builtin_convertvector(__builtin_shufflevector(x, x, 4, 5, 6, 7), D4);
         D4 rl = D4{} + 1.0, rh = D4{} + 1.0;
         for (int n = int(y); n > 0; n >>= 1, lo *= lo, hi *= hi)
             if (n & 1) rl *= lo, rh *= hi;
-        auto fl = __builtin_convertvector(rl, F4);
-        auto fh = __builtin_convertvector(rh, F4);
-        return __builtin_shufflevector(fl, fh, 0, 1, 2, 3, 4, 5, 6, 7);
+        lo = rl, hi = rh;
+    } else if (y > 0 && y <= 128) {
+        lo = pow_positive<D4, L4>(lo, double(y)), hi = pow_positive<D4, L4>(hi, double(y));
+    } else {
+        F8 r;
+        for (int i = 0; i < lanes; ++i) r[i] = std::pow(x[i], y);
+        return r;
     }
-    for (int i = 0; i < lanes; ++i) r[i] = std::pow(x[i], y);
+    F8 r = __builtin_shufflevector(__builtin_convertvector(lo, F4), __builtin_convertvector(hi, F4), 0, 1, 2, 3, 4, 5,
+                                   6, 7);
+    if (!small_integer(y))
+        for (int i = 0; i < lanes; ++i)
+            if (!(x[i] > 0) || x[i] == INFINITY) r[i] = std::pow(x[i], y);
     return r;
 }
 

@@ -415,9 +415,9 @@ COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& s
 }
 
 // ---- Batches: up to eight fragments of one triangle shaded at once -------------------------
-// The colour pass of objects lit per fragment (Phong) or unlit interpolates their attributes
-// and lights them eight fragments at a time (lanes.h: each lane the scalar arithmetic, so
-// the same bits as shade()); shadows, texture filtering and fog then run per fragment.
+// The colour pass of objects lit per fragment (Phong) or unlit interpolates, lights,
+// textures and fogs their fragments eight at a time (lanes.h: each lane the scalar
+// arithmetic, so the same bits as shade()); only shadow-map lookups go lane by lane.
 
 struct Batch {
     int n = 0;
@@ -443,7 +443,8 @@ void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, st
 }
 
 // The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
-[[gnu::always_inline]] inline void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b, float (*ux)[lanes], float (*uy)[lanes]) {
+[[gnu::always_inline]] inline void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b,
+                                                      float (*ux)[lanes], float (*uy)[lanes]) {
     // Integers far below 2^53: these sums are exact, as the scan's integer steps are.
     double ex[3][lanes], ey[3][lanes];
     for (int i = 0; i < 3; ++i) {

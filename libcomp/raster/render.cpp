@@ -18,12 +18,15 @@
 //      (closed ones far faces first, then near faces) or order-independent (the fragments
 //      of each sample sorted by depth, then composited);
 //   3. the pass's colour is added into the tile's accumulator.
+// In the colour pass, the fragments of Phong-lit and unlit objects are shaded eight of one
+// triangle at a time (shade_batch, lanes.h), with the bits they would have one at a time.
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "comp/error.h"
@@ -31,12 +34,17 @@
 #include "comp/raster/render.h"
 #include "comp/suggest.h"
 #include "raster/fragment_ops.h"
+#include "raster/lanes.h"
 #include "raster/raster.h"
 #include "raster/render_budget.h"
 #include "raster/scene.h"
 #include "raster/shade.h"
 #include "raster/shadow.h"
 #include "raster/texture.h"
+
+// The batches' vector types (lanes.h) live only inside inlined code; GCC reports their ABI
+// note at the end of the file, so it is silenced for the whole file.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace comp::raster {
 
@@ -115,6 +123,7 @@ struct Drawing {
     std::vector<Item> in_order;
     std::vector<FragmentState> states;  // per frame object
     std::vector<LitTerms> terms;        // per frame object: its material's light products (lit passes)
+    std::vector<char> batched;          // per frame object: shaded eight fragments at a time (shade_batch)
 };
 
 // The colour, deep and shadow passes light their fragments; matte and depth do not.
@@ -249,26 +258,61 @@ Pixel shade_shadow(const Drawing& d, const Object& o, const LitTerms& terms, con
     return {0, 0, 0, total > 0 ? luminance(lost) / total : 0.f};
 }
 
-// A lit object's colour at a fragment: lit here (Phong) or interpolated from the vertices
-// (Gouraud, flat), each light's direct part dimmed by its shadow.
-Vec3 lit_color(const Drawing& d, const Object& o, const LitTerms& terms, const float* a, Vec3 p) {
-    const Scene& s = *d.frame.scene;
+// Gouraud and flat objects: the lighting interpolated from the vertices.
+Lighting interpolated_lighting(const Scene& s, const float* a) {
     Lighting l;
-    if (o.shading == Shading::Phong) {
-        Vec3 n = normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]});
-        l = light_fragment(s, terms, p, n);
-    } else {
-        l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
-        for (std::size_t i = 0; i < s.lights.size(); ++i)
-            l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
+    l.ambient = {a[a_amb], a[a_amb + 1], a[a_amb + 2]};
+    for (std::size_t i = 0; i < s.lights.size(); ++i)
+        l.direct[i] = {a[a_direct + 3 * i], a[a_direct + 3 * i + 1], a[a_direct + 3 * i + 2]};
+    return l;
+}
+
+// Light's shadow at one fragment, or at eight.
+// (Inlined, as the vector types need: lanes.h.)
+[[gnu::always_inline]] inline float lane_visibility(const LightShadow& shadow, const V3<float>& p) {
+    return shadow.visibility({p.x, p.y, p.z});
+}
+[[gnu::always_inline]] inline F8 lane_visibility(const LightShadow& shadow, const V3<F8>& p) {
+    F8 v;
+    for (int j = 0; j < lanes; ++j) v[j] = shadow.visibility({p.x[j], p.y[j], p.z[j]});
+    return v;
+}
+
+// The colour pass's straight colour and alpha before texturing, for one fragment or eight:
+// a lit object's lighting (lit here, Phong, or interpolated from the vertices, Gouraud and
+// flat) with each light's direct part dimmed by its shadow, then GL's clamp when asked;
+// an unlit one's colour times the vertex colour (vcol, va).
+template <class F>
+[[gnu::always_inline]] inline void base_color(const Drawing& d, const Object& o, const LightingLanes<F>& l,
+                                              const V3<F>& p, const V3<F>& vcol, F va, V3<F>& c, F& al) {
+    if (!o.lit) {
+        c = broadcast3<F>(o.color.xyz()) * vcol;
+        al = broadcast<F>(o.color.w * o.alpha) * va;  // opacity()
+        return;
     }
-    Vec3 c = l.ambient;
-    for (std::size_t i = 0; i < s.lights.size(); ++i) {
-        float vis = 1.f;
-        if (o.receive_shadows && d.map_of_light[i] >= 0) vis = d.maps[std::size_t(d.map_of_light[i])].visibility(p);
-        c += vis * l.direct[i];
+    c = l.ambient;
+    for (std::size_t i = 0; i < d.frame.scene->lights.size(); ++i) {
+        F vis = broadcast<F>(1.f);
+        if (o.receive_shadows && d.map_of_light[i] >= 0)
+            vis = lane_visibility(d.maps[std::size_t(d.map_of_light[i])], p);
+        c = c + vis * l.direct[i];
     }
-    return c;
+    if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
+    al = broadcast<F>(o.alpha);
+}
+
+// The premultiplied fragment colour out (r, g, b, a) after fog, in premultiplied form, and
+// GL's colour clamp when asked, for one fragment or eight.
+template <class F>
+[[gnu::always_inline]] inline void fog_and_clamp(const Scene& s, const Object& o, const V3<F>& p, F* out) {
+    if (s.fog.mode != FogMode::None) {
+        // f * C + (1 - f) * C_fog, both weighted by alpha.
+        F ff = fog_factor(s.fog, length(p));
+        for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (broadcast<F>(1.f) - ff) * broadcast<F>(s.fog.color[k]) * out[3];
+    }
+    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
+    if (o.clamp_color)
+        for (int k = 0; k < 3; ++k) out[k] = select(out[k] < F{}, F{}, select(out[3] < out[k], out[3], out[k]));
 }
 
 // A sample: the edge functions' values there (which scan() gives), from which every
@@ -307,26 +351,13 @@ Pixel straight_fragment(const Scene& s, const Object& o, Vec3 c, float al, Vec3 
     return {c.x, c.y, c.z, al};
 }
 
-// The colour pass: lighting or the unlit colour, then the texture, then fog; premultiplied,
+// The colour pass from a fragment's attributes, its lighting (lit objects) and its filtered
+// texel (textured ones): the lit or unlit colour, then the texture, then fog; premultiplied,
 // or (straight) the straight colour a GL program's fragment has, for GL's blend factors.
-Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sample& sample, bool straight = false) {
-    const Frame& f = d.frame;
-    const Object& o = *f.objects[std::size_t(t.object)].obj;
-    const Scene& s = *f.scene;
-    Vec3 p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
-    Vec3 c;
-    float al;
-    if (o.lit) {
-        c = lit_color(d, o, d.terms[std::size_t(t.object)], a, p);
-        if (o.clamp_color) c = clamp01(c);  // GL clamps the lit colour before texturing
-        al = o.alpha;
-    } else {
-        c = Vec3{o.color.x, o.color.y, o.color.z} * Vec3{a[a_col], a[a_col + 1], a[a_col + 2]};
-        al = opacity(o, a);
-    }
+Pixel color_fragment(const Drawing& d, const Object& o, const float* a, const Lighting& l, Vec4 tex, bool straight) {
+    const Scene& s = *d.frame.scene;
+    const V3<float> p{a[a_pos], a[a_pos + 1], a[a_pos + 2]};
     Pixel out;
-    Vec4 tex{1, 1, 1, 1};
-    if (o.texture) tex = texel(f, t, *o.texture, a + a_uv, sample);
     if (o.premultiplied) {
         // (c, a) already multiplied: scaled by the vertex colour and the opacity as a whole.
         float va = a[a_col + 3];
@@ -337,23 +368,32 @@ Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sam
         }
         out = {pc.x * o.alpha, pc.y * o.alpha, pc.z * o.alpha, pc.w * o.alpha};
     } else {
-        if (o.texture) {
-            Vec4 r = apply_texture(o.texture->env, o.texture->env_color, c, al, tex);
-            c = r.xyz();
-            al = r.w;
-        }
-        if (straight) return straight_fragment(s, o, c, al, p);
+        LightingLanes<float> ll;
+        ll.ambient = {l.ambient.x, l.ambient.y, l.ambient.z};
+        for (std::size_t i = 0; i < s.lights.size(); ++i) ll.direct[i] = {l.direct[i].x, l.direct[i].y, l.direct[i].z};
+        V3<float> c;
+        float al;
+        base_color<float>(d, o, ll, p, {a[a_col], a[a_col + 1], a[a_col + 2]}, a[a_col + 3], c, al);
+        if (o.texture) texture_env<float>(o.texture->env, o.texture->env_color, c, al, {tex.x, tex.y, tex.z}, tex.w);
+        if (straight) return straight_fragment(s, o, {c.x, c.y, c.z}, al, {p.x, p.y, p.z});
         out = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
     }
-    if (s.fog.mode != FogMode::None) {
-        // Fog in premultiplied form: f * C + (1 - f) * C_fog, both weighted by alpha.
-        float ff = fog_factor(s.fog, length(p));
-        for (int k = 0; k < 3; ++k) out[k] = ff * out[k] + (1.f - ff) * s.fog.color[k] * out[3];
-    }
-    // GL's fragment colour clamp, in premultiplied form: the straight colour within [0, 1].
-    if (o.clamp_color)
-        for (int k = 0; k < 3; ++k) out[k] = std::clamp(out[k], 0.f, out[3]);
+    fog_and_clamp<float>(s, o, p, out.data());
     return out;
+}
+
+// The colour pass at one sample (straight: see color_fragment).
+Pixel shade_color(const Drawing& d, const Triangle& t, const float* a, const Sample& sample, bool straight = false) {
+    const Frame& f = d.frame;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
+    Lighting l;
+    if (o.lit && o.shading == Shading::Phong)
+        l = light_fragment(*f.scene, d.terms[std::size_t(t.object)], {a[a_pos], a[a_pos + 1], a[a_pos + 2]},
+                           normalize({a[a_nrm], a[a_nrm + 1], a[a_nrm + 2]}));
+    else if (o.lit)
+        l = interpolated_lighting(*f.scene, a);
+    Vec4 tex = o.texture ? texel(f, t, *o.texture, a + a_uv, sample) : Vec4{1, 1, 1, 1};
+    return color_fragment(d, o, a, l, tex, straight);
 }
 
 // The fragment of triangle t at a sample, in the frame's pass (straight: see shade_color).
@@ -372,6 +412,90 @@ COMP_RASTER_HOT Pixel shade(const Drawing& d, const Triangle& t, const Sample& s
     if (f.pass == Pass::Shadow)
         return shade_shadow(d, o, d.terms[std::size_t(t.object)], a, {a[a_pos], a[a_pos + 1], a[a_pos + 2]});
     return shade_color(d, t, a, sample, straight);
+}
+
+// ---- Batches: up to eight fragments of one triangle shaded at once -------------------------
+// The colour pass of objects lit per fragment (Phong) or unlit interpolates, lights,
+// textures and fogs their fragments eight at a time (lanes.h: each lane the scalar
+// arithmetic, so the same bits as shade()); only shadow-map lookups go lane by lane.
+
+struct Batch {
+    int n = 0;
+    double e[3][lanes];  // each lane's edge values (exact integers); lanes from n on repeat lane 0's
+    int pixel[lanes];
+    float z[lanes];
+};
+
+// Whether shade_batch() can take an object's fragments.
+bool batchable(const Frame& f, const Object& o) {
+    return f.pass == Pass::Color && !o.premultiplied && (!o.lit || o.shading == Shading::Phong);
+}
+
+void add_lane(Batch& b, int pixel, float z, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
+    b.pixel[b.n] = pixel, b.z[b.n] = z;
+    b.e[0][b.n] = double(e0), b.e[1][b.n] = double(e1), b.e[2][b.n] = double(e2);
+    ++b.n;
+}
+
+// The batch's attribute k, eight lanes.
+[[gnu::always_inline]] inline V3<F8> load3(const float (*a)[lanes], int k) {
+    return {load8(a[k]), load8(a[k + 1]), load8(a[k + 2])};
+}
+
+// The texture coordinates one pixel right and one down of each lane (texel()'s derivatives).
+[[gnu::always_inline]] inline void texture_neighbours(const Frame& f, const Triangle& t, const Batch& b,
+                                                      float (*ux)[lanes], float (*uy)[lanes]) {
+    // Integers far below 2^53: these sums are exact, as the scan's integer steps are.
+    double ex[3][lanes], ey[3][lanes];
+    for (int i = 0; i < 3; ++i) {
+        const double dx = double(t.edge[i].a * subpixel), dy = double(t.edge[i].b * subpixel);
+        for (int j = 0; j < lanes; ++j) ex[i][j] = b.e[i][j] + dx, ey[i][j] = b.e[i][j] + dy;
+    }
+    interpolate_batch(f.list, t, ex, {a_uv, 2}, ux);
+    interpolate_batch(f.list, t, ey, {a_uv, 2}, uy);
+}
+
+// The batch's texels, eight lanes (rgb, alpha).
+[[gnu::always_inline]] inline void sample_batch(const Frame& f, const Triangle& t, const Texture& texture,
+                                                const Batch& b, const float (*a)[lanes], V3<F8>& tc, F8& ta) {
+    float ux[2][lanes], uy[2][lanes];
+    texture_neighbours(f, t, b, ux, uy);
+    const F8 u = load8(a[a_uv]), v = load8(a[a_uv + 1]);
+    const F8 deriv[4] = {load8(ux[0]) - u, load8(ux[1]) - v, load8(uy[0]) - u, load8(uy[1]) - v};
+    float d8[4][lanes], rgba[4][lanes];
+    std::memcpy(d8, deriv, sizeof d8);
+    sample_texture_batch(texture, a[a_uv], a[a_uv + 1], d8, b.n, rgba);
+    tc = {load8(rgba[0]), load8(rgba[1]), load8(rgba[2])};
+    ta = load8(rgba[3]);
+}
+
+// shade() of each of the batch's lanes, into out[0 .. b.n - 1]: color_fragment's steps,
+// eight lanes at a time.
+COMP_RASTER_HOT void shade_batch(const Drawing& d, const Triangle& t, Batch& b, Pixel* out) {
+    const Frame& f = d.frame;
+    const Scene& s = *f.scene;
+    const Object& o = *f.objects[std::size_t(t.object)].obj;
+    for (int i = 0; i < 3; ++i)
+        for (int j = b.n; j < lanes; ++j) b.e[i][j] = b.e[i][0];
+    float a[a_amb][lanes];
+    // A lit object reads no vertex colour (its colour is the lighting's).
+    interpolate_batch(f.list, t, b.e, {0, o.lit ? int(a_col) : int(a_amb)}, a);
+    const V3<F8> p = load3(a, a_pos);
+    LightingLanes<F8> light;
+    if (o.lit) light_lanes<F8>(s, d.terms[std::size_t(t.object)], p, normalize(load3(a, a_nrm)), light);
+    V3<F8> c;
+    F8 al;
+    if (o.lit) base_color<F8>(d, o, light, p, V3<F8>{}, F8{}, c, al);
+    else base_color<F8>(d, o, light, p, load3(a, a_col), load8(a[a_col + 3]), c, al);
+    if (o.texture) {
+        V3<F8> tc;
+        F8 ta;
+        sample_batch(f, t, *o.texture, b, a, tc, ta);
+        texture_env<F8>(o.texture->env, o.texture->env_color, c, al, tc, ta);
+    }
+    F8 rgba[4] = {c.x * al, c.y * al, c.z * al, al};  // the fragment output (alpha * rgb, alpha)
+    fog_and_clamp<F8>(s, o, p, rgba);
+    for (int j = 0; j < b.n; ++j) out[j] = {rgba[0][j], rgba[1][j], rgba[2][j], rgba[3][j]};
 }
 
 // ---- The tile loop ------------------------------------------------------------------------
@@ -432,9 +556,21 @@ void draw_opaque(const Drawing& d, Tile& tile, int ox, int oy) {
     }
 }
 
-// Each visible sample is shaded once, whatever the overdraw was.
+// The batch's fragments shaded into the tile's colour; the batch is emptied.
+void flush_visible(const Drawing& d, Tile& tile, Batch& b, int tri) {
+    if (b.n == 0) return;
+    Pixel c[lanes];
+    shade_batch(d, d.frame.list.tris[std::size_t(tri)], b, c);
+    for (int j = 0; j < b.n; ++j) tile.color[b.pixel[j]] = c[j];
+    b.n = 0;
+}
+
+// Each visible sample is shaded once, whatever the overdraw was; those of a batched object
+// eight of one triangle at a time.
 void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
     const Frame& f = d.frame;
+    Batch batch;
+    int batch_tri = -1;
     for (int py = tile.box.y0; py < tile.box.y1; ++py)
         for (int px = tile.box.x0; px < tile.box.x1; ++px) {
             int k = tile.index(px, py);
@@ -446,10 +582,16 @@ void shade_visible(const Drawing& d, Tile& tile, int ox, int oy) {
                 interpolate_edges(f.list, t, sample.e, {a_pos + 2, 1}, &z);
                 tile.zmin[k] = std::min(tile.zmin[k], -z);  // eye distance along the view axis
                 tile.color[k] = {1, 1, 1, 1};
+            } else if (d.batched[std::size_t(t.object)]) {
+                if (tile.vis[k] != batch_tri) flush_visible(d, tile, batch, batch_tri);
+                batch_tri = tile.vis[k];
+                add_lane(batch, k, 0.f, sample.e[0], sample.e[1], sample.e[2]);
+                if (batch.n == lanes) flush_visible(d, tile, batch, batch_tri);
             } else {
                 tile.color[k] = shade(d, t, sample);
             }
         }
+    flush_visible(d, tile, batch, batch_tri);
 }
 
 // Premultiplied over, glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA).
@@ -458,31 +600,50 @@ void blend_over(Pixel& dst, const Pixel& c) {
     for (int ch = 0; ch < 4; ++ch) dst[ch] = c[ch] + keep * dst[ch];
 }
 
+// A transparent fragment that passed the depth test: kept (order-independent) or blended.
+void transparent_fragment(const Drawing& d, const Object& o, Tile& tile, int k, float z, const Pixel& c,
+                          std::uint32_t& order) {
+    if (d.oit) {
+        if (tile.frags.size() == tile.frags.capacity())
+            reserve_fragments(*d.frame.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
+                              d.tiles_at_once);
+        tile.frags.push_back({k, z, order++, c});
+        return;
+    }
+    blend_over(tile.color[k], c);
+    if (o.depth_write) tile.depth[k] = z;
+}
+
 // 2. Transparent objects, blended as they come or, order-independent, kept as fragments.
+// A triangle covers each sample once, so its fragments may be shaded in batches before
+// they are blended: none of them reads what another writes.
 void draw_transparent(const Drawing& d, Tile& tile, int ox, int oy) {
     const Frame& f = d.frame;
     std::uint32_t order = 0;
     tile.frags.clear();
+    Batch b;
+    Pixel c[lanes];
     for (const Item& item : d.transparent) {
         const Object& o = *f.objects[std::size_t(item.object)].obj;
+        const bool batched = d.batched[std::size_t(item.object)];
         for (std::uint32_t ti : tile.bins[std::size_t(item.object)]) {
             const Triangle& t = f.list.tris[ti];
             if (!passes_cull(item.cull, t.front)) continue;
+            auto flush = [&] {
+                if (b.n == 0) return;
+                shade_batch(d, t, b, c);
+                for (int j = 0; j < b.n; ++j) transparent_fragment(d, o, tile, b.pixel[j], b.z[j], c[j], order);
+                b.n = 0;
+            };
             scan(t, tile.box, ox, oy, [&](int px, int py, std::int64_t e0, std::int64_t e1, std::int64_t e2) {
                 int k = tile.index(px, py);
                 float z = depth_at(t, e0, e1, e2);
                 if (o.depth_test && !(z < tile.depth[k])) return;
-                Pixel c = shade(d, t, {{e0, e1, e2}});
-                if (d.oit) {
-                    if (tile.frags.size() == tile.frags.capacity())
-                        reserve_fragments(*f.scene, std::max<std::size_t>(64, 2 * tile.frags.size()), sizeof(Fragment),
-                                          d.tiles_at_once);
-                    tile.frags.push_back({k, z, order++, c});
-                    return;
-                }
-                blend_over(tile.color[k], c);
-                if (o.depth_write) tile.depth[k] = z;
+                if (!batched) return transparent_fragment(d, o, tile, k, z, shade(d, t, {{e0, e1, e2}}), order);
+                add_lane(b, k, z, e0, e1, e2);
+                if (b.n == lanes) flush();
             });
+            flush();
         }
     }
 }
@@ -803,6 +964,7 @@ void prepare(Drawing& d, tbb::task_arena& arena) {
     build_shadow_maps(d, arena);
     if (lit_pass(d.frame.pass))
         for (const DrawObject& o : d.frame.objects) d.terms.push_back(lit_terms(*d.frame.scene, o.obj->material));
+    for (const DrawObject& o : d.frame.objects) d.batched.push_back(batchable(d.frame, *o.obj));
 }
 
 }  // namespace

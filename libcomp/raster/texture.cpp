@@ -3,12 +3,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "comp/error.h"
 #include "comp/files.h"
 #include "comp/io.h"
 #include "comp/limits.h"
+#include "raster/lanes.h"
 #include "raster/scene_limits.h"
+
+// The batch's vector types (lanes.h) live only inside inlined code; GCC reports their ABI
+// note at the end of the file, so it is silenced for the whole file.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace comp::raster {
 
@@ -163,42 +169,161 @@ COMP_RASTER_HOT Vec4 sample_level(const Texture& tex, const MipLevel& l, float s
     return lerp(bottom, top, b);
 }
 
-}  // namespace
+// Which level or levels a fragment samples for its lambda, and how, as GL 1.x section 3.8.8
+// chooses them: `second` >= 0 means a blend of two levels, weight f on the second.
+struct LevelChoice {
+    int first, second;
+    float f;
+    bool linear;
+};
 
-float texture_lod(const Texture& tex, const TexDerivs& d) {
-    float w = float(tex.levels[0].width), h = float(tex.levels[0].height);
-    // hypot of floats in double, which cannot overflow or lose precision there, rounded once.
-    auto hypot = [](float a, float b) { return float(std::sqrt(double(a) * double(a) + double(b) * double(b))); };
-    float rx = hypot(d.dsdx * w, d.dtdx * h), ry = hypot(d.dsdy * w, d.dtdy * h);
-    float rho = std::max(rx, ry);
-    return rho > 0 ? std::log2(rho) : -1e30f;
-}
-
-COMP_RASTER_HOT Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
-    float lambda = texture_lod(tex, d);
+[[gnu::always_inline]] inline LevelChoice choose_levels(const Texture& tex, float lambda) {
     // lambda <= 0: a texel covers at least a pixel, magnification.
-    if (lambda <= 0.f) return sample_level(tex, tex.levels[0], s, t, tex.mag_filter == Filter::Linear);
+    if (lambda <= 0.f) return {0, -1, 0.f, tex.mag_filter == Filter::Linear};
     int last = int(tex.levels.size()) - 1;
     switch (tex.min_filter) {
-        case Filter::Nearest: return sample_level(tex, tex.levels[0], s, t, false);
-        case Filter::Linear: return sample_level(tex, tex.levels[0], s, t, true);
+        case Filter::Nearest: return {0, -1, 0.f, false};
+        case Filter::Linear: return {0, -1, 0.f, true};
         case Filter::NearestMipmapNearest:
         case Filter::LinearMipmapNearest: {
             // The level nearest to lambda: d = ceil(lambda + 1/2) - 1, as the GL spec rounds.
             // (lambda is clamped first: it is +inf for an infinite footprint.)
             int lv = int(std::ceil(std::min(lambda, float(last)) + 0.5f)) - 1;
-            return sample_level(tex, tex.levels[std::max(lv, 0)], s, t, tex.min_filter == Filter::LinearMipmapNearest);
+            return {std::max(lv, 0), -1, 0.f, tex.min_filter == Filter::LinearMipmapNearest};
         }
         case Filter::NearestMipmapLinear:
         case Filter::LinearMipmapLinear: {
             bool lin = tex.min_filter == Filter::LinearMipmapLinear;
-            if (lambda >= float(last)) return sample_level(tex, tex.levels[last], s, t, lin);
+            if (lambda >= float(last)) return {last, -1, 0.f, lin};
             int lv = int(std::floor(lambda));
-            float f = lambda - float(lv);
-            return lerp(sample_level(tex, tex.levels[lv], s, t, lin), sample_level(tex, tex.levels[lv + 1], s, t, lin), f);
+            return {lv, lv + 1, lambda - float(lv), lin};
         }
     }
-    return {};
+    return {0, -1, 0.f, false};
+}
+
+// texel_floor() lane by lane.
+[[gnu::always_inline]] inline M8 texel_floor8(F8 x) {
+    const F8 lim = splat(float(1 << 30));
+    F8 c = select(x < -lim, -lim, select(lim < x, lim, x));  // std::clamp
+    M8 i = __builtin_convertvector(c, M8);                   // truncation, as int(c)
+    i += c < __builtin_convertvector(i, F8);                 // -1 where truncation rounded up
+    return select(x != x, M8{}, i);                          // NaN reads as 0
+}
+
+[[gnu::always_inline]] inline F4 load4(const float* p) {
+    F4 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// Whether every lane's level repeats with a power-of-two side and its texel offsets fit an
+// int: then wrapping is a mask, eight lanes at a time (wrap_index() gives the same).
+[[gnu::always_inline]] inline bool masks_wrap(const Texture& tex, M8 w, M8 h) {
+    if (tex.wrap_s != Wrap::Repeat || tex.wrap_t != Wrap::Repeat) return false;
+    if (std::int64_t(tex.levels[0].width) * tex.levels[0].height > (std::int64_t(1) << 28)) return false;
+    const M8 odd = (w & (w - 1)) | (h & (h - 1));
+    for (int j = 0; j < lanes; ++j)
+        if (odd[j]) return false;
+    return true;
+}
+
+// sample_level(linear) for eight lanes, lane j on level lv[j] at (s[j], t[j]): the texel
+// coordinates, floors, weights (and masked wraps) eight at a time, each lane's four taps
+// blended four channels at a time.
+[[gnu::always_inline]] inline void bilinear_batch(const Texture& tex, const int* lv, const float* s, const float* t,
+                                                  F4* out) {
+    M8 w, h;
+    bool one_level = true;  // the usual case: the batch's lanes share a level
+    for (int j = 1; j < lanes; ++j) one_level &= lv[j] == lv[0];
+    if (one_level) {
+        w = M8{} + tex.levels[std::size_t(lv[0])].width, h = M8{} + tex.levels[std::size_t(lv[0])].height;
+    } else {
+        for (int j = 0; j < lanes; ++j) {
+            const MipLevel& l = tex.levels[std::size_t(lv[j])];
+            w[j] = l.width, h[j] = l.height;
+        }
+    }
+    const F8 fu = load8(s) * __builtin_convertvector(w, F8) - 0.5f, fv = load8(t) * __builtin_convertvector(h, F8) - 0.5f;
+    const M8 i0 = texel_floor8(fu), j0 = texel_floor8(fv);
+    const F8 a = fu - __builtin_convertvector(i0, F8), b = fv - __builtin_convertvector(j0, F8);
+    auto blend = [&](int j, F4 t00, F4 t10, F4 t01, F4 t11) {
+        const F4 bottom = t00 + (t10 - t00) * a[j], top = t01 + (t11 - t01) * a[j];
+        out[j] = bottom + (top - bottom) * b[j];
+    };
+    if (masks_wrap(tex, w, h)) {
+        const M8 s0 = i0 & (w - 1), s1 = (i0 + 1) & (w - 1);
+        const M8 r0 = (j0 & (h - 1)) * w, r1 = ((j0 + 1) & (h - 1)) * w;
+        const M8 o00 = (r0 + s0) * 4, o10 = (r0 + s1) * 4, o01 = (r1 + s0) * 4, o11 = (r1 + s1) * 4;
+        const float* p0 = tex.levels[std::size_t(lv[0])].rgba.data();
+        for (int j = 0; j < lanes; ++j) {
+            const float* p = one_level ? p0 : tex.levels[std::size_t(lv[j])].rgba.data();
+            blend(j, load4(p + o00[j]), load4(p + o10[j]), load4(p + o01[j]), load4(p + o11[j]));
+        }
+        return;
+    }
+    const F4 border = {tex.border.x, tex.border.y, tex.border.z, tex.border.w};
+    for (int j = 0; j < lanes; ++j) {
+        const MipLevel& l = tex.levels[std::size_t(lv[j])];
+        int s0 = wrap_index(i0[j], l.width, tex.wrap_s), s1 = wrap_index(i0[j] + 1, l.width, tex.wrap_s);
+        int t0 = wrap_index(j0[j], l.height, tex.wrap_t), t1 = wrap_index(j0[j] + 1, l.height, tex.wrap_t);
+        auto at = [&](int ws, int wt) { return ws < 0 || wt < 0 ? border : load4(l.texel(ws, wt)); };
+        blend(j, at(s0, t0), at(s1, t0), at(s0, t1), at(s1, t1));
+    }
+}
+
+// texture_lod() for one fragment or eight, from the derivatives of s and t along x and y.
+template <class F>
+[[gnu::always_inline]] inline F lod(const Texture& tex, F dsdx, F dtdx, F dsdy, F dtdy) {
+    const F w = broadcast<F>(float(tex.levels[0].width)), h = broadcast<F>(float(tex.levels[0].height));
+    F rx = lane_hypot(dsdx * w, dtdx * h), ry = lane_hypot(dsdy * w, dtdy * h);
+    F rho = lane_max(rx, ry);
+    return select(rho > F{}, lane_log2(rho), broadcast<F>(-1e30f));
+}
+[[gnu::always_inline]] inline float lod(const Texture& tex, const TexDerivs& d) {
+    return lod<float>(tex, d.dsdx, d.dtdx, d.dsdy, d.dtdy);
+}
+
+}  // namespace
+
+float texture_lod(const Texture& tex, const TexDerivs& d) { return lod(tex, d); }
+
+COMP_RASTER_HOT Vec4 sample_texture(const Texture& tex, float s, float t, const TexDerivs& d) {
+    const LevelChoice c = choose_levels(tex, lod(tex, d));
+    Vec4 r = sample_level(tex, tex.levels[std::size_t(c.first)], s, t, c.linear);
+    if (c.second < 0) return r;
+    return lerp(r, sample_level(tex, tex.levels[std::size_t(c.second)], s, t, c.linear), c.f);
+}
+
+COMP_RASTER_HOT void sample_texture_batch(const Texture& tex, const float* s, const float* t, const float (*deriv)[8],
+                                          int n, float (*rgba)[8]) {
+    const F8 lambda = lod<F8>(tex, load8(deriv[0]), load8(deriv[1]), load8(deriv[2]), load8(deriv[3]));
+    LevelChoice c[lanes];
+    bool linear = true, two = false;
+    for (int j = 0; j < lanes; ++j) {
+        c[j] = choose_levels(tex, lambda[j < n ? j : 0]);
+        linear &= c[j].linear, two |= c[j].second >= 0;
+    }
+    if (!linear) {  // nearest lanes: one at a time
+        for (int j = 0; j < n; ++j) {
+            Vec4 r = sample_texture(tex, s[j], t[j], {deriv[0][j], deriv[1][j], deriv[2][j], deriv[3][j]});
+            for (int k = 0; k < 4; ++k) rgba[k][j] = r[k];
+        }
+        return;
+    }
+    int lv[lanes];
+    F4 first[lanes], second[lanes];
+    for (int j = 0; j < lanes; ++j) lv[j] = c[j].first;
+    bilinear_batch(tex, lv, s, t, first);
+    if (two) {
+        for (int j = 0; j < lanes; ++j) lv[j] = c[j].second >= 0 ? c[j].second : lv[j];
+        bilinear_batch(tex, lv, s, t, second);
+    }
+    for (int j = 0; j < n; ++j) {
+        // lerp() of the two levels, four channels at once.
+        const F4 r = c[j].second < 0 ? first[j] : first[j] + (second[j] - first[j]) * c[j].f;
+        for (int k = 0; k < 4; ++k) rgba[k][j] = r[k];
+    }
 }
 
 }  // namespace comp::raster

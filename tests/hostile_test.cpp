@@ -953,6 +953,36 @@ TEST_F(Hostile, EveryByteOfADeepZipsChunkCorruptedGivesAnErrorNamingTheFile) {
     EXPECT_GT(by_the_chunk_checks, 0) << "none of the " << errors << " errors came from the chunk checks";
 }
 
+// Every byte of a flat ZIP file's last 200 bytes (the end of its first chunk's zlib stream
+// and all of the last chunk) changed in turn, in float and in half: the reader's own ZIP
+// step (exr_zip.cpp, which sums, interleaves and scatters a chunk's lines straight into the
+// image) ends each read in the image or in an error naming the file, never a crash.
+TEST_F(Hostile, EveryByteOfAFlatZipChunkCorruptedGivesAnErrorNamingTheFile) {
+    comp::Image img(comp::Box{0, 0, 13, 20}, comp::Box{0, 0, 13, 20}, comp::Init::Zero);  // chunks of 16 and 4 rows
+    for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < 13; ++x) img.set(x, y, {0.01f * float(x), 0.02f * float(y), 0.5f, 1.f});
+    for (const char* type : {"float", "half"}) {
+        comp::WriteOptions o;
+        o.data_type = type;
+        o.compression = "zip";
+        comp::write(img, path("good.exr"), o);
+        const std::string good = slurp(path("good.exr"));
+        int errors = 0;
+        for (std::size_t i = good.size() > 200 ? good.size() - 200 : 0; i < good.size(); ++i) {
+            std::string bytes = good;
+            bytes[i] = char(bytes[i] ^ 0x5a);
+            comp::test::write_text(path("bad.exr"), bytes);
+            try {
+                (void)comp::read(path("bad.exr"));
+            } catch (const comp::Error& e) {
+                ++errors;
+                EXPECT_TRUE(has(e.what(), path("bad.exr"))) << type << " byte " << i << ": " << e.what();
+            }
+        }
+        EXPECT_GT(errors, 0) << type;
+    }
+}
+
 // The chunk's count becomes 10^8 (2.4 GB of samples in a file of a few hundred bytes), and
 // its unpacked size 1.6 GB to agree, which is all OpenEXR checks a chunk's counts against.
 TEST_F(Hostile, ADeepExrWhoseCountsDeclareMoreSamplesThanItsSizeIsRefusedBeforeTheSamples) {

@@ -480,6 +480,47 @@ TEST_F(IoTest, FastExrReaderEqualsOpenImageIO) {
                 }
 }
 
+// ZIP and ZIPS chunks whose lines hold a channel comp skips (C, sorted between B and G, in
+// half beside float colour) or a grey channel alone: the ZIP step (exr_zip.cpp) sums through
+// the skipped bytes and copies each wanted channel to its place, as OpenEXRCore would.
+TEST_F(IoTest, FastExrReaderSkipsUnwantedChannelsOfZipChunks) {
+    const int w = 37, h = 29;
+    for (const char* compression : {"zip", "zips"})
+        for (bool grey : {false, true}) {
+            const OIIO::TypeDesc type = grey ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+            const int nch = grey ? 1 : 5;
+            OIIO::ImageSpec spec(w, h, nch, type);
+            if (grey) {
+                spec.channelnames = {"Y"};
+            } else {
+                spec.channelnames = {"R", "G", "B", "A", "C"};
+                spec.alpha_channel = 3;
+                spec.channelformats = {type, type, type, type, OIIO::TypeDesc::HALF};
+            }
+            spec.attribute("compression", compression);
+            std::vector<float> v(std::size_t(w) * h * nch);
+            for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(float(i) * 0.29f) * 3.f;
+            const std::string path = file("skip.exr");
+            auto out = OIIO::ImageOutput::create(path);
+            ASSERT_TRUE(out->open(path, spec)) << out->geterror();
+            ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, v.data()));
+            ASSERT_TRUE(out->close());
+            SCOPED_TRACE(std::string(compression) + (grey ? " grey" : " RGBA + C"));
+            comp::ReadReport rep;
+            std::optional<Image> fast = comp::exr::read(path, {}, rep);
+            ASSERT_TRUE(fast.has_value());
+            auto ref = read_raw<float>(path);
+            ASSERT_EQ(ref.size(), v.size());
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const float* r = &ref[(std::size_t(y) * w + x) * nch];
+                    const float* p = fast->pixel(x, y);
+                    for (int c = 0; c < 3; ++c) ASSERT_TRUE(same_bits(p[c], r[grey ? 0 : c])) << x << "," << y << "," << c;
+                    ASSERT_TRUE(same_bits(p[3], grey ? 1.f : r[3])) << x << "," << y;
+                }
+        }
+}
+
 TEST_F(IoTest, ExrCompressionChoiceIsHonoured) {
     Image img = hdr_image(false);
     for (const char* c : {"none", "zip", "piz", "pxr24", "b44", "dwaa"}) {

@@ -103,6 +103,10 @@ struct ZipChunkWriter::State {
     int lines;              // scanlines per chunk
     int next_y;
     tbb::enumerable_thread_specific<std::unique_ptr<Encoder>> encoders;
+    // The pipeline's tokens, kept from one write_pixels to the next: each holds a chunk's
+    // deflated bytes, and a fresh chunk-sized buffer per token per band would cost its
+    // zero-fill and first-touch page faults every band.
+    std::vector<Token> slots;
     // Rows of a chunk not yet complete, one plane per channel, and the slices over them.
     std::vector<std::vector<char>> staged;
     Imf::FrameBuffer staged_fb;
@@ -161,7 +165,7 @@ void ZipChunkWriter::State::encode(Encoder& e, Token& t, const Imf::FrameBuffer&
 // `tokens` are in flight, so chunk k's slot, k % tokens, is free when k enters).
 void ZipChunkWriter::State::write_chunks(const Imf::FrameBuffer& fb, int from, int to) {
     const std::size_t tokens = std::size_t(2 * std::max(1, tbb::info::default_concurrency()));
-    std::vector<Token> slots(tokens);
+    if (slots.size() < tokens) slots.resize(tokens);
     std::size_t k = 0;
     int y = from;
     tbb::parallel_pipeline(

@@ -2,10 +2,14 @@
 // whole buffer 2-3x faster than zlib's streaming inflate; an EXR chunk is a whole buffer.
 #include "exr_zip.h"
 
+#include <algorithm>
+
 #include <cstring>
 #include <new>
 
 #include <libdeflate.h>
+
+#include "pages.h"
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -13,52 +17,79 @@
 namespace comp::detail {
 namespace {
 
-// Undoes the ZIP predictor: each byte was stored as the difference (+128) from the one
-// before it, so the bytes are a running sum. SSE2 sums 16 at a time (shift-and-add in four
-// steps, then the previous block's last byte added to all); the scalar loop does the rest.
-// The carry from block to block stays in a register (its last byte spread to all 16 lanes
-// by three unpacks), so the blocks' own sums do not wait on a store and a reload.
-void undo_deltas(std::uint8_t* bytes, std::size_t n) {
-    std::size_t i = 1;
-#if defined(__SSE2__)
-    if (n > 16) {
-        const __m128i bias = _mm_set1_epi8(char(-128));
-        __m128i carry = _mm_set1_epi8(char(bytes[0]));
-        for (; i + 16 <= n; i += 16) {
-            __m128i x = _mm_add_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(bytes + i)), bias);
-            x = _mm_add_epi8(x, _mm_slli_si128(x, 1));
-            x = _mm_add_epi8(x, _mm_slli_si128(x, 2));
-            x = _mm_add_epi8(x, _mm_slli_si128(x, 4));
-            x = _mm_add_epi8(x, _mm_slli_si128(x, 8));
-            x = _mm_add_epi8(x, carry);
-            _mm_storeu_si128(reinterpret_cast<__m128i*>(bytes + i), x);
-            const __m128i high = _mm_unpackhi_epi16(_mm_unpackhi_epi8(x, x), _mm_unpackhi_epi8(x, x));
-            carry = _mm_shuffle_epi32(high, 0xff);  // byte 15 in every lane
-        }
-    }
-#endif
-    for (; i < n; ++i) bytes[i] = std::uint8_t(bytes[i - 1] + bytes[i] - 128);
-}
+// ZIP's predictor, undone: the chunk's bytes were split into halves (byte 2i to the first,
+// 2i + 1 to the second; the first has the extra byte of an odd count) and each stored as its
+// difference (+128) from the byte before it in that order, so the bytes are a running sum.
+// Both halves are summed at once, the second from the first's total (one psadbw pass), so
+// the two carries are independent chains and each sum goes straight to its interleaved place:
+// one sweep writes the chunk's bytes, with no in-place pass over the whole chunk between.
+struct HalfSums {
+    const std::uint8_t* first;   // the deltas of the first half
+    const std::uint8_t* second;  // those of the second
+    std::uint8_t carry_first = 128, carry_second = 128;  // the sums so far (128: none yet)
+};
 
-// Interleaves the two halves back: byte 2i of the chunk is the first half's i-th, byte
-// 2i + 1 the second half's (the first half has the extra byte of an odd count).
-void interleave_halves(const std::uint8_t* halves, std::uint8_t* out, std::size_t n) {
-    const std::uint8_t* first = halves;
-    const std::uint8_t* second = halves + (n + 1) / 2;
+HalfSums start_half_sums(const std::uint8_t* deltas, std::size_t n) {
+    const std::size_t first_size = (n + 1) / 2;
+    std::uint64_t total = 0;
     std::size_t i = 0;
 #if defined(__SSE2__)
-    for (; i + 32 <= n; i += 32, first += 16, second += 16) {
-        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(first));
-        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(second));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm_unpacklo_epi8(a, b));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i + 16), _mm_unpackhi_epi8(a, b));
+    __m128i acc = _mm_setzero_si128();
+    for (; i + 16 <= first_size; i += 16)
+        acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(deltas + i)),
+                                              _mm_setzero_si128()));
+    total = std::uint64_t(_mm_cvtsi128_si64(acc)) + std::uint64_t(_mm_cvtsi128_si64(_mm_unpackhi_epi64(acc, acc)));
+#endif
+    for (; i < first_size; ++i) total += deltas[i];
+    HalfSums h{deltas, deltas + first_size};
+    h.carry_second = std::uint8_t(128 + total - 128 * std::uint64_t(first_size));
+    return h;
+}
+
+#if defined(__SSE2__)
+// The running sum of 16 deltas after `carry` (the previous sum in every lane); carry becomes
+// this block's last sum in every lane (spread by three unpacks: SSE2 has no byte shuffle).
+inline __m128i sum16(const std::uint8_t* deltas, __m128i& carry) {
+    __m128i x = _mm_add_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(deltas)), _mm_set1_epi8(char(-128)));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 1));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 2));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 4));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 8));
+    x = _mm_add_epi8(x, carry);
+    const __m128i high = _mm_unpackhi_epi16(_mm_unpackhi_epi8(x, x), _mm_unpackhi_epi8(x, x));
+    carry = _mm_shuffle_epi32(high, 0xff);
+    return x;
+}
+#endif
+
+// The next `pairs` byte pairs of the chunk (2 * pairs bytes into out), continuing h's sums.
+void sum_and_interleave(HalfSums& h, std::size_t pairs, std::uint8_t* out) {
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    if (pairs >= 16) {
+        __m128i a = _mm_set1_epi8(char(h.carry_first)), b = _mm_set1_epi8(char(h.carry_second));
+        for (; i + 16 <= pairs; i += 16) {
+            const __m128i x = sum16(h.first + i, a), y = sum16(h.second + i, b);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 2 * i), _mm_unpacklo_epi8(x, y));
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 2 * i + 16), _mm_unpackhi_epi8(x, y));
+        }
+        h.carry_first = std::uint8_t(_mm_cvtsi128_si32(a));
+        h.carry_second = std::uint8_t(_mm_cvtsi128_si32(b));
     }
 #endif
-    for (; i + 1 < n; i += 2) {
-        out[i] = *first++;
-        out[i + 1] = *second++;
+    for (; i < pairs; ++i) {
+        out[2 * i] = h.carry_first = std::uint8_t(h.carry_first + h.first[i] - 128);
+        out[2 * i + 1] = h.carry_second = std::uint8_t(h.carry_second + h.second[i] - 128);
     }
-    if (n % 2) out[n - 1] = *first;
+    h.first += pairs;
+    h.second += pairs;
+}
+
+// The whole chunk's n bytes.
+void undo_prediction(const std::uint8_t* deltas, std::uint8_t* out, std::size_t n) {
+    HalfSums h = start_half_sums(deltas, n);
+    sum_and_interleave(h, n / 2, out);
+    if (n % 2) out[n - 1] = std::uint8_t(h.carry_first + h.first[0] - 128);
 }
 
 // The two steps above, undone: the even bytes then the odd ones, each stored as its
@@ -97,6 +128,16 @@ void split_and_delta(const std::uint8_t* in, std::uint8_t* halves, std::uint8_t*
     for (; k < n; ++k) out[k] = std::uint8_t(halves[k] - halves[k - 1] + 128);
 }
 
+// A grow-only buffer per thread, shared by every inflater on it: eight readers decoding on
+// two threads first-touch two chunks' worth of scratch, not sixteen (a first touch costs a
+// page fault per 4 KiB, pages.h).
+std::uint8_t* thread_buffer(PageBytes& buffer, std::size_t n) {
+    if (buffer.size() < n) buffer = PageBytes(n);
+    return buffer.data();
+}
+
+thread_local PageBytes thread_deltas, thread_line;
+
 }  // namespace
 
 ZipInflater::ZipInflater() : decompressor_(libdeflate_alloc_decompressor()) {
@@ -110,16 +151,129 @@ void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compres
     if (!pipe.decompress_fn) return;  // nothing to decompress (OpenEXRCore reads it directly)
     pipe.decompress_fn = &ZipInflater::decompress_step;
     pipe.decoding_user_data = this;
+    direct_ = plan_direct(pipe);
+    if (direct_) {
+        core_unpack_ = pipe.unpack_and_convert_fn;
+        pipe.unpack_and_convert_fn = &ZipInflater::unpack_step;
+    }
+}
+
+// The direct path takes chunks whose every channel is full resolution and whose wanted
+// channels are copied unconverted (OpenEXRCore's unpack would only move them): then a
+// line of the chunk is its channels' runs one after another, each `width` elements.
+bool ZipInflater::plan_direct(const exr_decode_pipeline_t& pipe) {
+#if __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+    return false;  // the file's little-endian values need swapping: OpenEXRCore's unpack does it
+#endif
+    runs_.clear();
+    quad_ = false;
+    const exr_chunk_info_t& chunk = pipe.chunk;
+    if ((chunk.type != EXR_STORAGE_SCANLINE && chunk.type != EXR_STORAGE_TILED) || chunk.width < 1 || chunk.height < 1)
+        return false;
+    std::size_t offset = 0;
+    for (int c = 0; c < pipe.channel_count; ++c) {
+        const exr_coding_channel_info_t& ch = pipe.channels[c];
+        if (ch.x_samples != 1 || ch.y_samples != 1 || ch.width != chunk.width || ch.height != chunk.height ||
+            (ch.bytes_per_element != 2 && ch.bytes_per_element != 4))
+            return false;
+        const std::size_t bytes = std::size_t(ch.width) * std::size_t(ch.bytes_per_element);
+        if (ch.decode_to_ptr) {
+            if (ch.user_data_type != ch.data_type || ch.user_bytes_per_element != ch.bytes_per_element) return false;
+            runs_.push_back({offset, bytes, ch.decode_to_ptr, ch.user_pixel_stride, ch.user_line_stride,
+                             ch.bytes_per_element});
+        }
+        offset += bytes;
+    }
+    line_bytes_ = offset;
+    plan_quad();
+    return true;
+}
+
+// Four float runs into one interleaved buffer (R, G, B, A of an Image; the file stores them
+// A, B, G, R): a line is then a 4x4 transpose at a time instead of a store per value.
+void ZipInflater::plan_quad() {
+    if (runs_.size() != 4) return;
+    const std::uint8_t* base = runs_[0].to;
+    for (const ChannelRun& r : runs_) base = std::min(base, static_cast<const std::uint8_t*>(r.to));
+    for (std::size_t i = 0; i < 4; ++i) {
+        const ChannelRun& r = runs_[i];
+        const std::ptrdiff_t at = r.to - base;
+        if (r.element != 4 || r.pixel_stride != 16 || r.line_stride != runs_[0].line_stride || at % 4 || at < 0 ||
+            at > 12)
+            return;
+        quad_order_[at / 4] = i;
+    }
+    for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t j = k + 1; j < 4; ++j)
+            if (quad_order_[k] == quad_order_[j]) return;
+    quad_ = true;
+}
+
+// Line y of the chunk, summed and interleaved into `line`, to each wanted channel's place.
+void ZipInflater::scatter_line(const std::uint8_t* line, int y) const {
+    if (quad_) {
+        const ChannelRun& first = runs_[quad_order_[0]];
+        const std::size_t width = first.bytes / 4;
+        const float* in[4];
+        for (std::size_t k = 0; k < 4; ++k) in[k] = reinterpret_cast<const float*>(line + runs_[quad_order_[k]].offset);
+        float* out = reinterpret_cast<float*>(first.to + std::ptrdiff_t(y) * first.line_stride);
+        std::size_t x = 0;
+#if defined(__SSE2__)
+        for (; x + 4 <= width; x += 4) {
+            __m128 r0 = _mm_loadu_ps(in[0] + x), r1 = _mm_loadu_ps(in[1] + x), r2 = _mm_loadu_ps(in[2] + x),
+                   r3 = _mm_loadu_ps(in[3] + x);
+            _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+            _mm_storeu_ps(out + 4 * x, r0);
+            _mm_storeu_ps(out + 4 * x + 4, r1);
+            _mm_storeu_ps(out + 4 * x + 8, r2);
+            _mm_storeu_ps(out + 4 * x + 12, r3);
+        }
+#endif
+        for (; x < width; ++x)
+            for (std::size_t k = 0; k < 4; ++k) std::memcpy(out + 4 * x + k, in[k] + x, 4);
+        return;
+    }
+    for (const ChannelRun& r : runs_) {
+        std::uint8_t* out = r.to + std::ptrdiff_t(y) * r.line_stride;
+        const std::uint8_t* in = line + r.offset;
+        if (r.pixel_stride == r.element) {
+            std::memcpy(out, in, r.bytes);
+        } else if (r.element == 4) {
+            for (std::size_t i = 0; i < r.bytes; i += 4, out += r.pixel_stride) std::memcpy(out, in + i, 4);
+        } else {
+            for (std::size_t i = 0; i < r.bytes; i += 2, out += r.pixel_stride) std::memcpy(out, in + i, 2);
+        }
+    }
+}
+
+const std::uint8_t* ZipInflater::inflate_deltas(const void* packed, std::size_t packed_size, std::size_t unpacked_size) {
+    std::uint8_t* deltas = thread_buffer(thread_deltas, unpacked_size);
+    // A null actual-size pointer makes libdeflate require exactly unpacked_size bytes.
+    return libdeflate_zlib_decompress(decompressor_, packed, packed_size, deltas, unpacked_size, nullptr) ==
+                   LIBDEFLATE_SUCCESS
+               ? deltas
+               : nullptr;
 }
 
 bool ZipInflater::inflate(const void* packed, std::size_t packed_size, void* unpacked, std::size_t unpacked_size) {
-    if (scratch_.size() < unpacked_size) scratch_.resize(unpacked_size);
-    // A null actual-size pointer makes libdeflate require exactly unpacked_size bytes.
-    if (libdeflate_zlib_decompress(decompressor_, packed, packed_size, scratch_.data(), unpacked_size, nullptr) !=
-        LIBDEFLATE_SUCCESS)
-        return false;
-    undo_deltas(scratch_.data(), unpacked_size);
-    interleave_halves(scratch_.data(), static_cast<std::uint8_t*>(unpacked), unpacked_size);
+    const std::uint8_t* deltas = inflate_deltas(packed, packed_size, unpacked_size);
+    if (!deltas) return false;
+    undo_prediction(deltas, static_cast<std::uint8_t*>(unpacked), unpacked_size);
+    return true;
+}
+
+// The chunk's lines, each summed into a line buffer (near the cache) and copied from there to
+// its channels' places: no chunk-sized unpacked buffer is written or read again.
+bool ZipInflater::inflate_to_channels(const exr_decode_pipeline_t& pipe) {
+    const std::size_t lines = std::size_t(pipe.chunk.height);
+    const std::uint8_t* deltas = inflate_deltas(pipe.packed_buffer, pipe.chunk.packed_size, line_bytes_ * lines);
+    if (!deltas) return false;
+    HalfSums h = start_half_sums(deltas, line_bytes_ * lines);
+    std::uint8_t* line = thread_buffer(thread_line, line_bytes_);
+    for (std::size_t y = 0; y < lines; ++y) {
+        sum_and_interleave(h, line_bytes_ / 2, line);
+        scatter_line(line, int(y));
+    }
     return true;
 }
 
@@ -127,6 +281,7 @@ bool ZipInflater::inflate(const void* packed, std::size_t packed_size, void* unp
 // whose packed size equals its unpacked size was stored uncompressed.
 exr_result_t ZipInflater::decompress_step(exr_decode_pipeline_t* pipe) {
     auto* self = static_cast<ZipInflater*>(pipe->decoding_user_data);
+    self->written_ = false;
     const std::size_t packed = pipe->chunk.packed_size, unpacked = pipe->chunk.unpacked_size;
     if (packed == 0) return EXR_ERR_SUCCESS;
     if (packed == unpacked) {
@@ -134,11 +289,25 @@ exr_result_t ZipInflater::decompress_step(exr_decode_pipeline_t* pipe) {
         return EXR_ERR_SUCCESS;
     }
     try {
+        // Every channel's lines are whole 2- or 4-byte elements, so a planned line has an even
+        // size; a chunk whose declared size is not its lines' is left to the general path.
+        if (self->direct_ && unpacked == self->line_bytes_ * std::size_t(pipe->chunk.height)) {
+            self->written_ = self->inflate_to_channels(*pipe);
+            return self->written_ ? EXR_ERR_SUCCESS : EXR_ERR_CORRUPT_CHUNK;
+        }
         return self->inflate(pipe->packed_buffer, packed, pipe->unpacked_buffer, unpacked) ? EXR_ERR_SUCCESS
                                                                                           : EXR_ERR_CORRUPT_CHUNK;
     } catch (const std::bad_alloc&) {
         return EXR_ERR_OUT_OF_MEMORY;
     }
+}
+
+// After decompress_step: nothing to do when it wrote the channels itself; otherwise (a chunk
+// stored raw, or not planned) OpenEXRCore's own unpack from its unpacked buffer.
+exr_result_t ZipInflater::unpack_step(exr_decode_pipeline_t* pipe) {
+    auto* self = static_cast<ZipInflater*>(pipe->decoding_user_data);
+    if (self->written_) return EXR_ERR_SUCCESS;
+    return self->core_unpack_ ? self->core_unpack_(pipe) : EXR_ERR_SUCCESS;
 }
 
 ZipDeflater::ZipDeflater(int level) : compressor_(libdeflate_alloc_compressor(level)) {

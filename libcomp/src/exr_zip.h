@@ -12,11 +12,16 @@ struct libdeflate_compressor;
 
 namespace comp::detail {
 
-// One per decoding thread (it holds libdeflate's state and a chunk-sized scratch buffer).
-// install() replaces the pipeline's decompress step for ZIP and ZIPS parts after
-// exr_decoding_choose_default_routines; the file's bytes mean the same either way: a zlib
-// stream (checked by its Adler-32) of the chunk's bytes split into even and odd halves and
-// delta-coded, which inflate() undoes as OpenEXR's own routine does.
+// One per decoding thread (it holds libdeflate's state; the chunk-sized scratch is the
+// thread's, shared by every inflater on it). install() replaces the pipeline's decompress
+// step for ZIP and ZIPS parts after exr_decoding_choose_default_routines; the file's bytes
+// mean the same either way: a zlib stream (checked by its Adler-32) of the chunk's bytes
+// split into even and odd halves and delta-coded, which inflate() undoes as OpenEXR's own
+// routine does. When every channel of the chunk is full resolution and each wanted one is
+// decoded unconverted, install() also takes over the unpack step: a chunk's lines are summed
+// and interleaved one at a time and copied straight to the channels' decode_to_ptr (four
+// float channels into one interleaved buffer by 4x4 transposes), never through OpenEXRCore's
+// chunk-sized unpacked buffer.
 class ZipInflater {
   public:
     ZipInflater();
@@ -24,7 +29,8 @@ class ZipInflater {
     ZipInflater(const ZipInflater&) = delete;
     ZipInflater& operator=(const ZipInflater&) = delete;
 
-    // Takes over pipe's decompress step when the part is ZIP or ZIPS (a no-op otherwise).
+    // Takes over pipe's decompress step (and unpack step, as above) when the part is ZIP or
+    // ZIPS (a no-op otherwise). Call again for every chunk: the plan reads pipe's channels.
     void install(exr_decode_pipeline_t& pipe, exr_compression_t compression);
 
     // The chunk's packed bytes to its unpacked bytes; false when the stream is corrupt or
@@ -32,9 +38,29 @@ class ZipInflater {
     bool inflate(const void* packed, std::size_t packed_size, void* unpacked, std::size_t unpacked_size);
 
   private:
+    // One wanted channel's bytes in a line of the chunk, and where they go.
+    struct ChannelRun {
+        std::size_t offset, bytes;  // in the line
+        std::uint8_t* to;           // the channel's decode_to_ptr (line 0)
+        std::int32_t pixel_stride, line_stride;
+        std::int16_t element;  // bytes per value: 2 or 4
+    };
     static exr_result_t decompress_step(exr_decode_pipeline_t* pipe);
+    static exr_result_t unpack_step(exr_decode_pipeline_t* pipe);
+    bool plan_direct(const exr_decode_pipeline_t& pipe);
+    void plan_quad();
+    const std::uint8_t* inflate_deltas(const void* packed, std::size_t packed_size, std::size_t unpacked_size);
+    bool inflate_to_channels(const exr_decode_pipeline_t& pipe);
+    void scatter_line(const std::uint8_t* line, int y) const;
+
     libdeflate_decompressor* decompressor_;
-    std::vector<std::uint8_t> scratch_;
+    bool direct_ = false;   // the current chunk's channels are planned (runs_)
+    bool written_ = false;  // decompress_step wrote the current chunk's channels itself
+    exr_result_t (*core_unpack_)(exr_decode_pipeline_t*) = nullptr;  // for the chunks it did not
+    std::vector<ChannelRun> runs_;
+    std::size_t line_bytes_ = 0;  // every channel's bytes in one line
+    bool quad_ = false;           // runs_ are four floats interleaved: quad_order_[k] goes to +4k
+    std::size_t quad_order_[4] = {};
 };
 
 // The writing side, one per encoding thread: the inverse of ZipInflater::inflate, at a

@@ -6,8 +6,7 @@
 #include <ImfStdIO.h>
 #include <openexr.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/info.h>
-#include <tbb/parallel_pipeline.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -56,35 +55,46 @@ int64_t write_to_file(exr_const_context_t ctx, void* file, const void* buffer, u
 
 exr_result_t write_nothing(exr_encode_pipeline_t*) { return EXR_ERR_SUCCESS; }
 
-// A chunk on its way through the pipeline: packed and deflated by any thread, written in order.
+// A chunk on its way to the file: packed by OpenEXRCore on the calling thread, deflated by
+// a task while the caller goes on (reading and compositing the next band), written in order.
 struct Token {
     exr_chunk_info_t cinfo{};
-    std::vector<std::uint8_t> bytes;
+    std::vector<std::uint8_t> packed;  // the chunk's bytes as OpenEXRCore packed them
+    std::vector<std::uint8_t> bytes;   // as the file stores them (ZipDeflater::deflate)
     std::size_t size = 0;
 };
 
-// Per-thread encoding state: OpenEXRCore's pipeline (its packed buffer reused from chunk to
-// chunk) and a libdeflate compressor.
+// The calling thread's encoding state: OpenEXRCore's pipeline (its packed buffer reused from
+// chunk to chunk), whose compress step only keeps the packed bytes for the deflate task.
 struct Encoder {
     exr_const_context_t ctx;
     exr_encode_pipeline_t pipe{};
     bool initialized = false;
-    detail::ZipDeflater deflater;
     Token* token = nullptr;  // where compress() puts the chunk
-    Encoder(exr_const_context_t c, int level) : ctx(c), deflater(level) {}
+    explicit Encoder(exr_const_context_t c) : ctx(c) {}
     ~Encoder() {
         if (initialized) exr_encoding_destroy(ctx, &pipe);
     }
     static exr_result_t compress(exr_encode_pipeline_t* pipe) {
         auto* self = static_cast<Encoder*>(pipe->encoding_user_data);
         try {
-            self->token->size = self->deflater.deflate(pipe->packed_buffer, pipe->packed_bytes, self->token->bytes);
+            const auto* packed = static_cast<const std::uint8_t*>(pipe->packed_buffer);
+            self->token->packed.assign(packed, packed + pipe->packed_bytes);
         } catch (const std::bad_alloc&) {
             return EXR_ERR_OUT_OF_MEMORY;
         }
-        pipe->compressed_bytes = self->token->size;
+        pipe->compressed_bytes = pipe->packed_bytes;
         return EXR_ERR_SUCCESS;
     }
+};
+
+// One write_chunks call's chunks, deflating while the caller goes on. Two alternate: a call
+// writes the previous call's (waiting for what is left of their deflate) and fills the other.
+struct Batch {
+    std::vector<Token> tokens;  // kept from call to call: no fresh chunk buffers per band
+    std::size_t used = 0;
+    tbb::task_group deflating;
+    bool pending = false;  // deflate tasks were started and their chunks not written yet
 };
 
 // A pointer moved by a byte count that may take it outside its buffer (OpenEXR's slice
@@ -102,18 +112,23 @@ struct ZipChunkWriter::State {
     int x0, y0, y1, width;  // the data window, half-open in y
     int lines;              // scanlines per chunk
     int next_y;
-    tbb::enumerable_thread_specific<std::unique_ptr<Encoder>> encoders;
-    // The pipeline's tokens, kept from one write_pixels to the next: each holds a chunk's
-    // deflated bytes, and a fresh chunk-sized buffer per token per band would cost its
-    // zero-fill and first-touch page faults every band.
-    std::vector<Token> slots;
+    std::unique_ptr<Encoder> encoder;
+    tbb::enumerable_thread_specific<std::unique_ptr<detail::ZipDeflater>> deflaters;
+    Batch batches[2];
+    int filling = 0;  // the batch the next write_chunks fills
     // Rows of a chunk not yet complete, one plane per channel, and the slices over them.
     std::vector<std::vector<char>> staged;
     Imf::FrameBuffer staged_fb;
     int staged_from = 0, staged_to = 0;  // the rows held: [staged_from, staged_to)
 
     ~State() {
-        encoders.clear();  // before the context they point into
+        for (Batch& b : batches) {  // no task may outlive the tokens it deflates
+            try {
+                b.deflating.wait();
+            } catch (...) {  // the error was or will not be reported: the file is not committed
+            }
+        }
+        encoder.reset();  // before the context it points into
         if (ctx) exr_finish(&ctx);
     }
     [[noreturn]] void fail(const std::string& what, exr_result_t rv) const {
@@ -125,6 +140,7 @@ struct ZipChunkWriter::State {
     }
     void encode(Encoder& e, Token& t, const Imf::FrameBuffer& fb) const;
     void write_chunks(const Imf::FrameBuffer& fb, int from, int to);
+    void write_batch(Batch& b);
     void stage(const Imf::FrameBuffer& fb, int from, int to);
 };
 
@@ -160,39 +176,43 @@ void ZipChunkWriter::State::encode(Encoder& e, Token& t, const Imf::FrameBuffer&
     if (rv != EXR_ERR_SUCCESS) fail("chunk at row " + std::to_string(t.cinfo.start_y), rv);
 }
 
-// Whole chunks [from, to) from fb: read in order, packed and deflated on every thread,
-// written in order. Each token is reused once the chunk it held is written (at most
-// `tokens` are in flight, so chunk k's slot, k % tokens, is free when k enters).
+// Whole chunks [from, to) from fb: packed here, in order (fb's rows may change once this
+// returns), and deflated by tasks on the pool while the caller reads and composites the next
+// band; the previous call's chunks are written first, so the file's chunks stay in order.
 void ZipChunkWriter::State::write_chunks(const Imf::FrameBuffer& fb, int from, int to) {
-    const std::size_t tokens = std::size_t(2 * std::max(1, tbb::info::default_concurrency()));
-    if (slots.size() < tokens) slots.resize(tokens);
-    std::size_t k = 0;
-    int y = from;
-    tbb::parallel_pipeline(
-        tokens,
-        tbb::make_filter<void, Token*>(tbb::filter_mode::serial_in_order,
-                                       [&](tbb::flow_control& fc) -> Token* {
-                                           if (y >= to) {
-                                               fc.stop();
-                                               return nullptr;
-                                           }
-                                           Token& t = slots[k++ % tokens];
-                                           const exr_result_t rv = exr_write_scanline_chunk_info(ctx, 0, y, &t.cinfo);
-                                           if (rv != EXR_ERR_SUCCESS) fail("chunk at row " + std::to_string(y), rv);
-                                           y = chunk_end(y);
-                                           return &t;
-                                       }) &
-            tbb::make_filter<Token*, Token*>(tbb::filter_mode::parallel,
-                                             [&](Token* t) {
-                                                 auto& e = encoders.local();
-                                                 if (!e) e = std::make_unique<Encoder>(ctx, level);
-                                                 encode(*e, *t, fb);
-                                                 return t;
-                                             }) &
-            tbb::make_filter<Token*, void>(tbb::filter_mode::serial_in_order, [&](Token* t) {
-                const exr_result_t rv = exr_write_scanline_chunk(ctx, 0, t->cinfo.start_y, t->bytes.data(), t->size);
-                if (rv != EXR_ERR_SUCCESS) fail("chunk at row " + std::to_string(t->cinfo.start_y), rv);
-            }));
+    write_batch(batches[1 - filling]);
+    Batch& b = batches[filling];
+    filling = 1 - filling;
+    b.used = 0;
+    if (!encoder) encoder = std::make_unique<Encoder>(ctx);
+    for (int y = from; y < to; y = chunk_end(y)) {
+        if (b.used == b.tokens.size()) b.tokens.emplace_back();
+        Token& t = b.tokens[b.used++];
+        const exr_result_t rv = exr_write_scanline_chunk_info(ctx, 0, y, &t.cinfo);
+        if (rv != EXR_ERR_SUCCESS) fail("chunk at row " + std::to_string(y), rv);
+        encode(*encoder, t, fb);
+    }
+    b.pending = true;
+    for (std::size_t i = 0; i < b.used; ++i) {
+        Token* t = &b.tokens[i];
+        b.deflating.run([this, t] {
+            auto& d = deflaters.local();
+            if (!d) d = std::make_unique<detail::ZipDeflater>(level);
+            t->size = d->deflate(t->packed.data(), t->packed.size(), t->bytes);
+        });
+    }
+}
+
+// Waits for b's deflate tasks (rethrowing a task's error) and writes its chunks in order.
+void ZipChunkWriter::State::write_batch(Batch& b) {
+    if (!b.pending) return;
+    b.pending = false;
+    b.deflating.wait();
+    for (std::size_t i = 0; i < b.used; ++i) {
+        const Token& t = b.tokens[i];
+        const exr_result_t rv = exr_write_scanline_chunk(ctx, 0, t.cinfo.start_y, t.bytes.data(), t.size);
+        if (rv != EXR_ERR_SUCCESS) fail("chunk at row " + std::to_string(t.cinfo.start_y), rv);
+    }
 }
 
 // Copies fb's rows [from, to), which lie in one chunk, beside the rows of it already held.
@@ -301,7 +321,8 @@ void ZipChunkWriter::finish() {
     if (s.next_y != s.y1)
         throw IoError(s.file->target(), "EXR writer: rows " + std::to_string(s.next_y) + " to " +
                                             std::to_string(s.y1) + " were never written");
-    s.encoders.clear();
+    s.write_batch(s.batches[1 - s.filling]);  // the last call's chunks
+    s.encoder.reset();
     const exr_result_t rv = exr_finish(&s.ctx);  // writes the offset table
     s.ctx = nullptr;
     if (rv != EXR_ERR_SUCCESS) s.fail("offset table", rv);

@@ -480,6 +480,40 @@ TEST_F(IoTest, FastExrReaderEqualsOpenImageIO) {
                 }
 }
 
+// Noise does not deflate, so its ZIP chunks are stored raw (packed size = unpacked size):
+// read through the thread's packed buffer (exr_zip.cpp's read step) and unpacked by
+// OpenEXRCore from there, beside compressible chunks of the same file.
+TEST_F(IoTest, ZipChunksStoredRawReadBackExactly) {
+    Image img(Box{0, 0, 19, 40}, Box{0, 0, 19, 40}, comp::Init::Zero);
+    std::uint32_t seed = 3;
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 19; ++x) {
+            auto noise = [&] {  // uniform bits, redrawn when not finite
+                float f;
+                do {
+                    seed = seed * 1664525u + 1013904223u;
+                    const std::uint32_t bits = seed ^ (seed >> 15) * 2654435761u;
+                    std::memcpy(&f, &bits, 4);
+                } while (!std::isfinite(f));
+                return f;
+            };
+            if (y < 16) {
+                img.set(x, y, {noise(), noise(), noise(), noise()});
+            } else {
+                img.set(x, y, {0.25f, 0.5f, float(x), 1.f});  // later chunks compress
+            }
+        }
+    for (const char* compression : {"zip", "zips"}) {
+        comp::WriteOptions o;
+        o.data_type = "float";
+        o.compression = compression;
+        comp::write(img, file("raw.exr"), o);
+        SCOPED_TRACE(compression);
+        EXPECT_GT(fs::file_size(file("raw.exr")), 16u * 19 * 16);  // the first 16 rows are stored raw
+        EXPECT_TRUE(same_bits(img, comp::read(file("raw.exr"))));
+    }
+}
+
 // ZIP and ZIPS chunks whose lines hold a channel comp skips (C, sorted between B and G, in
 // half beside float colour) or a grey channel alone: the ZIP step (exr_zip.cpp) sums through
 // the skipped bytes and copies each wanted channel to its place, as OpenEXRCore would.

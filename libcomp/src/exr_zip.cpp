@@ -136,7 +136,7 @@ std::uint8_t* thread_buffer(PageBytes& buffer, std::size_t n) {
     return buffer.data();
 }
 
-thread_local PageBytes thread_deltas, thread_line;
+thread_local PageBytes thread_packed, thread_deltas, thread_line;
 
 }  // namespace
 
@@ -151,6 +151,12 @@ void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compres
     if (!pipe.decompress_fn) return;  // nothing to decompress (OpenEXRCore reads it directly)
     pipe.decompress_fn = &ZipInflater::decompress_step;
     pipe.decoding_user_data = this;
+    // Core's own read step allocates a packed buffer per pipeline; a buffer Core already owns
+    // (packed_alloc_size) stays in use.
+    if (pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
+        core_read_ = pipe.read_fn;
+        pipe.read_fn = &ZipInflater::read_step;
+    }
     direct_ = plan_direct(pipe);
     if (direct_) {
         core_unpack_ = pipe.unpack_and_convert_fn;
@@ -275,6 +281,23 @@ bool ZipInflater::inflate_to_channels(const exr_decode_pipeline_t& pipe) {
         scatter_line(line, int(y));
     }
     return true;
+}
+
+// What OpenEXRCore's default read step does for a flat chunk, into the thread's buffer: every
+// reader's pipeline on a thread shares one (eight inputs do not first-touch sixteen). Its
+// packed_alloc_size stays 0, so OpenEXRCore never frees or reuses it as its own; a chunk
+// stored raw is unpacked from it within the same exr_decoding_run, on the same thread.
+exr_result_t ZipInflater::read_step(exr_decode_pipeline_t* pipe) {
+    auto* self = static_cast<ZipInflater*>(pipe->decoding_user_data);
+    if (pipe->chunk.packed_size == 0) return self->core_read_(pipe);  // Core's rules for an empty chunk
+    if (pipe->unpacked_buffer == pipe->packed_buffer && pipe->unpacked_alloc_size == 0) pipe->unpacked_buffer = nullptr;
+    try {
+        pipe->packed_buffer = thread_buffer(thread_packed, std::size_t(pipe->chunk.packed_size));
+    } catch (const std::bad_alloc&) {
+        return EXR_ERR_OUT_OF_MEMORY;
+    }
+    pipe->packed_alloc_size = 0;
+    return exr_read_chunk(pipe->context, pipe->part_index, &pipe->chunk, pipe->packed_buffer);
 }
 
 // What OpenEXRCore's default step does for a flat chunk, with the inflate swapped: a chunk

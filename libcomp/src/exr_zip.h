@@ -12,8 +12,8 @@ struct libdeflate_compressor;
 
 namespace comp::detail {
 
-// One per decoding thread (it holds libdeflate's state; the chunk-sized scratch is the
-// thread's, shared by every inflater on it). install() replaces the pipeline's decompress
+// One per decoding thread (it holds libdeflate's state; the chunk-sized buffers, packed
+// bytes included, are the thread's, shared by every inflater on it). install() replaces the pipeline's decompress
 // step for ZIP and ZIPS parts after exr_decoding_choose_default_routines; the file's bytes
 // mean the same either way: a zlib stream (checked by its Adler-32) of the chunk's bytes
 // split into even and odd halves and delta-coded, which inflate() undoes as OpenEXR's own
@@ -45,6 +45,7 @@ class ZipInflater {
         std::int32_t pixel_stride, line_stride;
         std::int16_t element;  // bytes per value: 2 or 4
     };
+    static exr_result_t read_step(exr_decode_pipeline_t* pipe);
     static exr_result_t decompress_step(exr_decode_pipeline_t* pipe);
     static exr_result_t unpack_step(exr_decode_pipeline_t* pipe);
     bool plan_direct(const exr_decode_pipeline_t& pipe);
@@ -57,6 +58,7 @@ class ZipInflater {
     bool direct_ = false;   // the current chunk's channels are planned (runs_)
     bool written_ = false;  // decompress_step wrote the current chunk's channels itself
     exr_result_t (*core_unpack_)(exr_decode_pipeline_t*) = nullptr;  // for the chunks it did not
+    exr_result_t (*core_read_)(exr_decode_pipeline_t*) = nullptr;    // for an empty chunk
     std::vector<ChannelRun> runs_;
     std::size_t line_bytes_ = 0;  // every channel's bytes in one line
     bool quad_ = false;           // runs_ are four floats interleaved: quad_order_[k] goes to +4k

@@ -3,16 +3,15 @@
 #include "exr_zip.h"
 
 #include <algorithm>
-
 #include <cstring>
 #include <new>
 
 #include <libdeflate.h>
-
-#include "pages.h"
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+
+#include "pages.h"
 
 namespace comp::detail {
 namespace {
@@ -33,7 +32,7 @@ HalfSums start_half_sums(const std::uint8_t* deltas, std::size_t n) {
     const std::size_t first_size = (n + 1) / 2;
     std::uint64_t total = 0;
     std::size_t i = 0;
-#if defined(__SSE2__)
+#if defined(__SSE2__) && defined(__x86_64__)  // _mm_cvtsi128_si64
     __m128i acc = _mm_setzero_si128();
     for (; i + 16 <= first_size; i += 16)
         acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(deltas + i)),

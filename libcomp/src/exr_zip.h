@@ -13,15 +13,16 @@ struct libdeflate_compressor;
 namespace comp::detail {
 
 // One per decoding thread (it holds libdeflate's state; the chunk-sized buffers, packed
-// bytes included, are the thread's, shared by every inflater on it). install() replaces the pipeline's decompress
-// step for ZIP and ZIPS parts after exr_decoding_choose_default_routines; the file's bytes
-// mean the same either way: a zlib stream (checked by its Adler-32) of the chunk's bytes
-// split into even and odd halves and delta-coded, which inflate() undoes as OpenEXR's own
-// routine does. When every channel of the chunk is full resolution and each wanted one is
-// decoded unconverted, install() also takes over the unpack step: a chunk's lines are summed
-// and interleaved one at a time and copied straight to the channels' decode_to_ptr (four
-// float channels into one interleaved buffer by 4x4 transposes), never through OpenEXRCore's
-// chunk-sized unpacked buffer.
+// bytes included, are the thread's, shared by every inflater on it and kept for the thread's
+// life at the size of the largest chunk it decoded; the readers hold a chunk to the budget).
+// install() replaces the pipeline's read and decompress steps for ZIP and ZIPS parts after
+// exr_decoding_choose_default_routines; the file's bytes mean the same either way: a zlib
+// stream (checked by its Adler-32) of the chunk's bytes split into even and odd halves and
+// delta-coded, which inflate() undoes as OpenEXR's own routine does. When every channel of
+// the chunk is full resolution and each wanted one is decoded unconverted, install() also
+// takes over the unpack step: a chunk's lines are summed and interleaved one at a time and
+// copied straight to the channels' decode_to_ptr (four float channels into one interleaved
+// buffer by 4x4 transposes), never through OpenEXRCore's chunk-sized unpacked buffer.
 class ZipInflater {
   public:
     ZipInflater();

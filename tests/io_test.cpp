@@ -480,6 +480,81 @@ TEST_F(IoTest, FastExrReaderEqualsOpenImageIO) {
                 }
 }
 
+// Noise does not deflate, so its ZIP chunks are stored raw (packed size = unpacked size):
+// read through the thread's packed buffer (exr_zip.cpp's read step) and unpacked by
+// OpenEXRCore from there, beside compressible chunks of the same file.
+TEST_F(IoTest, ZipChunksStoredRawReadBackExactly) {
+    Image img(Box{0, 0, 19, 40}, Box{0, 0, 19, 40}, comp::Init::Zero);
+    std::uint32_t seed = 3;
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 19; ++x) {
+            auto noise = [&] {  // uniform bits, redrawn when not finite
+                float f;
+                do {
+                    seed = seed * 1664525u + 1013904223u;
+                    const std::uint32_t bits = seed ^ (seed >> 15) * 2654435761u;
+                    std::memcpy(&f, &bits, 4);
+                } while (!std::isfinite(f));
+                return f;
+            };
+            if (y < 16) {
+                img.set(x, y, {noise(), noise(), noise(), noise()});
+            } else {
+                img.set(x, y, {0.25f, 0.5f, float(x), 1.f});  // later chunks compress
+            }
+        }
+    for (const char* compression : {"zip", "zips"}) {
+        comp::WriteOptions o;
+        o.data_type = "float";
+        o.compression = compression;
+        comp::write(img, file("raw.exr"), o);
+        SCOPED_TRACE(compression);
+        EXPECT_GT(fs::file_size(file("raw.exr")), 16u * 19 * 16);  // the first 16 rows are stored raw
+        EXPECT_TRUE(same_bits(img, comp::read(file("raw.exr"))));
+    }
+}
+
+// ZIP and ZIPS chunks whose lines hold a channel comp skips (C, sorted between B and G, in
+// half beside float colour) or a grey channel alone: the ZIP step (exr_zip.cpp) sums through
+// the skipped bytes and copies each wanted channel to its place, as OpenEXRCore would.
+TEST_F(IoTest, FastExrReaderSkipsUnwantedChannelsOfZipChunks) {
+    const int w = 37, h = 29;
+    for (const char* compression : {"zip", "zips"})
+        for (bool grey : {false, true}) {
+            const OIIO::TypeDesc type = grey ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+            const int nch = grey ? 1 : 5;
+            OIIO::ImageSpec spec(w, h, nch, type);
+            if (grey) {
+                spec.channelnames = {"Y"};
+            } else {
+                spec.channelnames = {"R", "G", "B", "A", "C"};
+                spec.alpha_channel = 3;
+                spec.channelformats = {type, type, type, type, OIIO::TypeDesc::HALF};
+            }
+            spec.attribute("compression", compression);
+            std::vector<float> v(std::size_t(w) * h * nch);
+            for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(float(i) * 0.29f) * 3.f;
+            const std::string path = file("skip.exr");
+            auto out = OIIO::ImageOutput::create(path);
+            ASSERT_TRUE(out->open(path, spec)) << out->geterror();
+            ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, v.data()));
+            ASSERT_TRUE(out->close());
+            SCOPED_TRACE(std::string(compression) + (grey ? " grey" : " RGBA + C"));
+            comp::ReadReport rep;
+            std::optional<Image> fast = comp::exr::read(path, {}, rep);
+            ASSERT_TRUE(fast.has_value());
+            auto ref = read_raw<float>(path);
+            ASSERT_EQ(ref.size(), v.size());
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const float* r = &ref[(std::size_t(y) * w + x) * nch];
+                    const float* p = fast->pixel(x, y);
+                    for (int c = 0; c < 3; ++c) ASSERT_TRUE(same_bits(p[c], r[grey ? 0 : c])) << x << "," << y << "," << c;
+                    ASSERT_TRUE(same_bits(p[3], grey ? 1.f : r[3])) << x << "," << y;
+                }
+        }
+}
+
 TEST_F(IoTest, ExrCompressionChoiceIsHonoured) {
     Image img = hdr_image(false);
     for (const char* c : {"none", "zip", "piz", "pxr24", "b44", "dwaa"}) {

@@ -408,9 +408,10 @@ std::array<int, 4> reference_bytes(const unsigned char* stack) {
     return out;
 }
 
-// The chain streamed to a PNG (the comp command's path): near-tie pixels are recomputed in
-// double from the layers' exact values, so every byte is the reference's; the same chain's
-// float32 result written whole (no exact values to recompute from) misses some of them.
+// The chain streamed to a PNG (the comp command's path), by default and in Float64 mode:
+// near-tie pixels are recomputed in double from the layers' exact values, so every byte is
+// the reference's; the same chain's float32 result written whole (no exact values to
+// recompute from) misses some of them.
 TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
     const int n = int(std::size(near_tie_stacks));
     for (int k = 0; k < 8; ++k) {
@@ -418,8 +419,9 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
         for (int i = 0; i < n; ++i) v.insert(v.end(), near_tie_stacks[i] + 4 * k, near_tie_stacks[i] + 4 * k + 4);
         write_oiio_raw(file("L" + std::to_string(k) + ".png"), n, 1, 4, v);
     }
-    // The chain streamed to a PNG as the comp command streams it.
-    auto stream_chain = [&](const std::string& out, comp::Precision precision) {
+    // The chain streamed to a PNG as the comp command streams it, nested either way (the
+    // command's parser nests to the left, (L0 over L1) over L2 ...).
+    auto stream_chain = [&](const std::string& out, comp::Precision precision, bool left) {
         std::vector<std::unique_ptr<comp::BandSource>> sources;
         std::vector<Image> bands(8);
         comp::Graph g;
@@ -429,8 +431,11 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
             bands[std::size_t(k)] = Image(sources.back()->display(), Box{});
             in.push_back(g.input_band(bands[std::size_t(k)], sources.back()->data(), "L" + std::to_string(k)));
         }
-        comp::NodeId root = in[7];
-        for (int k = 6; k >= 0; --k) root = g.binary(comp::BinaryOp::Over, in[std::size_t(k)], root);
+        comp::NodeId root = left ? in[0] : in[7];
+        if (left)
+            for (int k = 1; k < 8; ++k) root = g.binary(comp::BinaryOp::Over, root, in[std::size_t(k)]);
+        else
+            for (int k = 6; k >= 0; --k) root = g.binary(comp::BinaryOp::Over, in[std::size_t(k)], root);
         std::vector<comp::StreamInput> streamed;
         for (int k = 0; k < 8; ++k) streamed.push_back({sources[std::size_t(k)].get(), &bands[std::size_t(k)]});
         auto sink = comp::open_band_sink(file(out), g.display(root), g.extent(root));
@@ -438,35 +443,40 @@ TEST_F(CodecTest, NearTiePixelsOfAPngChainAreCorrectlyRounded) {
         options.precision = precision;
         comp::stream(g, root, streamed, *sink, options);
     };
-    // Float64 mode asks for exactness: near-tie pixels recomputed from the exact inputs.
-    stream_chain("streamed.png", comp::Precision::Float64);
-    // The command's --float64 is that mode (L0 over L1 over ... over L7, as built above).
-    std::vector<std::string> args{"--float64", "-e", "L0 over L1 over L2 over L3 over L4 over L5 over L6 over L7",
-                                  "-o", file("command.png")};
-    for (int k = 0; k < 8; ++k) args.push_back("L" + std::to_string(k) + "=" + file("L" + std::to_string(k) + ".png"));
-    const comp::test::CommandResult cmd = comp::test::run_comp(args, folder.path());
-    ASSERT_EQ(cmd.status, 0) << cmd.err;
-    // The default: the correctly rounded bytes of the float32 result.
-    stream_chain("float32.png", comp::Precision::Float32);
-
-    int streamed_wrong = 0, float_wrong = 0, command_wrong = 0;
-    const std::vector<unsigned char> got = read_oiio_bytes(file("streamed.png")), f32 = read_oiio_bytes(file("float32.png"));
-    const std::vector<unsigned char> by_command = read_oiio_bytes(file("command.png"));
-    ASSERT_EQ(by_command.size(), std::size_t(n) * 4);
-    ASSERT_EQ(got.size(), std::size_t(n) * 4);
-    ASSERT_EQ(f32.size(), std::size_t(n) * 4);
-    for (int i = 0; i < n; ++i) {
-        const std::array<int, 4> want = reference_bytes(near_tie_stacks[i]);
-        for (int c = 0; c < 4; ++c) {
-            streamed_wrong += got[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
-            float_wrong += f32[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
-            command_wrong += by_command[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
-        }
+    const std::vector<std::string> streamed_outputs{"default_left.png", "default_right.png", "float64.png"};
+    stream_chain(streamed_outputs[0], comp::Precision::Float32, true);
+    stream_chain(streamed_outputs[1], comp::Precision::Float32, false);
+    stream_chain(streamed_outputs[2], comp::Precision::Float64, false);
+    // The command, by default and with --float64.
+    std::vector<std::string> command_outputs{"command.png", "command64.png"};
+    for (const std::string& out : command_outputs) {
+        std::vector<std::string> args{"-e", "L0 over L1 over L2 over L3 over L4 over L5 over L6 over L7", "-o", file(out)};
+        if (out == "command64.png") args.insert(args.begin(), "--float64");
+        for (int k = 0; k < 8; ++k) args.push_back("L" + std::to_string(k) + "=" + file("L" + std::to_string(k) + ".png"));
+        const comp::test::CommandResult cmd = comp::test::run_comp(args, folder.path());
+        ASSERT_EQ(cmd.status, 0) << cmd.err;
     }
-    EXPECT_EQ(streamed_wrong, 0) << "of " << n * 4 << " bytes";
-    EXPECT_EQ(command_wrong, 0) << "comp --float64, of " << n * 4 << " bytes";
-    EXPECT_GT(float_wrong, 0) << "these pixels are where the float32 result misses";
-    // Float64 mode alone does not get there: its inputs are the decode table's floats.
+    // The float32 result written whole: no exact values to recompute from.
+    {
+        std::vector<Image> layers;
+        for (int k = 0; k < 8; ++k) layers.push_back(comp::read(file("L" + std::to_string(k) + ".png")));
+        Image whole = layers[7];
+        for (int k = 6; k >= 0; --k) whole = comp::over(layers[std::size_t(k)], whole);
+        comp::write(whole, file("whole.png"));
+    }
+    auto wrong_bytes = [&](const std::string& name) {
+        const std::vector<unsigned char> got = read_oiio_bytes(file(name));
+        EXPECT_EQ(got.size(), std::size_t(n) * 4) << name;
+        int wrong = 0;
+        for (int i = 0; i < n && got.size() == std::size_t(n) * 4; ++i) {
+            const std::array<int, 4> want = reference_bytes(near_tie_stacks[i]);
+            for (int c = 0; c < 4; ++c) wrong += got[std::size_t(i) * 4 + std::size_t(c)] != want[std::size_t(c)];
+        }
+        return wrong;
+    };
+    for (const std::string& name : streamed_outputs) EXPECT_EQ(wrong_bytes(name), 0) << name << ", of " << n * 4 << " bytes";
+    for (const std::string& name : command_outputs) EXPECT_EQ(wrong_bytes(name), 0) << name << ", of " << n * 4 << " bytes";
+    EXPECT_GT(wrong_bytes("whole.png"), 0) << "these pixels are where the float32 result misses";
 }
 
 bool oiio_module_loaded() {

@@ -2,10 +2,15 @@
 // rows of the frame a PNG or JPEG stores (codec8.h).
 #include "codec8.h"
 
-#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cctype>
 #include <filesystem>
 #include <cstdio>
@@ -19,18 +24,97 @@
 namespace comp::detail {
 namespace {
 
+// Hands encoded rows to a RowWriter on a thread of its own, so that compressing them (zlib,
+// libjpeg: serial within a file) overlaps the decoding and compositing of the next band. At
+// most two blocks wait; an error the writer throws comes back from the next push() or
+// finish(). Destroyed without finish(), it stops after the block in hand.
+class RowPipe {
+  public:
+    RowPipe(std::unique_ptr<RowWriter> writer, std::size_t row_bytes)
+        : writer_(std::move(writer)), row_bytes_(row_bytes), thread_([this] { run(); }) {}
+    ~RowPipe() {
+        {
+            std::lock_guard lock(mutex_);
+            stop_ = true;
+        }
+        changed_.notify_all();
+        thread_.join();
+    }
+    // Rows, top to bottom, row_bytes each.
+    void push(std::vector<std::uint8_t> rows) {
+        std::unique_lock lock(mutex_);
+        changed_.wait(lock, [&] { return blocks_.size() < 2 || error_; });
+        rethrow();
+        blocks_.push_back(std::move(rows));
+        changed_.notify_all();
+    }
+    void finish() {
+        {
+            std::unique_lock lock(mutex_);
+            changed_.wait(lock, [&] { return (blocks_.empty() && !busy_) || error_; });
+            rethrow();
+        }
+        writer_->finish();
+    }
+
+  private:
+    void rethrow() {
+        if (error_) std::rethrow_exception(error_);
+    }
+    void run() {
+        std::unique_lock lock(mutex_);
+        for (;;) {
+            changed_.wait(lock, [&] { return !blocks_.empty() || stop_; });
+            if (stop_ || error_) return;
+            std::vector<std::uint8_t> rows = std::move(blocks_.front());
+            blocks_.pop_front();
+            busy_ = true;
+            lock.unlock();
+            std::exception_ptr failed;
+            try {
+                for (std::size_t at = 0; at < rows.size(); at += row_bytes_) writer_->write_row(rows.data() + at);
+            } catch (...) {
+                failed = std::current_exception();
+            }
+            lock.lock();
+            busy_ = false;
+            error_ = failed;
+            changed_.notify_all();
+            if (error_) return;
+        }
+    }
+
+    std::unique_ptr<RowWriter> writer_;
+    std::size_t row_bytes_;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::deque<std::vector<std::uint8_t>> blocks_;
+    bool busy_ = false, stop_ = false;
+    std::exception_ptr error_;
+    std::thread thread_;  // last: starts once the rest is built
+};
+
+// What one thread needs to encode rows: its own encoder (SampleEncoder keeps a scratch row).
+struct RowEncoder {
+    SampleEncoder encoder;
+    std::vector<float> row;
+    std::vector<int> near;        // the near-tie pixels of a row, as x in the frame
+    std::vector<double> values;   // their exact values
+};
+
 // Turns bands over the data window into the rows of `frame` a PNG or JPEG stores: rows and
 // columns of the frame outside the data window are (0,0,0,0), data outside the frame is not
-// stored, as the OpenImageIO path does. Each row is encoded by the policy (SampleEncoder).
+// stored, as the OpenImageIO path does. Each row is encoded by the policy (SampleEncoder),
+// the rows of a band on every core, and compressed on a thread of its own (RowPipe).
 class FrameRows {
   public:
     FrameRows(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
         : frame_(frame),
-          encoder_(plan.colorspace, plan.type, plan.channels),
           dither_(plan.dither),
-          writer_(std::move(writer)),
-          row_(std::size_t(frame.width()) * 4),
-          samples_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
+          row_bytes_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
+          prototype_{SampleEncoder(plan.colorspace, plan.type, plan.channels), {}, {}, {}},
+          encoders_([this] { return prototype_; }),
+          pipe_(std::move(writer), row_bytes_),
           next_(frame.y0) {}
 
     // With `exact`, the pixels whose float values lie within its error bound of a rounding
@@ -39,65 +123,88 @@ class FrameRows {
     void write(const Image& band, ExactPixels* exact = nullptr) {
         const Box& b = band.data();
         // A dithered output is not meant to be correctly rounded: its noise is the point.
-        if (!encoder_.rounds_exactly() || dither_) exact = nullptr;
-        for (int y = std::max(b.y0, frame_.y0); y < std::min(b.y1, frame_.y1); ++y) {
-            empty_rows_until(y);
-            std::fill(row_.begin(), row_.end(), 0.f);
-            const Box inside = intersect(Box{frame_.x0, y, frame_.x1, y + 1}, b);
-            if (!inside.empty())
-                std::memcpy(row_.data() + std::size_t(inside.x0 - frame_.x0) * 4, band.pixel(inside.x0, y),
-                            std::size_t(inside.width()) * 16);
-            if (exact && !inside.empty()) {
-                encoder_.encode(row_.data(), row_.size() / 4, samples_.data());
-                refine(*exact, y);
-                writer_->write_row(samples_.data());
-                ++next_;
-            } else {
-                emit();
-            }
+        if (!prototype_.encoder.rounds_exactly() || dither_) exact = nullptr;
+        const int y1 = std::min(b.y1, frame_.y1);
+        for (int y0 = std::max(b.y0, frame_.y0); y0 < y1; y0 += block_rows) {
+            empty_rows_until(y0);
+            const int n = std::min(block_rows, y1 - y0);
+            std::vector<std::uint8_t> rows(std::size_t(n) * row_bytes_);
+            // Rows apart: each writes its own samples. Dithered rows are encoded one by one.
+            auto encode = [&](int y) {
+                RowEncoder& e = encoders_.local();
+                load_row(band, y, e.row);
+                std::uint8_t* samples = rows.data() + std::size_t(y - y0) * row_bytes_;
+                const DitherOrigin at{frame_.x0, y};
+                e.encoder.encode(e.row.data(), e.row.size() / 4, samples, dither_ ? &at : nullptr);
+                if (exact && intersects(band.data(), y)) refine(e, *exact, y, samples);
+            };
+            if (dither_) for (int y = y0; y < y0 + n; ++y) encode(y);
+            else tbb::parallel_for(y0, y0 + n, encode);
+            pipe_.push(std::move(rows));
+            next_ = y0 + n;
         }
     }
 
     void finish() {
         empty_rows_until(frame_.y1);
-        writer_->finish();
+        pipe_.finish();
     }
-    std::int64_t clamped() const { return encoder_.clamped(); }
+    std::int64_t clamped() const {
+        std::int64_t n = 0;
+        for (const RowEncoder& e : encoders_) n += e.encoder.clamped();
+        return n;
+    }
 
   private:
-    void refine(ExactPixels& exact, int y) {
-        near_.clear();
-        encoder_.near_ties(row_.data(), row_.size() / 4, samples_.data(), exact.error(), near_);
-        const std::size_t channels = samples_.size() / (row_.size() / 4);
-        // Pixels apart: each writes its own samples.
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, near_.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t j = r.begin(); j != r.end(); ++j) {
-                double value[4];
-                exact.value(frame_.x0 + int(near_[j]), y, value);
-                encoder_.encode_exact(value, samples_.data() + near_[j] * channels);
-            }
-        });
+    static constexpr int block_rows = 32;  // rows handed to the compressing thread at once
+
+    bool intersects(const Box& data, int y) const {
+        return !intersect(Box{frame_.x0, y, frame_.x1, y + 1}, data).empty();
     }
+    // Row y of the frame, from the band (zero outside it).
+    void load_row(const Image& band, int y, std::vector<float>& row) const {
+        row.assign(std::size_t(frame_.width()) * 4, 0.f);
+        const Box inside = intersect(Box{frame_.x0, y, frame_.x1, y + 1}, band.data());
+        if (!inside.empty())
+            std::memcpy(row.data() + std::size_t(inside.x0 - frame_.x0) * 4, band.pixel(inside.x0, y),
+                        std::size_t(inside.width()) * 16);
+    }
+    // The row's near-tie pixels, evaluated together as one compact span of the exact program.
+    void refine(RowEncoder& e, ExactPixels& exact, int y, std::uint8_t* samples) const {
+        e.near.clear();
+        const std::size_t pixels = e.row.size() / 4, channels = row_bytes_ / pixels;
+        e.encoder.near_ties(e.row.data(), pixels, samples, exact.error_terms(), e.near);
+        if (e.near.empty()) return;
+        for (int& x : e.near) x += frame_.x0;
+        e.values.resize(e.near.size() * 4);
+        exact.values(y, e.near.data(), e.near.size(), e.values.data());
+        for (std::size_t j = 0; j < e.near.size(); ++j)
+            e.encoder.encode_exact(e.values.data() + 4 * j, samples + std::size_t(e.near[j] - frame_.x0) * channels);
+    }
+    // Rows of the frame above y that no band covered: (0,0,0,0), dithered like any other.
     void empty_rows_until(int y) {
-        if (next_ >= y) return;
-        std::fill(row_.begin(), row_.end(), 0.f);
-        while (next_ < y) emit();
-    }
-    void emit() {
-        const DitherOrigin at{frame_.x0, next_};
-        encoder_.encode(row_.data(), row_.size() / 4, samples_.data(), dither_ ? &at : nullptr);
-        writer_->write_row(samples_.data());
-        ++next_;
+        while (next_ < y) {
+            const int n = std::min(block_rows, y - next_);
+            std::vector<std::uint8_t> rows(std::size_t(n) * row_bytes_);
+            RowEncoder& e = encoders_.local();
+            e.row.assign(std::size_t(frame_.width()) * 4, 0.f);
+            for (int i = 0; i < n; ++i) {
+                const DitherOrigin at{frame_.x0, next_ + i};
+                e.encoder.encode(e.row.data(), e.row.size() / 4, rows.data() + std::size_t(i) * row_bytes_,
+                                 dither_ ? &at : nullptr);
+            }
+            pipe_.push(std::move(rows));
+            next_ += n;
+        }
     }
 
     Box frame_;
-    SampleEncoder encoder_;
     bool dither_;  // OutputPlan::dither: GL_DITHER's ordered dither (dither.h)
-    std::unique_ptr<RowWriter> writer_;
-    std::vector<float> row_;
-    std::vector<std::uint8_t> samples_;
+    std::size_t row_bytes_;
+    RowEncoder prototype_;
+    tbb::enumerable_thread_specific<RowEncoder> encoders_;
+    RowPipe pipe_;
     int next_;
-    std::vector<std::size_t> near_;
 };
 
 // The rectangle a PNG or JPEG of this image stores: the display window (these formats have

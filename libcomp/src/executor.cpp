@@ -265,6 +265,51 @@ void evaluate_exact_pixel(const Program& p, const std::vector<const ExactValues*
     for (int c = 0; c < 4; ++c) rgba[c] = root.at.empty() ? 0.0 : root.ptr[c];
 }
 
+void evaluate_exact_pixels(const Program& p, const std::vector<const ExactValues*>& exact, int y, const int* xs,
+                           std::size_t count, std::vector<double>& scratch, double* rgba) {
+    // Slot k holds `count` pixels; slots follow p's Float64 liveness (inputs have slots too).
+    // Past them: a span of zeros (Clear, a step absent from the row) and the gathered floats.
+    const std::size_t n = count * 4, slots = std::size_t(std::max(p.slots, 1));
+    scratch.assign((slots + 2) * n, 0.0);
+    double* const zeros = scratch.data() + slots * n;
+    thread_local std::vector<float> stored;
+    stored.resize(n);
+    thread_local std::vector<const double*> value;
+    value.assign(p.steps.size(), zeros);
+    auto inside = [y](const Box& e, int x) { return y >= e.y0 && y < e.y1 && x >= e.x0 && x < e.x1; };
+    for (std::size_t i = 0; i < p.steps.size(); ++i) {
+        const Step& s = p.steps[i];
+        if (s.slot < 0) continue;  // Clear: zero everywhere
+        double* dst = scratch.data() + std::size_t(s.slot) * n;
+        switch (s.kind) {
+            case NodeKind::Clear:
+            case NodeKind::Resample: break;  // compiled as an input (program.cpp)
+            case NodeKind::Input: {
+                // Outside the extent the value is zero, whose exact value is zero.
+                for (std::size_t j = 0; j < count; ++j) {
+                    float* q = stored.data() + 4 * j;
+                    if (inside(s.extent, xs[j])) std::memcpy(q, s.image->pixel(xs[j] - s.dx, y - s.dy), 16);
+                    else std::fill(q, q + 4, 0.f);
+                }
+                if (const ExactValues* e = exact[i]) e->exact(stored.data(), dst, count);
+                else for (std::size_t k = 0; k < n; ++k) dst[k] = double(stored[k]);
+                break;
+            }
+            case NodeKind::Unary: unary_span(s.unary, double(s.parameter), value[std::size_t(s.a)], dst, count); break;
+            case NodeKind::Binary:
+                // An absent operand is zero here, which each kernel turns into what run_binary
+                // does for it (the operand passes alone, or the pixel is zero).
+                binary_span_d(s.binary)(value[std::size_t(s.a)], value[std::size_t(s.b)], dst, count);
+                break;
+        }
+        if (s.kind != NodeKind::Input)  // the extent rule, as run_step's presence
+            for (std::size_t j = 0; j < count; ++j)
+                if (!inside(s.extent, xs[j])) std::fill(dst + 4 * j, dst + 4 * j + 4, 0.0);
+        value[i] = dst;
+    }
+    std::memcpy(rgba, p.steps.empty() ? zeros : value.back(), n * sizeof(double));
+}
+
 void execute(const Program& p, const EvalOptions& options, Image& out) {
     auto run = [&] {
         if (p.precision == Precision::Float64)

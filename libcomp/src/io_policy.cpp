@@ -116,18 +116,28 @@ class ExactDecoding : public ExactValues {
   public:
     ExactDecoding(std::shared_ptr<const std::vector<float>> table, std::vector<double> exact, float scale)
         : table_(std::move(table)), exact_(std::move(exact)), scale_(scale) {
-        // The largest error of any stored value, over every (colour code, alpha code) pair.
-        long double worst = 0;
+        // The largest error of any stored value, over every (colour code, alpha code) pair:
+        // absolute, and relative to the exact value (where that is 0, absolute).
+        long double worst = 0, colour_rel = 0, alpha_rel = 0, at_zero = 0;
+        auto count = [&](long double stored, long double exact, long double& rel) {
+            const long double e = std::fabs(stored - exact);
+            worst = std::max(worst, e);
+            if (exact > 0) rel = std::max(rel, e / exact);
+            else at_zero = std::max(at_zero, e);
+        };
         for (int a8 = 0; a8 < 257; ++a8) {  // 256: a file without alpha (1, exactly)
             const float af = a8 == 256 ? 1.f : float(a8) * scale_;
             const long double A = a8 == 256 ? 1.L : a8 / 255.L;
-            worst = std::max(worst, std::fabs((long double)af - A));
+            count(af, A, alpha_rel);
             for (std::size_t k = 0; k < 256; ++k)
-                worst = std::max(worst, std::fabs((long double)((*table_)[k] * af) - (long double)exact_[k] * A));
+                count((long double)((*table_)[k] * af), (long double)exact_[k] * A, colour_rel);
         }
-        error_ = double(worst) * (1 + 1e-9);  // the last digits of exact_[k] * A, rounded to double
+        const double m = 1 + 1e-9;  // the last digits of exact_[k] * A, rounded to double
+        error_ = double(worst) * m;
+        terms_ = {double(colour_rel) * m, 0, double(at_zero) * m, double(alpha_rel) * m, double(at_zero) * m};
     }
     double error() const override { return error_; }
+    ErrorTerms error_terms() const override { return terms_; }
     void exact(const float* stored, double* rgba, std::size_t count) const override {
         const std::vector<float>& t = *table_;
         for (std::size_t i = 0; i < count; ++i, stored += 4, rgba += 4) {
@@ -155,6 +165,7 @@ class ExactDecoding : public ExactValues {
     std::vector<double> exact_;  // code -> exact linear colour
     float scale_;
     double error_ = 0;
+    ErrorTerms terms_;
 };
 
 }  // namespace
@@ -295,27 +306,38 @@ bool SampleEncoder::colour_near_tie(float v, std::uint8_t k, double reach) const
            (k > 0 && double(v) - r < double(thresholds_[k - 1u]));
 }
 
-void SampleEncoder::near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, double error,
-                              std::vector<std::size_t>& pixels) const {
+void SampleEncoder::near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples,
+                              const ErrorTerms& error, std::vector<int>& pixels) const {
     const float* p = scratch_.data();  // what encode() rounded: straight colour (4) or packed RGB (3)
     const int n = channels_;
+    // |a' - a| <= rho a + ta with a <= |a'| + |a' - a|, so |a' - a| <= (rho |a'| + ta) / (1 - rho);
+    // likewise the colour's, with the exact alpha at most |a'| + that.
+    const double rho = error.alpha_relative, ta = error.alpha_absolute, r = error.colour_relative;
+    const double over_rho = 1 / (1 - rho), over_r = 1 / (1 - r);
     for (std::size_t i = 0; i < count; ++i) {
         const float* q = rgba + i * 4;
         if (q[0] == 0.f && q[1] == 0.f && q[2] == 0.f && q[3] == 0.f) continue;
         const std::uint8_t* s = samples + i * std::size_t(n);
         const float* v = p + i * std::size_t(n);
+        const double alpha = std::fabs(double(q[3]));
+        const double ea = (rho * alpha + ta) * over_rho;
+        const double colour_alpha = error.colour_alpha * (alpha + ea) + error.colour_absolute;
         bool near = false;
-        double reach = error;
+        double over_a = 1;  // 1 / the least the divisor min(a, 1) can be
         if (n == 4) {
-            // |C - c/a| <= (e + |C| e) / (a - e), a = min(alpha, 1), plus the division's rounding.
-            const double a = std::min(double(q[3]), 1.0) - error;
-            near = !(a > 0) || (s[3] < 255 && double(q[3]) + error >= (s[3] + 0.5) / 255.0) ||
-                   (s[3] > 0 && double(q[3]) - error < (s[3] - 0.5) / 255.0);
-            reach = error / a;
+            // |C - c'/a'| <= (e_c + |c'/a'| e_a) / (a' - e_a), a' = min(alpha', 1); the
+            // division's own rounding is colour_near_tie's.
+            const double a = std::min(double(q[3]), 1.0), low = a - ea;
+            near = !(low > 0) || (s[3] < 255 && double(q[3]) + ea >= (s[3] + 0.5) / 255.0) ||
+                   (s[3] > 0 && double(q[3]) - ea < (s[3] - 0.5) / 255.0);
+            over_a = 1 / low;
         }
-        for (int c = 0; c < 3 && !near; ++c)
-            near = colour_near_tie(v[c], s[c], n == 4 ? reach * (1 + std::fabs(double(v[c]))) : reach);
-        if (near) pixels.push_back(i);
+        for (int c = 0; c < 3 && !near; ++c) {
+            const double ec = (r * std::fabs(double(q[c])) + colour_alpha) * over_r;
+            const double reach = n == 4 ? (ec + std::fabs(double(v[c])) * (1 + 0x1p-23) * ea) * over_a : ec;
+            near = colour_near_tie(v[c], s[c], reach);
+        }
+        if (near) pixels.push_back(int(i));
     }
 }
 

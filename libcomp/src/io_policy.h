@@ -156,10 +156,11 @@ class SampleEncoder {
     bool rounds_exactly() const { return type_ == DataType::UInt8 && (identity_ || !thresholds_.empty()); }
     // After encode(rgba, count, samples): appends to `pixels` the index of every pixel whose
     // bytes could differ from those of its exact value when each of its stored values is
-    // within `error` of the exact one (a rounding threshold lies within the error's reach).
-    // Pixels stored as (0, 0, 0, 0) are not listed. Needs rounds_exactly().
-    void near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, double error,
-                   std::vector<std::size_t>& pixels) const;
+    // within `error` (ErrorTerms, comp/stream.h) of the exact one (a rounding threshold lies
+    // within the error's reach). Pixels stored as (0, 0, 0, 0) are not listed. Needs
+    // rounds_exactly().
+    void near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, const ErrorTerms& error,
+                   std::vector<int>& pixels) const;
     // The bytes of one pixel from its exact premultiplied value, by the same rule as encode()
     // (unpremultiply with alpha above 1 as 1, encode, round to nearest) done in double and
     // long double: the correctly rounded code of the exact encoding. Needs rounds_exactly().

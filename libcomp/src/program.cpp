@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace comp::detail {
@@ -197,7 +198,134 @@ ValueBound unary_bound(const UnaryOpInfo& u, float parameter, const ValueBound& 
             a.in_range && parameter >= 0 && pc <= pa && pa <= 1};
 }
 
+// What error_terms knows of a step's value (comp/stream.h's ErrorTerms: colour error
+// r c + s a + t, alpha error rho a + ta, c and a the exact values); every value it is used
+// for has its exact colours in [0, alpha] and alphas in [0, 1], and the stored ones are
+// within these bounds of them. The derivation is docs/numerical-policy.md's.
+struct Relative {
+    double r = 0, s = 0, t = 0, rho = 0, ta = 0;
+};
+
+// The largest of Fa aA + Fb aB - aA aB over aA, aB in [0, 1] is >= 0 at every point when it is
+// at the corners (it is bilinear): then aA aB <= the result's alpha, and an error
+// proportional to aA aB is proportional to that alpha too (over, in, atop; not out, xor).
+bool product_below_alpha(const BinaryOpInfo& row) {
+    for (double aA : {0.0, 1.0})
+        for (double aB : {0.0, 1.0})
+            if (factor_at(row.fa, aB) * aA + factor_at(row.fb, aA) * aB - aA * aB < 0) return false;
+    return true;
+}
+
+// How a factor depends on the other operand's alpha: +1 (aY), -1 (1 - aY), 0 (0 or 1).
+int slope(Factor f) { return f == Factor::OtherAlpha ? 1 : f == Factor::OneMinusOtherAlpha ? -1 : 0; }
+
+// F(a) >= a for every a in [0, 1] (F = 1 or F = a).
+bool at_least_alpha(Factor f) { return f == Factor::One || f == Factor::OtherAlpha; }
+
+// O = Fa(aB) A + Fb(aA) B is multilinear in the stored values, so to first order its error is
+// Fa dA + Fb dB + Fa' B dB_alpha... (docs/numerical-policy.md): each operand's alpha error dX
+// enters through its own term and through the other's factor (clamping the factor's alpha
+// to [0, 1] only shortens that step, by a fraction lambda in [0, 1]). The alpha group of X,
+// (F_X(aY) - lambda F_Y' aY) dX: its coefficient times aX is at most F_X aX (a term of the
+// result's alpha: the errors' largest relative part is kept, not their sum) when F_Y' = 0 or
+// F_X(a) >= a; at most the result's alpha when F_Y' = +1 or aX aY <= it (below); else at
+// most 1 (absolute). A colour's alpha group is |dX| F_Y' cY <= (rho_X aX + ta_X) aY.
+std::optional<Relative> binary_relative(const BinaryOpInfo& row, const Relative& a, const Relative& b) {
+    if (largest_alpha(row) > 1) return std::nullopt;  // plus: alpha may pass 1
+    const bool below = product_below_alpha(row);
+    const double u = unit_roundoff;
+    const Factor f[2] = {row.fa, row.fb};
+    const Relative* x[2] = {&a, &b};
+    Relative o;
+    double rho_own = 0, worst = 0;
+    for (int i = 0; i < 2; ++i) {
+        const Relative& X = *x[i];
+        const Factor own = f[i], other = f[1 - i];
+        const int other_slope = slope(other);
+        const bool present = own != Factor::Zero || other_slope != 0;
+        if (!present) continue;
+        // colour: the term's own error, then X's alpha through the other factor
+        if (own != Factor::Zero) {
+            o.r = std::max(o.r, X.r);
+            o.s = std::max(o.s, X.s);
+            o.t += X.t;
+        }
+        // alpha group
+        double& rho_to = other_slope == 0 || at_least_alpha(own) ? rho_own : (other_slope > 0 || below ? o.rho : o.ta);
+        if (&rho_to == &rho_own) rho_own = std::max(rho_own, X.rho);
+        else rho_to += X.rho;
+        o.ta += 2 * X.ta;  // the coefficient is at most F_X + aY <= 2
+        if (other_slope != 0) {
+            (other_slope > 0 || below ? o.s : o.t) += X.rho;
+            o.t += X.ta;
+        }
+        worst = std::max({worst, X.r + X.s + X.t, X.rho + X.ta});
+    }
+    o.rho += rho_own;
+    // Second order (an alpha error times another error: at most worst^2 each, four of them)
+    // and the roundings: 1 - a, the products, the sum (u each, relative to the value they
+    // round: u times the exact value, above, and u times its error, at most 2 worst a term).
+    const double second = 4 * worst * worst + 3 * u * 4 * worst;
+    o.r += 3 * u;
+    o.rho += 3 * u;
+    o.t += second;
+    o.ta += second;
+    if (row.alpha != AlphaRule::Factors) {  // the kept operand's alpha, or the sum's (both bounded)
+        const Relative& kept = row.alpha == AlphaRule::KeepA ? a : b;
+        o.rho = std::max(o.rho, kept.rho);
+        o.ta = std::max(o.ta, kept.ta);
+    }
+    return o;
+}
+
+// (pc c, pa a) with 0 <= pc <= pa <= 1 stays in range; the parameter is the same float in the
+// exact evaluation, so only the products' roundings are new.
+std::optional<Relative> unary_relative(const UnaryOpInfo& op, float parameter, const Relative& x) {
+    const double p = double(parameter), pc = op.scales_colour ? p : 1, pa = op.scales_alpha ? p : 1;
+    if (!(0 <= pc && pc <= pa && pa <= 1)) return std::nullopt;
+    const double u = unit_roundoff;
+    Relative o;
+    o.r = x.r + u;
+    o.s = pa > 0 ? x.s * pc / pa : 0;  // pc s a = (pc / pa) s (pa a)
+    o.t = pc * x.t + u * pc * (x.r + x.s + x.t);
+    o.rho = x.rho + u;
+    o.ta = pa * x.ta + u * pa * (x.rho + x.ta);
+    return o;
+}
+
 }  // namespace
+
+std::optional<ErrorTerms> error_terms(const Program& p, const std::vector<std::optional<ErrorTerms>>& input) {
+    std::vector<Relative> v(p.steps.size());
+    for (std::size_t i = 0; i < p.steps.size(); ++i) {
+        const Step& s = p.steps[i];
+        std::optional<Relative> r = Relative{};
+        switch (s.kind) {
+            case NodeKind::Clear: break;
+            case NodeKind::Resample:
+            case NodeKind::Input: {
+                const std::optional<ErrorTerms>& e = input.at(i);
+                if (!e) return std::nullopt;
+                r = Relative{e->colour_relative, e->colour_alpha, e->colour_absolute, e->alpha_relative, e->alpha_absolute};
+                break;
+            }
+            case NodeKind::Unary:
+                r = unary_relative(unary_table[std::size_t(s.unary)], s.parameter, v[std::size_t(s.a)]);
+                break;
+            case NodeKind::Binary:
+                r = binary_relative(binary_table[std::size_t(s.binary)], v[std::size_t(s.a)], v[std::size_t(s.b)]);
+                break;
+        }
+        if (!r) return std::nullopt;
+        v[i] = *r;
+    }
+    if (v.empty()) return ErrorTerms{};
+    // The bound's own arithmetic (a few dozen double operations on terms of one sign) errs
+    // by far less than one part in 10^12; the margin covers it.
+    const double m = 1 + 1e-9;
+    const Relative& o = v.back();
+    return ErrorTerms{o.r * m, o.s * m, o.t * m, o.rho * m, o.ta * m};
+}
 
 double error_bound(const Program& p, const std::vector<double>& input_error) {
     std::vector<ValueBound> v(p.steps.size());

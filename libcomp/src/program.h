@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,10 +62,25 @@ void execute(const Program& p, const EvalOptions& options, Image& out);
 // (input_error[i] < 0).
 double error_bound(const Program& p, const std::vector<double>& input_error);
 
+// A bound of the form ErrorTerms states (comp/stream.h) on the float32 result of p, for every
+// value of its root, derived step by step from the operator table as error_bound is
+// (docs/numerical-policy.md states the derivation): input[i] bounds input step i's stored
+// values. Relative terms add up to the largest operand's, not to the sum, so the bound is far
+// tighter on dark and transparent pixels than error_bound's. nullopt where the derivation
+// does not hold: an input without a bound, a value that may leave [0, alpha] x [0, 1] (a
+// `plus`, `opaque`, a negative or above-one parameter).
+std::optional<ErrorTerms> error_terms(const Program& p, const std::vector<std::optional<ErrorTerms>>& input);
+
 // The exact value of p's root at (x, y): p (compiled in Float64) run over that one pixel in
 // double, input step i's pixels read through exact[i] (nullptr: the float widened), the
 // result not rounded to float. `scratch` is reused from call to call.
 void evaluate_exact_pixel(const Program& p, const std::vector<const ExactValues*>& exact, int x, int y,
                           std::vector<double>& scratch, double rgba[4]);
+// The same for the pixels (xs[i], y), i < count, into rgba[4 i ..]: p run once over them as
+// one compact span (each input's pixels gathered through exact[i], zero outside its extent,
+// which is what the extent rule makes them), so its kernels run vectorized over the span.
+// Gives the same doubles as evaluate_exact_pixel at each pixel.
+void evaluate_exact_pixels(const Program& p, const std::vector<const ExactValues*>& exact, int y, const int* xs,
+                           std::size_t count, std::vector<double>& scratch, double* rgba);
 
 }  // namespace comp::detail

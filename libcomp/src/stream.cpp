@@ -7,6 +7,7 @@
 #include <cmath>
 #include <chrono>
 #include <cstring>
+#include <optional>
 
 #include "codec8.h"
 #include "comp/error.h"
@@ -123,6 +124,7 @@ class StreamExact : public ExactPixels {
         wide.precision = Precision::Float64;
         program_ = detail::compile(graph, root, 1, wide);
         std::vector<double> input_error(program_.steps.size(), 0);
+        std::vector<std::optional<ErrorTerms>> input_terms(program_.steps.size());
         exact_.resize(program_.steps.size(), nullptr);
         for (std::size_t i = 0; i < program_.steps.size(); ++i) {
             const detail::Step& s = program_.steps[i];
@@ -130,20 +132,28 @@ class StreamExact : public ExactPixels {
             for (const StreamInput& in : inputs)
                 if (in.band == s.image) exact_[i] = in.source->exact_values();
             input_error[i] = exact_[i] ? exact_[i]->error() : -1;
+            if (exact_[i]) input_terms[i] = exact_[i]->error_terms();
         }
         error_ = detail::error_bound(program_, input_error);
+        terms_ = detail::error_terms(program_, input_terms).value_or(ErrorTerms{0, 0, error_, 0, error_});
     }
     bool usable() const { return std::isfinite(error_); }
     double error() const override { return error_; }
+    ErrorTerms error_terms() const override { return terms_; }
     void value(int x, int y, double rgba[4]) override {  // thread safe: the scratch is per thread
         thread_local std::vector<double> scratch;
         detail::evaluate_exact_pixel(program_, exact_, x, y, scratch, rgba);
+    }
+    void values(int y, const int* xs, std::size_t count, double* rgba) override {
+        thread_local std::vector<double> scratch;
+        detail::evaluate_exact_pixels(program_, exact_, y, xs, count, scratch, rgba);
     }
 
   private:
     detail::Program program_;
     std::vector<const ExactValues*> exact_;
     double error_ = 0;
+    ErrorTerms terms_;
 };
 
 }  // namespace
@@ -261,11 +271,9 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         stats.eval_seconds += seconds_since(t0);
 
         // After the first band: compiling reads resampled nodes, which evaluating materialized.
-        // Only in Float64 mode: the bound is proven but loose, so near-tie pixels are about 12 %
-        // of an 8-layer chain's and recomputing them costs ~1.5x the whole float32 command
-        // (docs/numerical-policy.md); Float64 mode is where a caller asks for exactness.
-        const bool exact_wanted = options.precision == Precision::Float64;
-        if (exact_wanted && !exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
+        // In every precision: the bound relative to each pixel's values lists few pixels (about
+        // 1 % of an 8-layer chain's), recomputed together row by row (docs/numerical-policy.md).
+        if (!exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
         t0 = std::chrono::steady_clock::now();
         if (exact && exact->usable())
             sink.write_exact(out, *exact);

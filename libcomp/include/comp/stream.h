@@ -23,6 +23,17 @@
 
 namespace comp {
 
+// A bound on |stored - exact| of every value of an image whose exact colours c lie in
+// [0, alpha] and alphas a in [0, 1], proportional to the values themselves where it can be
+// (docs/numerical-policy.md, "Correctly rounded 8-bit output"):
+//     |c' - c| <= colour_relative * c + colour_alpha * a + colour_absolute
+//     |a' - a| <= alpha_relative * a + alpha_absolute
+// An absolute bound E alone is {0, 0, E, 0, E}.
+struct ErrorTerms {
+    double colour_relative = 0, colour_alpha = 0, colour_absolute = 0;
+    double alpha_relative = 0, alpha_absolute = 0;
+};
+
 // The exact values behind the floats a source stores, for 8-bit outputs that must be
 // correctly rounded (docs/numerical-policy.md, "Correctly rounded 8-bit output"): an 8-bit
 // file's floats round the exact decoding of its codes, and a result near a rounding tie is
@@ -33,6 +44,11 @@ class ExactValues {
     // A bound on |stored - exact| for every value, where every exact colour lies in
     // [0, alpha] and alpha in [0, 1].
     virtual double error() const = 0;
+    // The same bound, relative to the values where it can be.
+    virtual ErrorTerms error_terms() const {
+        const double e = error();
+        return {0, 0, e, 0, e};
+    }
     // The exact values of `count` stored pixels (RGBA), from the stored floats alone.
     virtual void exact(const float* stored, double* rgba, std::size_t count) const = 0;
 };
@@ -43,8 +59,19 @@ class ExactPixels {
     virtual ~ExactPixels() = default;
     // A bound on |stored result - exact result| for every value of the result.
     virtual double error() const = 0;
+    // A bound on the same of the form ErrorTerms states (never looser than error() where
+    // the result's exact values lie in range; error() alone where they may not).
+    virtual ErrorTerms error_terms() const {
+        const double e = error();
+        return {0, 0, e, 0, e};
+    }
     // Thread safe: a sink may ask for several pixels at once.
     virtual void value(int x, int y, double rgba[4]) = 0;
+    // The pixels (xs[i], y), i < count, into rgba[4 i ..]: one pass of the program over them
+    // all (a compact span), much cheaper per pixel than value(). Thread safe.
+    virtual void values(int y, const int* xs, std::size_t count, double* rgba) {
+        for (std::size_t i = 0; i < count; ++i) value(xs[i], y, rgba + 4 * i);
+    }
 };
 
 // Supplies one input's pixels, a band of rows at a time, already premultiplied linear float.

@@ -10,6 +10,8 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -201,6 +203,80 @@ TEST(SrgbEncoder, EveryFloatNearEveryTieIsCorrectlyRounded) {
     EXPECT_EQ(wrong, 0u) << "of " << px.size() / 4 << " floats within 512 ulps of a tie";
 }
 
+// The correctly rounded code of a straight linear value, by the exact encoding of the curve
+// as the config states it (gamma 2.4 and offset 0.055 as doubles: within a few ulps of a
+// tie, the last digits of the parameters decide).
+int srgb_code_exact(long double v) {
+    if (!(v > 0)) return 0;
+    if (v >= 1) return 255;
+    const long double g = 2.4, o = 0.055, yb = o / (g - 1), slope = yb / std::pow((yb + o) / (1 + o), g);
+    const long double e = v < yb / slope ? v * slope : (1 + o) * std::pow(v, 1 / g) - o;
+    return int(std::floor(255 * e + 0.5L));
+}
+
+// The recomputation's half: encode_exact stores the correctly rounded code of doubles within a
+// few ulps of every code's tie; and near_ties lists every pixel near a threshold whose exact
+// value, anywhere within the error bound, could store another code (checked at the corners of
+// that box, the code being monotone in colour and in 1 / alpha), at two alphas.
+TEST(SrgbEncoder, NearTiesAreListedAndExactValuesRoundCorrectlyAtEveryTie) {
+    comp::detail::SampleEncoder enc("sRGB", comp::detail::DataType::UInt8, 4);
+    const std::vector<float> t = comp::detail::exponent_thresholds(2.4, 0.055);
+    const long double g = 2.4, o = 0.055, yb = o / (g - 1), slope = yb / std::pow((yb + o) / (1 + o), g);
+    std::size_t wrong = 0;
+    for (int k = 0; k < 255; ++k) {
+        const long double y = (k + 0.5L) / 255, tie = y < yb ? y / slope : std::pow((y + o) / (1 + o), g);
+        double d = double(tie);
+        for (int i = 0; i < 8; ++i) d = std::nextafter(d, 0.0);
+        for (int i = 0; i < 16; ++i, d = std::nextafter(d, 2.0)) {
+            const double px[4] = {d, d, d, 1};
+            std::uint8_t out[4];
+            enc.encode_exact(px, out);
+            wrong += out[0] != srgb_code_exact(d);
+        }
+    }
+    EXPECT_EQ(wrong, 0u) << "doubles within 8 ulps of a tie";
+    // The bench chain's bound (comp -v's StreamExact, 8 layers), and a coarser absolute one.
+    const comp::ErrorTerms bounds[] = {{1.7e-6, 4.5e-6, 7e-10, 1.4e-6, 7e-10}, {0, 0, 3e-6, 0, 3e-6}};
+    std::size_t missed = 0, listed = 0, checked = 0;
+    for (const comp::ErrorTerms& e : bounds)
+        for (const float alpha : {1.f, 0.375f}) {
+            std::vector<float> px;
+            // Around each threshold: its 16 nearest floats, and steps of 2e-7 to +-1.3e-5 (past
+            // the bound's reach, so that some pixels are not listed and the check bites).
+            for (int k = 0; k < 255; ++k) {
+                float x = t[std::size_t(k)];
+                for (int i = 0; i < 8; ++i) x = std::nextafter(x, 0.f);
+                std::vector<float> xs;
+                for (int i = 0; i < 16; ++i, x = std::nextafter(x, 2.f)) xs.push_back(x);
+                for (int j = -64; j < 64; ++j) xs.push_back(t[std::size_t(k)] + float(j) * 2e-7f);
+                for (float v : xs)
+                    if (v > 0) px.insert(px.end(), {v * alpha, v * alpha, v * alpha, alpha});
+            }
+            const std::size_t n = px.size() / 4;
+            std::vector<std::uint8_t> out(px.size());
+            enc.encode(px.data(), n, out.data());
+            std::vector<int> near;
+            enc.near_ties(px.data(), n, out.data(), e, near);
+            std::vector<bool> is_near(n);
+            for (int i : near) is_near[std::size_t(i)] = true;
+            listed += near.size();
+            for (std::size_t i = 0; i < n; ++i) {
+                if (is_near[i]) continue;
+                // The box the exact value lies in: |c' - c| <= r c + s a + t, |a' - a| <= rho a + ta.
+                const long double c = px[i * 4], a = px[i * 4 + 3];
+                const long double ea = (e.alpha_relative * a + e.alpha_absolute) / (1 - e.alpha_relative);
+                const long double ec = (e.colour_relative * c + e.colour_alpha * (a + ea) + e.colour_absolute) /
+                                       (1 - e.colour_relative);
+                const int lo = srgb_code_exact((c - ec) / std::min(a + ea, 1.0L));
+                const int hi = srgb_code_exact((c + ec) / std::min(a - ea, 1.0L));
+                missed += lo != out[i * 4] || hi != out[i * 4];
+                ++checked;
+            }
+        }
+    EXPECT_EQ(missed, 0u) << "of " << checked << " pixels not listed (" << listed << " listed)";
+    EXPECT_GT(checked, listed / 2) << "a bound that lists everything proves nothing";
+}
+
 // The raw 8-bit path (no transfer curve, premultiplied codes; a TIFF with associated alpha
 // read and written in the working space): every code c decodes to c * (1/255) in float, as
 // SampleDecoder does, comp's over composites, quantize stores. Exhaustively, for every
@@ -235,6 +311,116 @@ TEST(EightBit, OverIsCorrectlyRoundedForEveryPremultipliedPairOnTheRawPath) {
     }
     EXPECT_EQ(checked, 256 * 257 / 2 * 256);
     EXPECT_EQ(wrong, 0) << "of " << checked << " (A, B) pairs";
+}
+
+// 8-bit RGBA codes served as a PNG source serves them: decoded by SampleDecoder, with its
+// exact values (the near-tie recomputation reads those).
+class CodeSource : public comp::BandSource {
+  public:
+    CodeSource(std::vector<std::uint8_t> codes, int w, int h, const std::string& colorspace, bool exact = true)
+        : codes_(std::move(codes)), box_{0, 0, w, h}, decoder_(colorspace, 8), exact_(exact) {}
+    Box display() const override { return box_; }
+    Box data() const override { return box_; }
+    void read(Image& band) override {
+        for (int y = band.data().y0; y < band.data().y1; ++y)
+            decoder_.decode(codes_.data() + std::size_t(y) * box_.width() * 4, 4, std::size_t(box_.width()), band.row(y));
+    }
+    const comp::ExactValues* exact_values() const override { return exact_ ? decoder_.exact_values() : nullptr; }
+
+  private:
+    std::vector<std::uint8_t> codes_;
+    Box box_;
+    comp::detail::SampleDecoder decoder_;
+    bool exact_;  // false: as a source whose floats are all there is (no recomputation)
+};
+
+// Keeps the rows a codec sink writes.
+class KeptRows : public comp::detail::RowWriter {
+  public:
+    KeptRows(std::vector<std::uint8_t>& rows, std::size_t bytes) : rows_(rows), bytes_(bytes) {}
+    void write_row(const void* samples) override {
+        const auto* p = static_cast<const std::uint8_t*>(samples);
+        rows_.insert(rows_.end(), p, p + bytes_);
+    }
+    void finish() override {}
+
+  private:
+    std::vector<std::uint8_t>& rows_;
+    std::size_t bytes_;
+};
+
+// `A over B` streamed to 8-bit RGBA in the working space (no transfer curve) the way the comp
+// command streams a PNG chain, for one alpha pair and every pair of colour codes (x: B's code,
+// y: A's; green and blue take them swapped and inverted), against the exact answer in
+// integers: straight colour N / D rounded, N = cA aA 255 + cB aB (255 - aA),
+// D = aA 255 + aB (255 - aA), alpha D / 255 rounded. Returns the wrong bytes; `ties` counts
+// exact ties (2N = (2k + 1) D), where either neighbour is right. `exact`: the sources give
+// their exact values (as PNG sources do).
+std::int64_t wrong_over_bytes(int aA, int aB, std::int64_t& ties, bool exact = true) {
+    const std::string space = comp::detail::working_space();
+    std::vector<std::uint8_t> a(256 * 256 * 4), b(a.size());
+    auto channel = [](int c, int x, int y) { return c == 0 ? y : c == 1 ? x : 255 - y; };
+    auto other = [](int c, int x, int y) { return c == 0 ? x : c == 1 ? y : 255 - x; };
+    for (int y = 0; y < 256; ++y)
+        for (int x = 0; x < 256; ++x) {
+            std::uint8_t* pa = &a[std::size_t(y * 256 + x) * 4];
+            std::uint8_t* pb = &b[std::size_t(y * 256 + x) * 4];
+            for (int c = 0; c < 3; ++c) pa[c] = std::uint8_t(channel(c, x, y)), pb[c] = std::uint8_t(other(c, x, y));
+            pa[3] = std::uint8_t(aA), pb[3] = std::uint8_t(aB);
+        }
+    CodeSource sa(a, 256, 256, space, exact), sb(b, 256, 256, space, exact);
+    Image band_a(sa.display(), Box{}), band_b(sb.display(), Box{});
+    comp::Graph g;
+    const comp::NodeId root =
+        g.binary(comp::BinaryOp::Over, g.input_band(band_a, sa.data(), "A"), g.input_band(band_b, sb.data(), "B"));
+    comp::detail::OutputPlan plan;
+    plan.path = "memory.png", plan.ext = "png", plan.type = comp::detail::DataType::UInt8;
+    plan.colorspace = space, plan.channels = 4, plan.associated = false;
+    std::vector<std::uint8_t> out;
+    auto sink = comp::detail::open_row_sink(plan, sa.display(), std::make_unique<KeptRows>(out, 256 * 4));
+    comp::stream(g, root, {{&sa, &band_a}, {&sb, &band_b}}, *sink);
+    sink->commit();
+    std::int64_t wrong = 0;
+    const std::int64_t D = std::int64_t(aA) * 255 + std::int64_t(aB) * (255 - aA);
+    for (int y = 0; y < 256; ++y)
+        for (int x = 0; x < 256; ++x) {
+            const std::uint8_t* o = &out[std::size_t(y * 256 + x) * 4];
+            wrong += o[3] != (2 * D + 255) / 510;
+            for (int c = 0; c < 3; ++c) {
+                const std::int64_t N = std::int64_t(channel(c, x, y)) * aA * 255 + std::int64_t(other(c, x, y)) * aB * (255 - aA);
+                const std::int64_t want = D == 0 ? 0 : (2 * N + D) / (2 * D);
+                const bool tie = D > 0 && (2 * N) % (2 * D) == D;
+                ties += tie;
+                wrong += o[c] != want && !(tie && o[c] == want - 1);
+            }
+        }
+    return wrong;
+}
+
+// Every 8-bit straight (unassociated, PNG) pair of A over B on the raw path is the correctly
+// rounded code of the exact composite. Here the alphas 0-3, 252-255 and every 17th; all 65,536
+// alpha pairs (4.3e9 pixel pairs, some minutes) with COMP_EVERY_ALPHA_PAIR=1, as
+// tests/bench/results.md reports. Without the near-tie recomputation some bytes are wrong
+// (the float32 composite lies within its rounding of a tie), so the test can fail.
+TEST(EightBit, StreamedOverIsCorrectlyRoundedForEveryStraightPairOnTheRawPath) {
+    std::vector<int> alphas;
+    const bool every = std::getenv("COMP_EVERY_ALPHA_PAIR") != nullptr;
+    for (int v = 0; v < 256; ++v)
+        if (every || v < 4 || v > 251 || v % 17 == 0) alphas.push_back(v);
+    std::int64_t wrong = 0, ties = 0, pairs = 0;
+    for (int aA : alphas)
+        for (int aB : alphas) {
+            const std::int64_t w = wrong_over_bytes(aA, aB, ties);
+            EXPECT_EQ(w, 0) << "alpha pair " << aA << ", " << aB;
+            wrong += w;
+            ++pairs;
+        }
+    std::printf("%lld alpha pairs x 65536 colour pairs x 3 channels: %lld wrong, %lld exact ties\n",
+                static_cast<long long>(pairs), static_cast<long long>(wrong), static_cast<long long>(ties));
+    EXPECT_EQ(wrong, 0);
+    // Of the pairs above, these two are where the float32 composite alone misses.
+    const std::int64_t float_wrong = wrong_over_bytes(253, 254, ties, false) + wrong_over_bytes(1, 254, ties, false);
+    EXPECT_GT(float_wrong, 0) << "the float32 composite alone, rounded correctly, misses some";
 }
 
 TEST(SrgbEncoder, EdgesAndAlpha) {

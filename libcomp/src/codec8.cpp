@@ -237,6 +237,18 @@ class CodecSink : public BandSink {
     FrameRows rows_;
 };
 
+class RowSink : public BandSink {
+  public:
+    RowSink(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
+        : rows_(plan, frame, std::move(writer)) {}
+    void write(const Image& band) override { rows_.write(band); }
+    void write_exact(const Image& band, ExactPixels& exact) override { rows_.write(band, &exact); }
+    void commit() override { rows_.finish(); }
+
+  private:
+    FrameRows rows_;
+};
+
 std::string lower_extension(const std::string& path) {
     std::string ext = std::filesystem::path(path).extension().string();
     if (!ext.empty()) ext.erase(0, 1);
@@ -288,6 +300,10 @@ std::unique_ptr<BandSink> open_codec_sink(const std::string& path, const Box& di
     // output is written whole rather than streamed, and keeps the channels its inputs had.
     if (!options.force_rgba && (!options.inputs_alpha || options.inputs_grey)) return nullptr;
     return std::make_unique<CodecSink>(plan_output(path, options), stored_frame(display, data));
+}
+
+std::unique_ptr<BandSink> open_row_sink(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer) {
+    return std::make_unique<RowSink>(plan, frame, std::move(writer));
 }
 
 void write_codec(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report) {

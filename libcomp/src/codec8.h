@@ -58,6 +58,9 @@ std::unique_ptr<RowWriter> open_jpeg_writer(const OutputPlan& plan, const Box& f
 // write through the same rows (comp::write's path).
 std::unique_ptr<BandSink> open_codec_sink(const std::string& path, const Box& display, const Box& data,
                                           const WriteOptions& options);
+// The same sink over any RowWriter (a test's that keeps the rows in memory): the rows are
+// encoded, refined near ties and handed to `writer` exactly as for a file.
+std::unique_ptr<BandSink> open_row_sink(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer);
 // Fills report (channels stored, values clamped to [0, 1]) as the other writers do.
 void write_codec(const Image& image, const OutputPlan& plan, AtomicFile& file, WriteReport& report);
 

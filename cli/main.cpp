@@ -711,8 +711,8 @@ int main(int argc, char** argv) {
                  "refuse to write what would lose values (clamped, half overflow, NaN/Inf inputs) instead of warning");
     app.add_flag("--rgba", o.rgba, "always write R, G, B, A (default: grey or RGB inputs give grey or RGB files)");
     app.add_flag("--float64", o.float64,
-                 "composite in double precision (slower: about 1.5x for an 8-bit PNG chain, 2-3x in memory); 8-bit PNG/JPEG outputs of 8-bit inputs are then "
-                 "correctly rounded against the exact composite");
+                 "composite in double precision (slower: 2-3x in memory), for long chains and float outputs; 8-bit PNG/JPEG "
+                 "outputs of 8-bit inputs are correctly rounded against the exact composite with or without it");
     app.add_option("--threads", o.threads, "threads to use, at most 1024; 0: all")
         ->check(CLI::Validator(check_threads, "0..1024"));
     app.add_option("--memory", o.memory, "the most memory one input may make comp allocate (e.g. 4G, 512M)")

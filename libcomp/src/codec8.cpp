@@ -40,6 +40,20 @@ class RowPipe {
         changed_.notify_all();
         thread_.join();
     }
+    // A block for `rows` rows: one the writer has finished with when there is one (fresh
+    // pages cost a fault each on first touch), else a new one.
+    std::vector<std::uint8_t> block(int rows) {
+        std::vector<std::uint8_t> b;
+        {
+            std::lock_guard lock(mutex_);
+            if (!spare_.empty()) {
+                b = std::move(spare_.back());
+                spare_.pop_back();
+            }
+        }
+        b.resize(std::size_t(rows) * row_bytes_);
+        return b;
+    }
     // Rows, top to bottom, row_bytes each.
     void push(std::vector<std::uint8_t> rows) {
         std::unique_lock lock(mutex_);
@@ -79,6 +93,7 @@ class RowPipe {
             lock.lock();
             busy_ = false;
             error_ = failed;
+            spare_.push_back(std::move(rows));
             changed_.notify_all();
             if (error_) return;
         }
@@ -89,6 +104,7 @@ class RowPipe {
     std::mutex mutex_;
     std::condition_variable changed_;
     std::deque<std::vector<std::uint8_t>> blocks_;
+    std::vector<std::vector<std::uint8_t>> spare_;  // blocks written, for block() to hand out again
     bool busy_ = false, stop_ = false;
     std::exception_ptr error_;
     std::thread thread_;  // last: starts once the rest is built
@@ -128,7 +144,7 @@ class FrameRows {
         for (int y0 = std::max(b.y0, frame_.y0); y0 < y1; y0 += block_rows) {
             empty_rows_until(y0);
             const int n = std::min(block_rows, y1 - y0);
-            std::vector<std::uint8_t> rows(std::size_t(n) * row_bytes_);
+            std::vector<std::uint8_t> rows = pipe_.block(n);
             // Rows apart: each writes its own samples. Dithered rows are encoded one by one.
             auto encode = [&](int y) {
                 RowEncoder& e = encoders_.local();
@@ -185,7 +201,7 @@ class FrameRows {
     void empty_rows_until(int y) {
         while (next_ < y) {
             const int n = std::min(block_rows, y - next_);
-            std::vector<std::uint8_t> rows(std::size_t(n) * row_bytes_);
+            std::vector<std::uint8_t> rows = pipe_.block(n);
             RowEncoder& e = encoders_.local();
             e.row.assign(std::size_t(frame_.width()) * 4, 0.f);
             for (int i = 0; i < n; ++i) {

@@ -239,7 +239,10 @@ SampleEncoder::SampleEncoder(const std::string& colorspace, DataType type, int c
     : colorspace_(colorspace), type_(type), channels_(channels) {
     identity_ = color::is_identity(working_space(), colorspace);
     const std::optional<color::ExponentCurve> curve = color::exponent_curve(colorspace);
-    if (identity_ || type != DataType::UInt8 || !curve) return;
+    if (identity_ || type != DataType::UInt8 || !curve) {
+        build_reach_bounds();
+        return;
+    }
     thresholds_ = exponent_thresholds(curve->gamma, curve->offset);
     const ExactCurve exact(curve->gamma, curve->offset);
     for (int k = 0; k < 255; ++k) exact_thresholds_.push_back(exact.decode((k + 0.5L) / 255.L));
@@ -253,6 +256,7 @@ SampleEncoder::SampleEncoder(const std::string& colorspace, DataType type, int c
         while (first >= thresholds_[k]) ++k;
         bucket_[b] = k;
     }
+    build_reach_bounds();
 }
 
 std::uint8_t SampleEncoder::code(float v) const {
@@ -292,18 +296,27 @@ void SampleEncoder::encode(const float* rgba, std::size_t count, void* samples, 
         out[i] = channels_ == 4 && i % 4 == 3 ? quantize<std::uint8_t>(p[i], 255.0) : code(p[i]);
 }
 
-// The stored code k of v (v after unpremultiplying and packing) against the thresholds
-// around it: the exact value lies within `reach` of v, so it may store differently when
-// the threshold below k or the one above is within reach (thresholds_[k] is the smallest
-// float at or above the exact threshold, so a float's slack is added).
-bool SampleEncoder::colour_near_tie(float v, std::uint8_t k, double reach) const {
-    const double r = reach + std::fabs(double(v)) * 0x1p-23;
-    if (identity_) {
-        const double d = double(v) * 255.0;
-        return (k < 255 && d + r * 255.0 >= k + 0.5) || (k > 0 && d - r * 255.0 < k - 0.5);
+// The reach test's bounds for each stored code k: v may store another code when the exact
+// value can reach below[k] or at or above above[k]. thresholds_[k] is the smallest float at or
+// above the exact threshold, so a float's slack goes with it; in the working space the half
+// codes (k +- 1/2) / 255, with a double's slack for the division. Outside [0, 255]: infinite.
+void SampleEncoder::build_reach_bounds() {
+    const double inf = std::numeric_limits<double>::infinity();
+    below_.assign(256, -inf);
+    above_.assign(256, inf);
+    half_below_.assign(256, -inf);
+    half_above_.assign(256, inf);
+    for (int k = 0; k < 256; ++k) {
+        if (k < 255) half_above_[std::size_t(k)] = (k + 0.5) / 255.0 * (1 - 0x1p-50);
+        if (k > 0) half_below_[std::size_t(k)] = (k - 0.5) / 255.0 * (1 + 0x1p-50);
+        if (identity_) {
+            above_[std::size_t(k)] = half_above_[std::size_t(k)];
+            below_[std::size_t(k)] = half_below_[std::size_t(k)];
+        } else if (!thresholds_.empty()) {
+            if (k < 255) above_[std::size_t(k)] = double(thresholds_[std::size_t(k)]) * (1 - 0x1p-23);
+            if (k > 0) below_[std::size_t(k)] = double(thresholds_[std::size_t(k) - 1]);
+        }
     }
-    return (k < 255 && double(v) + r >= double(thresholds_[k]) * (1 - 0x1p-23)) ||
-           (k > 0 && double(v) - r < double(thresholds_[k - 1u]));
 }
 
 void SampleEncoder::near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples,
@@ -312,30 +325,34 @@ void SampleEncoder::near_ties(const float* rgba, std::size_t count, const std::u
     const int n = channels_;
     // |a' - a| <= rho a + ta with a <= |a'| + |a' - a|, so |a' - a| <= (rho |a'| + ta) / (1 - rho);
     // likewise the colour's, with the exact alpha at most |a'| + that.
-    const double rho = error.alpha_relative, ta = error.alpha_absolute, r = error.colour_relative;
-    const double over_rho = 1 / (1 - rho), over_r = 1 / (1 - r);
+    const double rho = error.alpha_relative, ta = error.alpha_absolute, over_r = 1 / (1 - error.colour_relative);
+    const double over_rho = 1 / (1 - rho), r = error.colour_relative * over_r;
+    const double* below = below_.data();
+    const double* above = above_.data();
     for (std::size_t i = 0; i < count; ++i) {
         const float* q = rgba + i * 4;
         if (q[0] == 0.f && q[1] == 0.f && q[2] == 0.f && q[3] == 0.f) continue;
         const std::uint8_t* s = samples + i * std::size_t(n);
         const float* v = p + i * std::size_t(n);
-        const double alpha = std::fabs(double(q[3]));
-        const double ea = (rho * alpha + ta) * over_rho;
-        const double colour_alpha = error.colour_alpha * (alpha + ea) + error.colour_absolute;
-        bool near = false;
-        double over_a = 1;  // 1 / the least the divisor min(a, 1) can be
+        const double alpha = double(q[3]), ea = (rho * std::fabs(alpha) + ta) * over_rho;
+        const double base = (error.colour_alpha * (std::fabs(alpha) + ea) + error.colour_absolute) * over_r;
+        // |C - c'/a'| <= (e_c + |c'/a'| e_a) / (a' - e_a), a' = min(alpha', 1), plus the
+        // division's rounding (|v| 2^-23).
+        double over_a = 1, per_v = 0x1p-23;
         if (n == 4) {
-            // |C - c'/a'| <= (e_c + |c'/a'| e_a) / (a' - e_a), a' = min(alpha', 1); the
-            // division's own rounding is colour_near_tie's.
-            const double a = std::min(double(q[3]), 1.0), low = a - ea;
-            near = !(low > 0) || (s[3] < 255 && double(q[3]) + ea >= (s[3] + 0.5) / 255.0) ||
-                   (s[3] > 0 && double(q[3]) - ea < (s[3] - 0.5) / 255.0);
+            const double low = std::min(alpha, 1.0) - ea;
+            if (!(low > 0) || alpha + ea >= half_above_[s[3]] || alpha - ea < half_below_[s[3]]) {
+                pixels.push_back(int(i));
+                continue;
+            }
             over_a = 1 / low;
+            per_v += (1 + 0x1p-23) * ea * over_a;
         }
-        for (int c = 0; c < 3 && !near; ++c) {
-            const double ec = (r * std::fabs(double(q[c])) + colour_alpha) * over_r;
-            const double reach = n == 4 ? (ec + std::fabs(double(v[c])) * (1 + 0x1p-23) * ea) * over_a : ec;
-            near = colour_near_tie(v[c], s[c], reach);
+        bool near = false;
+        for (int c = 0; c < 3; ++c) {
+            const double x = double(v[c]);
+            const double reach = (r * std::fabs(double(q[c])) + base) * over_a + std::fabs(x) * per_v;
+            near |= x + reach >= above[s[c]] || x - reach < below[s[c]];
         }
         if (near) pixels.push_back(int(i));
     }

@@ -169,7 +169,7 @@ class SampleEncoder {
   private:
     std::uint8_t code(float v) const;
     std::uint8_t exact_code(double v) const;
-    bool colour_near_tie(float v, std::uint8_t k, double reach) const;
+    void build_reach_bounds();
     std::int64_t clamped_ = 0;
     std::string colorspace_;
     DataType type_;
@@ -179,6 +179,8 @@ class SampleEncoder {
     std::vector<float> thresholds_;     // 256: the smallest float that stores as k + 1; +inf last
     std::vector<std::uint8_t> bucket_;  // the code of the first float of each 2^15-float bucket
     std::vector<long double> exact_thresholds_;  // 255: where the exact encoding reaches k + 1/2
+    // near_ties' bounds for each stored code (build_reach_bounds): colour, alpha's half codes.
+    std::vector<double> below_, above_, half_below_, half_above_;
 };
 
 // The thresholds of an exponent curve (tests check them against the curve's exact values):

@@ -408,13 +408,16 @@ TEST(EightBit, StreamedOverIsCorrectlyRoundedForEveryStraightPairOnTheRawPath) {
     for (int v = 0; v < 256; ++v)
         if (every || v < 4 || v > 251 || v % 17 == 0) alphas.push_back(v);
     std::int64_t wrong = 0, ties = 0, pairs = 0;
-    for (int aA : alphas)
+    for (int aA : alphas) {
         for (int aB : alphas) {
             const std::int64_t w = wrong_over_bytes(aA, aB, ties);
             EXPECT_EQ(w, 0) << "alpha pair " << aA << ", " << aB;
             wrong += w;
             ++pairs;
         }
+        if (every)  // a run of some minutes says how far it got
+            std::printf("A's alpha %d: every B alpha done, %lld wrong so far\n", aA, static_cast<long long>(wrong));
+    }
     std::printf("%lld alpha pairs x 65536 colour pairs x 3 channels: %lld wrong, %lld exact ties\n",
                 static_cast<long long>(pairs), static_cast<long long>(wrong), static_cast<long long>(ties));
     EXPECT_EQ(wrong, 0);

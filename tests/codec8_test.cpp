@@ -416,7 +416,8 @@ TEST(EightBit, StreamedOverIsCorrectlyRoundedForEveryStraightPairOnTheRawPath) {
             ++pairs;
         }
         if (every)  // a run of some minutes says how far it got
-            std::printf("A's alpha %d: every B alpha done, %lld wrong so far\n", aA, static_cast<long long>(wrong));
+            std::printf("A's alpha %d: every B alpha done, %lld wrong so far\n", aA, static_cast<long long>(wrong)),
+                std::fflush(stdout);
     }
     std::printf("%lld alpha pairs x 65536 colour pairs x 3 channels: %lld wrong, %lld exact ties\n",
                 static_cast<long long>(pairs), static_cast<long long>(wrong), static_cast<long long>(ties));

@@ -156,10 +156,11 @@ class SampleEncoder {
     bool rounds_exactly() const { return type_ == DataType::UInt8 && (identity_ || !thresholds_.empty()); }
     // After encode(rgba, count, samples): appends to `pixels` the index of every pixel whose
     // bytes could differ from those of its exact value when each of its stored values is
-    // within `error` of the exact one (a rounding threshold lies within the error's reach).
-    // Pixels stored as (0, 0, 0, 0) are not listed. Needs rounds_exactly().
-    void near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, double error,
-                   std::vector<std::size_t>& pixels) const;
+    // within `error` (ErrorTerms, comp/stream.h) of the exact one (a rounding threshold lies
+    // within the error's reach). Pixels stored as (0, 0, 0, 0) are not listed. Needs
+    // rounds_exactly().
+    void near_ties(const float* rgba, std::size_t count, const std::uint8_t* samples, const ErrorTerms& error,
+                   std::vector<int>& pixels) const;
     // The bytes of one pixel from its exact premultiplied value, by the same rule as encode()
     // (unpremultiply with alpha above 1 as 1, encode, round to nearest) done in double and
     // long double: the correctly rounded code of the exact encoding. Needs rounds_exactly().
@@ -168,7 +169,7 @@ class SampleEncoder {
   private:
     std::uint8_t code(float v) const;
     std::uint8_t exact_code(double v) const;
-    bool colour_near_tie(float v, std::uint8_t k, double reach) const;
+    void build_reach_bounds();
     std::int64_t clamped_ = 0;
     std::string colorspace_;
     DataType type_;
@@ -178,6 +179,8 @@ class SampleEncoder {
     std::vector<float> thresholds_;     // 256: the smallest float that stores as k + 1; +inf last
     std::vector<std::uint8_t> bucket_;  // the code of the first float of each 2^15-float bucket
     std::vector<long double> exact_thresholds_;  // 255: where the exact encoding reaches k + 1/2
+    // near_ties' bounds for each stored code (build_reach_bounds): colour, alpha's half codes.
+    std::vector<double> below_, above_, half_below_, half_above_;
 };
 
 // The thresholds of an exponent curve (tests check them against the curve's exact values):

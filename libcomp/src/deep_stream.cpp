@@ -2,11 +2,11 @@
 // merge_flatten_files): every file's sample counts at open, then for each band of rows its
 // samples, combined by the per-pixel operations and flattened, so peak memory is the counts
 // plus a few bands whatever the frame size.
-#include <future>
 #include <memory>
 
 #include "comp/deep.h"
 #include "comp/error.h"
+#include "comp/graph.h"
 #include "comp/stream.h"
 
 namespace comp {
@@ -139,29 +139,19 @@ ReadReport DeepFlattenSource::report() const {
     return r;
 }
 
+// The streaming loop is comp::stream's, as for every other band-by-band job: the flattened
+// bands are the one input of a Graph, and the sink deflates a band while the next is read.
 void merge_flatten_files(const std::vector<std::string>& inputs, const std::string& output,
                          const WriteOptions& options) {
     if (inputs.empty()) throw Error("merge_flatten_files: no inputs");
     DeepBands all = DeepBands::file(inputs.front());
     for (std::size_t i = 1; i < inputs.size(); ++i) all = DeepBands::merge(std::move(all), DeepBands::file(inputs[i]));
-    const Box data = all.data();
-    std::unique_ptr<BandSink> sink = open_band_sink(output, all.display(), data, options);
-    constexpr int rows = 64;
-    // Each flat band is written (compressed on the writer's threads) while the next is read
-    // and flattened, into the other of two band buffers: the two cores are not left waiting
-    // on the other stage, and no band pages in fresh memory.
-    Image flat[2] = {Image(all.display(), Box{}, Init::Uninitialized), Image(all.display(), Box{}, Init::Uninitialized)};
-    std::future<void> writing;
-    for (int y0 = data.y0, k = 0; y0 < data.y1; y0 += rows, k ^= 1) {
-        Image& band = flat[k];
-        band.reset_data_window(Box{data.x0, y0, data.x1, std::min(data.y1, y0 + rows)});
-        band.add_depth();
-        all.flatten(band);
-        if (writing.valid()) writing.get();  // rethrows what the write threw
-        writing = std::async(std::launch::async, [&sink, &band] { sink->write(band); });
-    }
-    if (writing.valid()) writing.get();
-    sink->commit();
+    DeepFlattenSource source(std::move(all));
+    Image band(source.display(), Box{}, Init::Uninitialized);
+    Graph graph;
+    const NodeId flat = graph.input_band(band, source.data(), "flatten");
+    std::unique_ptr<BandSink> sink = open_band_sink(output, source.display(), source.data(), options);
+    stream(graph, flat, {{&source, &band}}, *sink);
 }
 
 }  // namespace comp

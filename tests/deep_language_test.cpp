@@ -43,6 +43,22 @@ DeepImage random_deep(unsigned seed, const Box& data) {
     return d;
 }
 
+// D = random_deep(seed) over d_data and E = random_deep(seed + 1) over e_data, both in the
+// display window `frame` (empty: each its own data window), written as float deep EXRs
+// d.exr and e.exr in `dir`: the pair the command tests bind to D and E.
+struct DeepPair {
+    DeepImage d, e;
+};
+DeepPair write_deep_pair(const TempDir& dir, unsigned seed, const Box& d_data, const Box& e_data, const Box& frame = {}) {
+    auto framed = [&](const DeepImage& x) {
+        return frame.empty() ? x : DeepImage(frame, x.data(), x.offsets(), x.all_samples());
+    };
+    DeepPair p{framed(random_deep(seed, d_data)), framed(random_deep(seed + 1, e_data))};
+    comp::write_deep(p.d, dir.file("d.exr"), "float");
+    comp::write_deep(p.e, dir.file("e.exr"), "float");
+    return p;
+}
+
 Image with_depth(const Box& frame, float z, const comp::Pixel& p) {
     Image img(frame, frame, comp::Init::Zero, true);
     for (int y = frame.y0; y < frame.y1; ++y)
@@ -199,9 +215,7 @@ TEST(DeepLanguage, EvaluatesWithTheDeepLibrary) {
 TEST(DeepLanguage, LoadOfADeepFileIsDeep) {
     TempDir dir("comp-deep-lang");
     const Box data{0, 0, 6, 4};
-    const DeepImage d = random_deep(3, data), e = random_deep(4, data);
-    comp::write_deep(d, dir.file("d.exr"), "float");
-    comp::write_deep(e, dir.file("e.exr"), "float");
+    const auto [d, e] = write_deep_pair(dir, 3, data, data);
     expr::Script s = expr::compile("flatten(load(\"d.exr\") over load(\"e.exr\"))", "t.comp", {}, dir.path().string());
     ASSERT_TRUE(s.ok()) << s.format_diagnostics();
     expr::Evaluator ev(s);
@@ -314,9 +328,7 @@ TEST(DeepRender, ZoverOfDepthPassesInAScriptKeepsZ) {
 TEST(DeepCommand, BindsDeepFilesAndWritesADeepResult) {
     TempDir dir("comp-deep-cli");
     const Box data{0, 0, 5, 3};
-    const DeepImage d = random_deep(5, data), e = random_deep(6, data);
-    comp::write_deep(d, dir.file("d.exr"), "float");
-    comp::write_deep(e, dir.file("e.exr"), "float");
+    const auto [d, e] = write_deep_pair(dir, 5, data, data);
     auto r = comp::test::run_comp({"-e", "D over E", "D=d.exr", "E=e.exr", "--data-type", "float", "-o", "m.exr"}, dir.path());
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_TRUE(comp::is_deep_exr(dir.file("m.exr")));
@@ -342,11 +354,7 @@ TEST(DeepCommand, BindsDeepFilesAndWritesADeepResult) {
 TEST(DeepCommand, FlattenOfDeepInputsStreamsBandByBand) {
     TempDir dir("comp-deep-stream");
     const Box frame{0, 0, 2100, 70};  // wide enough for bands of 32 rows (comp::stream's ~1 MiB)
-    const DeepImage d = random_deep(11, frame), e = random_deep(12, Box{3, 9, 2037, 61});
-    const DeepImage d_framed(frame, d.data(), d.offsets(), d.all_samples());
-    const DeepImage e_framed(frame, e.data(), e.offsets(), e.all_samples());  // a smaller data window
-    comp::write_deep(d_framed, dir.file("d.exr"), "float");
-    comp::write_deep(e_framed, dir.file("e.exr"), "float");
+    const auto [d_framed, e_framed] = write_deep_pair(dir, 11, frame, Box{3, 9, 2037, 61}, frame);  // E: a smaller data window
     Image plate(frame, frame);
     for (int y = 0; y < frame.y1; ++y)
         for (int x = 0; x < frame.x1; ++x) plate.set(x, y, {0.1f, 0.2f, 0.3f, 1});
@@ -387,10 +395,7 @@ TEST(DeepCommand, FlattenOfDeepInputsStreamsBandByBand) {
 TEST(DeepCommand, ADeepResultOfDeepInputsIsWrittenBandByBand) {
     TempDir dir("comp-deep-write");
     const Box frame{0, 0, 300, 150};
-    const DeepImage d = random_deep(13, frame), e0 = random_deep(14, Box{10, 5, 290, 140});
-    const DeepImage e(frame, e0.data(), e0.offsets(), e0.all_samples());
-    comp::write_deep(d, dir.file("d.exr"), "float");
-    comp::write_deep(e, dir.file("e.exr"), "float");
+    const auto [d, e] = write_deep_pair(dir, 13, frame, Box{10, 5, 290, 140}, frame);
     auto r = comp::test::run_comp({"-v", "-e", "tidy(D) out E", "D=d.exr", "E=e.exr", "--data-type", "float", "-o", "m.exr"},
                                   dir.path());
     ASSERT_EQ(r.status, 0) << r.err;
@@ -416,9 +421,7 @@ TEST(DeepCommand, ADeepResultOfDeepInputsIsWrittenBandByBand) {
 TEST(DeepCommand, SavesADeepValueAsADeepEXR) {
     TempDir dir("comp-deep-save");
     const Box data{0, 0, 5, 3};
-    const DeepImage d = random_deep(7, data), e = random_deep(8, data);
-    comp::write_deep(d, dir.file("d.exr"), "float");
-    comp::write_deep(e, dir.file("e.exr"), "float");
+    const auto [d, e] = write_deep_pair(dir, 7, data, data);
     auto r = comp::test::run_comp({"-e", "M = D over E\nflatten(M)", "D=d.exr", "E=e.exr", "--save", "M=m.exr",
                                    "--data-type", "float", "-o", "f.exr"},
                                   dir.path());

@@ -479,12 +479,16 @@ struct StreamedInputs {
 };
 
 // Each deep file a streamed value read, with its report as it stands (NaN/Inf so far).
+// `inputs[k]` names the binding of bands.files()[k]; `image` is what the Graph reads them as.
+void add_deep_reads(std::vector<comp::cli::ReadInput>& read, const comp::DeepBands& bands,
+                    const std::vector<std::string>& inputs, const comp::Image* image) {
+    const std::vector<const comp::DeepReader*> files = bands.files();
+    for (std::size_t k = 0; k < files.size(); ++k)
+        read.push_back({inputs.at(k), files[k]->path(), files[k]->report(), image});
+}
+
 void add_deep_reads(std::vector<comp::cli::ReadInput>& read, const expr::Lowered& low) {
-    for (const expr::StreamedValue& v : low.streamed) {
-        const std::vector<const comp::DeepReader*> files = v.source->bands().files();
-        for (std::size_t k = 0; k < files.size(); ++k)
-            read.push_back({v.inputs.at(k), files[k]->path(), files[k]->report(), v.band.get()});
-    }
+    for (const expr::StreamedValue& v : low.streamed) add_deep_reads(read, v.source->bands(), v.inputs, v.band.get());
 }
 
 StreamedInputs open_inputs(Session& s, int f) {
@@ -606,9 +610,7 @@ std::size_t stream_deep_frame(Session& s, int f, const std::string& out_path) {
         band_bytes = std::max(band_bytes, std::size_t(band.sample_count()) * sizeof(comp::DeepSample));
     }
     std::vector<comp::cli::ReadInput> read;
-    const std::vector<const comp::DeepReader*> readers = value.files();
-    for (std::size_t k = 0; k < readers.size(); ++k)
-        read.push_back({names.at(k), readers[k]->path(), readers[k]->report(), nullptr});
+    add_deep_reads(read, value, names, nullptr);
     std::cerr << comp::cli::input_notes(read, s.options.verbose);
     if (s.options.strict) comp::cli::refuse_nonfinite(read);  // before anything is published
     out.commit();

@@ -11,6 +11,7 @@
 #include <ImfDeepScanLineOutputFile.h>
 #include <ImfDeepTiledInputPart.h>
 #include <ImfHeader.h>
+#include <ImfStdIO.h>
 #include <ImfMultiPartInputFile.h>
 #include <ImfPartType.h>
 #include <ImfThreading.h>
@@ -107,17 +108,35 @@ void check_declared_pixels(const std::string& path) {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = [](exr_const_context_t, exr_result_t, const char*) {};  // the C++ API reports it
     exr_context_t ctx = nullptr;
-    if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) {
-        if (ctx) exr_finish(&ctx);
-        return;  // OpenEXR's C++ API says what is wrong
-    }
     int32_t chunks = 0;
     exr_attr_box2i_t window{};
     exr_compression_t compression = EXR_COMPRESSION_NONE;
-    const bool known = exr_get_chunk_count(ctx, 0, &chunks) == EXR_ERR_SUCCESS;
-    const bool sized = exr_get_data_window(ctx, 0, &window) == EXR_ERR_SUCCESS &&
-                       exr_get_compression(ctx, 0, &compression) == EXR_ERR_SUCCESS;
-    exr_finish(&ctx);
+    bool known = false, sized = false;
+    if (exr_start_read(&ctx, path.c_str(), &init) == EXR_ERR_SUCCESS) {
+        known = exr_get_chunk_count(ctx, 0, &chunks) == EXR_ERR_SUCCESS;
+        sized = exr_get_data_window(ctx, 0, &window) == EXR_ERR_SUCCESS &&
+                exr_get_compression(ctx, 0, &compression) == EXR_ERR_SUCCESS;
+    } else {
+        // A header OpenEXRCore refuses (a deep part without chunkCount) that the C++ API
+        // still opens: its window and compression from the C++ header alone, which reads no
+        // part (opening the part sizes its buffers by the window: a 805306374-pixel-wide one
+        // asked for 2^64 - 1 GiB in deep_fuzz). Attribute sizes were checked before.
+        try {
+            Imf::StdIFStream in(path.c_str());
+            char magic_version[8];
+            in.read(magic_version, 8);
+            int version = 0;
+            std::memcpy(&version, magic_version + 4, 4);
+            Imf::Header h;
+            h.readFrom(in, version);
+            const Imath::Box2i& dw = h.dataWindow();
+            window = {{dw.min.x, dw.min.y}, {dw.max.x, dw.max.y}};
+            compression = exr_compression_t(h.compression());
+            sized = true;
+        } catch (const std::exception&) {  // OpenEXR's C++ API says what is wrong
+        }
+    }
+    if (ctx) exr_finish(&ctx);
     const std::uint64_t size = file_size_of(path);
     if (known && std::uint64_t(chunks) * 8 > size)
         throw IoError(path, "the deep EXR's header claims " + std::to_string(chunks) +

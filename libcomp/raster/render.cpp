@@ -924,7 +924,9 @@ void order_objects(Drawing& d) {
     }
 }
 
-// The fragment stage, tile by tile, in parallel on `arena`.
+// The fragment stage over all of out.data(), tile by tile, in parallel on `arena`; Z into
+// out's depth channel when it has one. Each pixel's value depends on no tile boundary, so a
+// band of rows drawn alone is the same as those rows of the whole (RenderBands).
 void draw_tiles(const Drawing& d, Image& out, tbb::task_arena& arena) {
     const Box data = out.data();
     int tiles_x = (data.width() + tile_size - 1) / tile_size, tiles_y = (data.height() + tile_size - 1) / tile_size;
@@ -1019,6 +1021,63 @@ comp::DeepImage RenderPlan::draw_deep() const {
     for (std::size_t t = 0; t < tiles.size(); ++t)
         for (const auto& [k, sample] : tiles[t]) samples[next[global(boxes[t], k)]++] = sample;
     return comp::DeepImage(display(), data, std::move(offsets), std::move(samples));
+}
+
+namespace {
+
+// A render drawn a band of rows at a time, as comp::stream asks for them. What every band
+// shares (the shadow maps, the lights' products, the drawing order) is made on the first
+// band that has rows: a render the composite reads none of is never shaded.
+class RenderBands : public comp::BandSource {
+  public:
+    RenderBands(const Frame& f, const Box& extent)
+        : frame_(f),
+          extent_(extent),
+          arena_(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency()) : tbb::task_arena::automatic) {}
+    Box display() const override { return scene_display(*frame_.scene); }
+    Box data() const override { return extent_; }
+    bool has_depth() const override { return frame_.pass == Pass::Depth; }
+    std::size_t resident_bytes() const override {
+        std::size_t bytes = 0;
+        if (drawing_)
+            for (const LightShadow& m : drawing_->maps)
+                for (const ShadowMap& face : m.faces) bytes += std::size_t(face.size) * std::size_t(face.size) * sizeof(float);
+        return bytes;
+    }
+    ReadReport report() const override {
+        ReadReport r;
+        r.data_type = "float";
+        r.had_alpha = true;
+        return r;
+    }
+    void read(comp::Image& band) override {
+        const Box rows = band.data();
+        if (rows.empty()) return;
+        if (!(extent_.contains(rows) && rows.x0 == extent_.x0 && rows.x1 == extent_.x1))
+            throw Error(frame_.scene->source + ": a band of a render must be whole rows of its data window " +
+                        comp::to_string(extent_) + ", not " + comp::to_string(rows));
+        if (!drawing_) {
+            drawing_ = std::make_unique<Drawing>(frame_, extent_);
+            prepare(*drawing_, arena_);
+            order_objects(*drawing_);
+        }
+        draw_tiles(*drawing_, band, arena_);
+    }
+
+  private:
+    const Frame& frame_;
+    Box extent_;
+    tbb::task_arena arena_;
+    std::unique_ptr<Drawing> drawing_;
+};
+
+}  // namespace
+
+std::unique_ptr<comp::BandSource> RenderPlan::bands() const {
+    const Frame& f = impl_->frame;
+    if (f.pass == Pass::Deep)
+        throw Error("RenderPlan::bands: a deep render is drawn whole (draw_deep, or draw() for its flattening)");
+    return std::make_unique<RenderBands>(f, impl_->extent);
 }
 
 RenderPlan plan(const Scene& scene, const RenderRequest& request) {

@@ -21,6 +21,7 @@
 
 #include "comp/deep.h"
 #include "comp/image.h"
+#include "comp/stream.h"
 
 namespace comp::raster {
 
@@ -91,6 +92,12 @@ class RenderPlan {
     // deep renders of two sets of objects and flattening is the order-independent render of
     // both together. Throws Error for any other pass.
     comp::DeepImage draw_deep() const;
+    // The same pixels as draw(), bit for bit, drawn a band of whole rows of extent() at a
+    // time as comp::stream reads them (a render feeding a fused composite is never held
+    // whole): read() draws the band's rows, with Z when the band has a depth channel (the
+    // depth pass). The shadow maps and drawing order are made on the first band with rows.
+    // The plan must outlive the source. Throws Error for the deep pass (drawn whole).
+    std::unique_ptr<comp::BandSource> bands() const;
 
   private:
     struct Impl;

@@ -488,7 +488,8 @@ void add_deep_reads(std::vector<comp::cli::ReadInput>& read, const comp::DeepBan
 }
 
 void add_deep_reads(std::vector<comp::cli::ReadInput>& read, const expr::Lowered& low) {
-    for (const expr::StreamedValue& v : low.streamed) add_deep_reads(read, v.source->bands(), v.inputs, v.band.get());
+    for (const expr::StreamedValue& v : low.streamed)
+        if (v.deep) add_deep_reads(read, *v.deep, v.inputs, v.band.get());
 }
 
 StreamedInputs open_inputs(Session& s, int f) {
@@ -707,6 +708,9 @@ int run(const Options& given) {
     eo.eval.threads = o.threads;
     eo.eval.precision = o.float64 ? comp::Precision::Float64 : comp::Precision::Float32;
     eo.render_threads = o.threads;
+    // One frame: its renders are drawn band by band into the composite (stream_frame). In a
+    // sequence each is drawn whole once and kept for every frame.
+    eo.stream_renders = job.frames.size() == 1;
     auto evaluator = std::make_unique<expr::Evaluator>(script, eo);
     const std::vector<int> skipped = check_before_writing(o, job, script, *evaluator);
     comp::WriteOptions wo = o.encoding;

@@ -311,6 +311,32 @@ TEST_F(Cli, AMissingFrameOfAnInputFailsBeforeAnyFrameIsWritten) {
     EXPECT_FALSE(fs::exists(path("o.0001.exr")));
 }
 
+TEST_F(Cli, AOneFrameRenderIsDrawnIntoTheCompositeBandByBand) {
+    // The shadowed, textured example scene at 1024 x 1024 over a plate of that size.
+    std::string scene = slurp(fs::path(COMP_SOURCE_DIR) / "examples" / "scenes" / "shadow.json");
+    const std::string size = R"("width": 256, "height": 256)";
+    ASSERT_NE(scene.find(size), std::string::npos);
+    scene.replace(scene.find(size), size.size(), R"("width": 1024, "height": 1024)");
+    comp::test::write_text(path("shot.json"), scene);
+    comp::Image plate(comp::Box{0, 0, 1024, 1024}, comp::Box{0, 0, 1024, 1024});
+    for (int y = 0; y < 1024; ++y)
+        for (int x = 0; x < 1024; ++x) plate.set(x, y, {0.25f * float(x % 3), 0.5f, 0.125f * float(y % 5), 1.f});
+    write("p.exr", plate);
+    const std::string over = "render(\"shot.json\", objects=[\"Box\", \"Floor\"]) over P";
+    Result streamed = comp({"-v", "-e", over, "P=p.exr", "-o", "streamed.exr"});
+    ASSERT_EQ(streamed.status, 0) << streamed.err;
+    // A --save evaluates the frame whole: the render drawn whole first, then composited.
+    Result whole = comp({"-e", "X = " + over + "\nX", "P=p.exr", "--save", "X=whole.exr", "-o", "w.exr"});
+    ASSERT_EQ(whole.status, 0) << whole.err;
+    EXPECT_TRUE(same_bits(comp::read(path("streamed.exr")), comp::read(path("whole.exr"))));
+    // 16 bands of 64 rows; the render's 16 MiB never held whole: the plate's band, the
+    // render's and the output's (3 MiB) and the light's 1024 x 1024 shadow map (4 MiB).
+    const std::string line = "streamed: 16 bands of 64 rows; band buffers and decoders ";
+    const std::size_t at = streamed.err.find(line);
+    ASSERT_NE(at, std::string::npos) << streamed.err;
+    EXPECT_LT(std::stod(streamed.err.substr(at + line.size())), 8.0) << streamed.err;
+}
+
 TEST_F(Cli, DiagnosticsAreForPeopleAndAllReported) {
     write("a.exr", make(1));
     Result r = comp({"-e", "X = A over Plannet\nY = dissolve(X, 1.5)\nY over )", "A=a.exr", "-o", "o.exr"});

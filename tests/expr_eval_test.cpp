@@ -14,6 +14,7 @@
 #include "comp/expr/script.h"
 #include "comp/io.h"
 #include "comp/raster/render.h"
+#include "comp/stream.h"
 #include "support/compare.h"
 #include "support/files.h"
 #include "support/images.h"
@@ -303,6 +304,37 @@ TEST(ExprEval, RenderEachDistinctPassOnceAndOnlyWhatTheResultNeeds) {
     EXPECT_TRUE(same_bits(got, comp::plus(comp::over(red, blue), red)));
     ev.run({}, 2);  // another frame renders nothing again
     EXPECT_EQ(ev.stats().renders, 2);
+}
+
+TEST(ExprEval, StreamedRendersAreDrawnBandByBandIntoTheCompositeBitForBit) {
+    const TempDir tmp("comp_expr_render_streamed");
+    const std::filesystem::path& dir = write_scene(tmp);
+    expr::Script s = expr::compile(
+        "R = render(\"s.json\", objects=[\"Red\"])\n"
+        "B = render(\"s.json\", objects=[\"Blue\"])\n"
+        "R2 = render(\"s.json\", objects=[\"Red\"])\n"
+        "(R over B) xor R2\n",
+        "r.comp", {}, dir.string());
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::EvaluateOptions streaming;
+    streaming.stream_renders = true;
+    expr::Evaluator ev(s, streaming);
+    expr::Lowered low = ev.lower({}, 0);
+    ASSERT_EQ(low.streamed.size(), 2u) << "R and R2 are one render, streamed once";
+    std::vector<comp::StreamInput> inputs;
+    for (const expr::StreamedValue& v : low.streamed) {
+        EXPECT_EQ(v.deep, nullptr);
+        inputs.push_back({v.source.get(), v.band.get()});
+    }
+    EXPECT_EQ(ev.stats().renders, 2);
+    comp::test::CollectSink sink(low.graph.display(low.result), low.graph.extent(low.result));
+    const comp::StreamStats st = comp::stream(low.graph, low.result, inputs, sink, {}, 3);
+    EXPECT_GT(st.bands, 2);
+    expr::Evaluator whole(s);  // renders drawn whole, then composited
+    EXPECT_TRUE(same_bits(sink.image, whole.run({}).result));
+    // Without the option, lower() draws renders whole before the Graph runs, as before.
+    expr::Evaluator kept(s);
+    EXPECT_TRUE(kept.lower({}, 0).streamed.empty());
 }
 
 TEST(ExprEval, UnknownObjectIsAScriptErrorWithASuggestion) {

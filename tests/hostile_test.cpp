@@ -551,7 +551,11 @@ TEST_F(HostileCli, BadScenesAndMeshesNameTheCulprit) {
 
 TEST_F(HostileCli, TheMemoryBudgetAndTheTriangleLimitComeFromTheEnvironment) {
     comp::test::write_text(path("s.json"), scene_with(R"([{"type": "cube", "transform": [{"scale": 8}]}])", "[]", 1024));
-    expect_refused({"-e", "render(\"s.json\")"}, "s.json: a render of 1024 x 1024 pixels: needs 16 MiB, more than the memory budget of 1 MiB",
+    // Drawn whole (a saved value), the render is refused; streamed into the output, its bands.
+    expect_refused({"-e", "X = render(\"s.json\")\nX", "--save", "X=x.exr"},
+                   "s.json: a render of 1024 x 1024 pixels: needs 16 MiB, more than the memory budget of 1 MiB", "COMP_MEMORY=1M");
+    expect_refused({"-e", "render(\"s.json\")"},
+                   "bands of 64 rows for a result 1024 pixels wide: needs 2 MiB, more than the memory budget of 1 MiB",
                    "COMP_MEMORY=1M");
     expect_refused({"-e", "render(\"s.json\")"}, "COMP_MEMORY: 'plenty' is not a memory size", "COMP_MEMORY=plenty");
     comp::test::write_text(path("t.json"), R"({"objects": [{"type": "sphere"}]})");
@@ -613,7 +617,7 @@ TEST_F(HostileCommandLine, MemoryOptionSetsTheBudgetAndRefusesWhatIsNotASize) {
     expect_status(2, with({"--memory", "0"}), "comp: --memory: '0' is not a memory size");
     expect_status(2, with({"--memory", ""}), "comp: --memory: '' is not a memory size");
     expect_status(2, with({"--memory", "99999999999T"}), "comp: --memory: '99999999999T' is not a memory size");
-    expect_status(1, with({"--memory", "1M"}), "s.json: a render of 1024 x 1024 pixels: needs 16 MiB, more than the memory budget of 1 MiB");
+    expect_status(1, with({"--memory", "1M"}), "bands of 64 rows for a result 1024 pixels wide: needs 2 MiB, more than the memory budget of 1 MiB");
     // --memory replaces COMP_MEMORY, even one that is not a size.
     expect_status(1, with({"--memory", "1M"}), "more than the memory budget of 1 MiB", "COMP_MEMORY=64G");
     EXPECT_EQ(comp(with({"--memory", "64M", "-o", "ok.exr"}), "COMP_MEMORY=plenty").status, 0);

@@ -45,17 +45,7 @@ void expect_moved(const Image& a, const Image& b, int dx, int dy, const Box& box
         }
 }
 
-// A band sink that keeps the bands in one image, to compare streaming with evaluate().
-class CollectSink : public comp::BandSink {
-  public:
-    CollectSink(const Box& display, const Box& data) : image(display, data) {}
-    void write(const Image& band) override {
-        for (int y = band.data().y0; y < band.data().y1; ++y)
-            for (int x = band.data().x0; x < band.data().x1; ++x) image.set(x, y, band.at(x, y));
-    }
-    void commit() override {}
-    Image image;
-};
+using comp::test::CollectSink;
 
 expr::Script compile(const std::string& text, std::vector<std::string> inputs = {"A", "B"}, bool frames = false) {
     expr::CompileOptions o;

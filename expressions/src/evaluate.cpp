@@ -54,7 +54,7 @@ struct Evaluator::Impl {
             throw Error("the script's result is a deep image: it is evaluated whole (Evaluator::run), not as a Graph");
         detail::FrameNumbers n = numbers(frame);
         const DeepInputs no_deep;
-        detail::Bindings bindings{inputs, bands, resources, no_deep, deep_files};
+        detail::Bindings bindings{inputs, bands, resources, no_deep, deep_files, options.stream_renders};
         detail::Lowering l(script, bindings, n, options.graph);
         resources.start_frame();
         l.lower_statements();

@@ -206,6 +206,9 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
         case FunctionKind::Render: {
             PlannedRender& r = bindings_.resources.plan_render(id);
             std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
+            // Drawn already (for zover or deepen): the Graph reads that image.
+            if (bindings_.stream_renders && !r.drawn && r.plan.pass() != raster::Pass::Deep)
+                return streamed_render(r, std::move(name));
             return graph_.input_pending(r.image, r.plan.extent(), std::move(name));
         }
         case FunctionKind::Translate:
@@ -228,9 +231,24 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
 NodeId Lowering::streamed_flatten(ExprId id, const std::string& label) {
     StreamedValue v;
     v.name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
-    v.source = std::make_unique<DeepFlattenSource>(deep_bands(script_.checked.at(id).args.x, v.inputs));
+    auto source = std::make_unique<DeepFlattenSource>(deep_bands(script_.checked.at(id).args.x, v.inputs));
+    v.deep = &source->bands();
+    v.source = std::move(source);
     v.band = std::make_unique<Image>(v.source->display(), Box{});
     const NodeId node = graph_.input_band(*v.band, v.source->data(), v.name);
+    streamed_.push_back(std::move(v));
+    return node;
+}
+
+NodeId Lowering::streamed_render(PlannedRender& render, std::string name) {
+    if (auto it = streamed_renders_.find(&render); it != streamed_renders_.end())
+        return graph_.input_band(*it->second, render.plan.extent(), std::move(name));
+    StreamedValue v;
+    v.name = std::move(name);
+    v.source = bindings_.resources.render_bands(render);
+    v.band = std::make_unique<Image>(v.source->display(), Box{});
+    const NodeId node = graph_.input_band(*v.band, v.source->data(), v.name);
+    streamed_renders_.emplace(&render, v.band.get());
     streamed_.push_back(std::move(v));
     return node;
 }

@@ -19,6 +19,7 @@ struct Bindings {
     Resources& resources;      // load() images and planned render()s
     const DeepInputs& deep;    // the deep inputs, by name
     const DeepFiles& deep_files;  // streaming: the deep inputs' files, read band by band
+    bool stream_renders = false;  // streaming: renders drawn band by band (EvaluateOptions::stream_renders)
 };
 
 // The numbers of one frame: every number statement's value (fold_statements).
@@ -76,6 +77,9 @@ class Lowering {
     // flatten(D) of deep files, streamed (Bindings::deep_files): a band input whose source
     // computes D band by band.
     NodeId streamed_flatten(ExprId id, const std::string& label);
+    // A render() drawn band by band (Bindings::stream_renders): a band input whose source is
+    // the plan's, one per plan however many calls name the same render.
+    NodeId streamed_render(PlannedRender& render, std::string name);
     DeepBands deep_bands(ExprId id, std::vector<std::string>& inputs) const;
     Image evaluated(ExprId id);
 
@@ -89,6 +93,7 @@ class Lowering {
     std::map<ExprId, const Image*> with_z_;             // flatten() and zover() evaluated so far
     DeepImage deep_result_;
     std::vector<StreamedValue> streamed_;
+    std::map<const PlannedRender*, const Image*> streamed_renders_;  // their band buffers
 };
 
 }  // namespace comp::expr::detail

@@ -108,9 +108,10 @@ struct Frame {
 
 // What one draw adds to a frame: the shadow maps its pass reads, and the drawing order.
 struct Drawing {
-    Drawing(const Frame& f, const Box& e) : frame(f), extent(e) {}
+    Drawing(const Frame& f, const Box& e) : frame(f), extent(e), held(e) {}
     const Frame& frame;
     Box extent;                       // the data window drawn (the plan's extent)
+    Box held;                         // the pixels held at once, reckoned with the shadow maps (none for bands)
     std::vector<LightShadow> maps;
     std::vector<int> map_of_light;    // index into maps per scene light, -1 without a map
     std::vector<int> opaque;          // visibility-buffer objects, in scene order
@@ -866,7 +867,7 @@ void build_shadow_maps(Drawing& d, tbb::task_arena& arena) {
             const Light& l = scene.lights[i];
             if (!l.shadow.enabled || (f.pass == Pass::Shadow && !f.measured[i])) continue;
             shadow_bytes += shadow_map_bytes(scene, l);
-            reserve_frame(scene, d.extent, f.pass == Pass::Depth, shadow_bytes);
+            reserve_frame(scene, d.held, f.pass == Pass::Depth, shadow_bytes);
             d.map_of_light[i] = int(d.maps.size());
             d.maps.push_back(build_light_shadow(scene, l, arena));
         }
@@ -956,6 +957,8 @@ RenderPlan::~RenderPlan() = default;
 const comp::Box& RenderPlan::extent() const { return impl_->extent; }
 
 comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene); }
+
+Pass RenderPlan::pass() const { return impl_->frame.pass; }
 
 namespace {
 
@@ -1058,6 +1061,7 @@ class RenderBands : public comp::BandSource {
                         comp::to_string(extent_) + ", not " + comp::to_string(rows));
         if (!drawing_) {
             drawing_ = std::make_unique<Drawing>(frame_, extent_);
+            drawing_->held = Box{};  // the bands are comp::stream's, reckoned there
             prepare(*drawing_, arena_);
             order_objects(*drawing_);
         }

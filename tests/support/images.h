@@ -7,6 +7,7 @@
 #include <random>
 
 #include "comp/image.h"
+#include "comp/stream.h"
 
 namespace comp::test {
 
@@ -37,5 +38,17 @@ Image random_image(std::mt19937& rng, const Box& display, const Box& data, const
 // Every pixel of the data window is `pixel`.
 Image solid_image(const Box& display, const Box& data, const Pixel& pixel);
 Image solid_image(int width, int height, const Pixel& pixel);
+
+// A band sink that keeps the bands in one image, to compare streaming with evaluate().
+class CollectSink : public comp::BandSink {
+  public:
+    CollectSink(const Box& display, const Box& data) : image(display, data) {}
+    void write(const Image& band) override {
+        for (int y = band.data().y0; y < band.data().y1; ++y)
+            for (int x = band.data().x0; x < band.data().x1; ++x) image.set(x, y, band.at(x, y));
+    }
+    void commit() override {}
+    Image image;
+};
 
 }  // namespace comp::test

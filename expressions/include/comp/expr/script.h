@@ -126,6 +126,11 @@ struct EvaluateOptions {
     EvalOptions eval;                 // threads, span length, precision
     GraphOptions graph;               // sharing and simplification (on by default)
     int render_threads = 0;           // for render(); 0: all
+    // Evaluator::lower: a render() the Graph reads is a streamed value (Lowered::streamed),
+    // drawn a band at a time as the composite reads it (raster::RenderPlan::bands), never
+    // held whole. For a caller that lowers one frame: a render is the same in every frame,
+    // and drawn whole it is kept for the next (off, the default, keeps every render whole).
+    bool stream_renders = false;
     // Colour space overrides for `NAME = load(...)` statements, by statement name.
     std::map<std::string, std::string> colorspaces;
 };
@@ -158,12 +163,16 @@ using BandExtents = std::map<std::string, Box, std::less<>>;
 using DeepFiles = std::map<std::string, std::string, std::less<>>;
 
 // A value the lowered Graph reads a band at a time from a source of its own: a flatten()
-// of deep files (comp::DeepFlattenSource). The caller streams it with its own inputs.
+// of deep files (comp::DeepFlattenSource), or a render() drawn band by band
+// (EvaluateOptions::stream_renders). The caller streams it with its own inputs.
 struct StreamedValue {
-    std::string name;                           // the flatten() call, as the script writes it
-    std::vector<std::string> inputs;            // the deep inputs it reads, in the order of source->bands().files()
-    std::unique_ptr<DeepFlattenSource> source;
-    std::unique_ptr<Image> band;                // the Graph's input (Graph::input_band)
+    std::string name;                    // the call, as the script writes it (or its statement's name)
+    std::unique_ptr<BandSource> source;
+    std::unique_ptr<Image> band;         // the Graph's input (Graph::input_band)
+    // A flatten(): the deep operations over the files it reads (their read reports), and the
+    // deep inputs those files are bound to, in the order of deep->files(). A render: none.
+    const DeepBands* deep = nullptr;
+    std::vector<std::string> inputs;
 };
 
 // A script lowered to a Graph for one frame but not evaluated: the caller runs it (e.g.

@@ -82,6 +82,7 @@ class RenderPlan {
     const comp::Box& extent() const;
     // The frame, [0,width)x[0,height).
     comp::Box display() const;
+    Pass pass() const;
     // Premultiplied linear RGBA over transparent (plus Z for Depth), on extent(). Each call
     // draws anew: the plan keeps only the vertex stage.
     comp::Image draw() const;

@@ -14,6 +14,13 @@
 //                                                       table 2, as markdown; F: its rows as
 //                                                       tab-separated values for raster_plot.gp;
 //                                                       names (fog_floor, shadow, ...): only those scenes
+//     raster_bench --composite [--reps N]               table 3, as markdown
+//
+// 3. Render + composite, end to end: `render(scene) over plate` written to an uncompressed
+//    float EXR at 2048^2 on 2 threads, the render drawn whole and then composited (what a
+//    sequence does, and every frame did before) against drawn a band at a time into the
+//    composite (comp::stream over RenderPlan::bands, what a one-frame command does), with
+//    what each held at its peak and the largest difference between the two files.
 // Without scene arguments it runs the scenes in examples/scenes (relative to the working
 // directory).
 #include <algorithm>
@@ -26,7 +33,10 @@
 #include <string>
 #include <vector>
 
+#include "comp/graph.h"
+#include "comp/io.h"
 #include "comp/raster/render.h"
+#include "comp/stream.h"
 #include "raster/scene.h"  // private: varies a parsed scene's shadow-map size, which only the scene model holds
 #ifdef COMP_HAVE_OSMESA
 #include "bench/gl_peer.h"
@@ -91,11 +101,99 @@ Timing median_ms(const Scene& s, const RenderRequest& req, comp::Image& out) {
     return {wall[1], cpu[1]};
 }
 
-#ifdef COMP_HAVE_OSMESA
+struct GlScene {
+    const char* label;
+    std::string path;
+};
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
+
+// Table 3's two ways of writing `render over plate`: each returns the bytes it held at its
+// peak (images and band buffers; the shadow maps, the same in both, are not counted).
+std::size_t composite_whole(const RenderPlan& plan, const comp::Image& plate, const std::string& out,
+                            const comp::WriteOptions& wo) {
+    const comp::Image layer = plan.draw();
+    comp::Graph g;
+    const comp::NodeId root = g.binary(comp::BinaryOp::Over, g.input(layer), g.input(plate));
+    const comp::Image result = g.evaluate(root);
+    comp::write(result, out, wo);
+    return (layer.pixel_count() + result.pixel_count()) * 16;
+}
+
+std::size_t composite_streamed(const RenderPlan& plan, const comp::Image& plate, const std::string& out,
+                               const comp::WriteOptions& wo) {
+    std::unique_ptr<comp::BandSource> layer = plan.bands();
+    comp::ImageSource plate_source(plate);
+    comp::Image layer_band(layer->display(), comp::Box{}), plate_band(plate.display(), comp::Box{});
+    comp::Graph g;
+    const comp::NodeId root = g.binary(comp::BinaryOp::Over, g.input_band(layer_band, layer->data()),
+                                       g.input_band(plate_band, plate.data()));
+    std::unique_ptr<comp::BandSink> sink = comp::open_band_sink(out, g.display(root), g.extent(root), wo);
+    const comp::StreamStats st = comp::stream(g, root, {{layer.get(), &layer_band}, {&plate_source, &plate_band}}, *sink);
+    return st.peak_bytes - plate_source.resident_bytes();  // the plate is held whole by both
+}
+
+double max_difference(const comp::Image& a, const comp::Image& b) {
+    double worst = a.data() == b.data() ? 0 : INFINITY;
+    const comp::Box& d = a.data();
+    for (int y = d.y0; y < d.y1 && std::isfinite(worst); ++y)
+        for (int x = d.x0; x < d.x1; ++x) {
+            const comp::Pixel p = a.at(x, y), q = b.at(x, y);
+            for (int c = 0; c < 4; ++c) worst = std::max(worst, double(std::abs(p[c] - q[c])));
+        }
+    return worst;
+}
+
+// Table 3: render + composite, drawn whole against drawn band by band.
+int render_and_composite(int reps) {
+    const std::string examples = COMP_BENCH_SCENES;
+    const GlScene scenes[] = {
+        {"floor with a shadow-mapped cube (PCF 3)", examples + "/shadow.json"},
+        {"lit transparent cube, drawn twice with culling", examples + "/transparent.json"},
+    };
+    const std::filesystem::path work = std::filesystem::temp_directory_path() / "comp_raster_bench";
+    std::filesystem::create_directories(work);
+    const int size = 2048;
+    comp::Image plate(comp::Box{0, 0, size, size}, comp::Box{0, 0, size, size}, comp::Init::Uninitialized);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) plate.set(x, y, {float(x) / size, 0.5f, float(y) / size, 1.f});
+    comp::WriteOptions wo;
+    wo.data_type = "float";
+    wo.compression = "none";
+    std::printf("| scene, over a plate, %d², 2 threads, float EXR out | drawn whole, then composited: ms (CPU ms) | "
+                "drawn band by band into the composite: ms (CPU ms) | whole / banded | held: whole | held: banded | "
+                "max difference |\n|---|---:|---:|---:|---:|---:|---:|\n", size);
+    for (const GlScene& gs : scenes) {
+        Scene s = *load_scene(gs.path);
+        s.width = s.height = size;
+        RenderRequest req;
+        req.threads = 2;
+        const RenderPlan plan = comp::raster::plan(s, req);
+        const std::string whole_out = (work / "whole.exr").string(), banded_out = (work / "banded.exr").string();
+        std::vector<double> ms[2], cpu[2];
+        std::size_t held[2] = {0, 0};
+        for (int r = 0; r <= reps; ++r)  // the first of each, warming the caches, is not timed
+            for (int way = 0; way < 2; ++way) {
+                auto t0 = std::chrono::steady_clock::now();
+                std::clock_t c0 = std::clock();
+                held[way] = way == 0 ? composite_whole(plan, plate, whole_out, wo) : composite_streamed(plan, plate, banded_out, wo);
+                if (r == 0) continue;
+                cpu[way].push_back(double(std::clock() - c0) * 1000.0 / CLOCKS_PER_SEC);
+                ms[way].push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+            }
+        const double diff = max_difference(comp::read(whole_out), comp::read(banded_out));
+        std::printf("| %s | %.1f (%.1f) | %.1f (%.1f) | %.2f× | %.1f MiB | %.1f MiB | %.1e |\n", gs.label, median(ms[0]),
+                    median(cpu[0]), median(ms[1]), median(cpu[1]), median(ms[0]) / median(ms[1]),
+                    double(held[0]) / (1 << 20), double(held[1]) / (1 << 20), diff);
+        std::fflush(stdout);
+    }
+    return 0;
+}
+
+#ifdef COMP_HAVE_OSMESA
 
 // comp's image against llvmpipe's (row 0 on top), every pixel and channel of the frame.
 struct GlError {
@@ -127,11 +225,6 @@ GlError compare_gl(const comp::Image& a, const std::vector<float>& gl) {
     e.within = 100.0 * double(close) / n;
     return e;
 }
-
-struct GlScene {
-    const char* label;
-    std::string path;
-};
 
 // Table 2: comp against llvmpipe, side by side.
 // only: scene file stems to run (e.g. fog_floor); empty runs all four.
@@ -215,14 +308,16 @@ int main(int argc, char** argv) {
     std::vector<std::string> scenes;
     int threads = 0, reps = 5;
     std::string plot_data;
-    bool gl = false;
+    bool gl = false, composite = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--versus-gl")) gl = true;
+        else if (!std::strcmp(argv[i], "--composite")) composite = true;
         else if (!std::strcmp(argv[i], "--plot-data") && i + 1 < argc) plot_data = argv[++i];
         else scenes.push_back(argv[i]);
     }
+    if (composite) return render_and_composite(reps);
     if (gl) {
 #ifdef COMP_HAVE_OSMESA
         return versus_gl(reps, plot_data, scenes);

@@ -69,7 +69,9 @@ fi
 # The rasterizer against OpenGL (llvmpipe), appended to the same table file.
 if [ "$quick" -eq 0 ] && [ -x "$build/bench/raster_bench" ]; then
     { printf '\n## The rasterizer against llvmpipe (OpenGL through OSMesa)\n\n'
-      "$build/bench/raster_bench" --versus-gl --reps 5 --plot-data "$work/raster.tsv"; } >>"$results"
+      "$build/bench/raster_bench" --versus-gl --reps 5 --plot-data "$work/raster.tsv"
+      printf '\n## Render + composite, drawn whole against band by band (raster_bench --composite)\n\n'
+      "$build/bench/raster_bench" --composite --reps 5; } >>"$results"
     if command -v gnuplot >/dev/null 2>&1; then
         gnuplot -e "data='$work/raster.tsv'; out='$root/docs/images/raster-speed-error.png'" \
             "$root/tests/bench/raster_plot.gp" && echo "plot: $root/docs/images/raster-speed-error.png" >&2

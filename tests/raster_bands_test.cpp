@@ -1,7 +1,7 @@
 // A render drawn a band of rows at a time (RenderPlan::bands, what a streamed composite
 // reads) is the whole render, bit for bit, whatever the band height: every pass, lit and
 // shadowed, textured, sorted and order-independent transparency, GL per-fragment state,
-// several samples.
+// several samples, and the deep pass's flattening.
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -70,7 +70,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"scenes/planet.json", Pass::Color, 2}, Case{"scenes/transparent.json", Pass::Color, 0},
                       Case{"04-transparency/order-independent.json", Pass::Color, 2},
                       Case{"scenes/front_to_back.json", Pass::Color, 0}, Case{"scenes/leaf.json", Pass::Color, 0},
-                      Case{"scenes/transparent.json", Pass::Matte, 4}, Case{"scenes/shadow.json", Pass::Depth, 2}),
+                      Case{"scenes/transparent.json", Pass::Matte, 4}, Case{"scenes/shadow.json", Pass::Depth, 2},
+                      Case{"04-transparency/order-independent.json", Pass::Deep, 2}, Case{"scenes/shadow.json", Pass::Deep, 0}),
     [](const ::testing::TestParamInfo<Case>& info) {  // e.g. "shadow_color_0"
         std::string name = std::string(info.param.scene);
         name = name.substr(name.rfind('/') + 1);
@@ -95,16 +96,13 @@ TEST(RasterBandsSource, ABandThatIsNotWholeRowsOfTheExtentIsRefused) {
     }
 }
 
-TEST(RasterBandsSource, EmptyBandsDrawNothingAndTheDeepPassIsDrawnWhole) {
+TEST(RasterBandsSource, EmptyBandsDrawNothing) {
     auto scene = load_scene(scene_path("scenes/shadow.json"));
     const RenderPlan plan = comp::raster::plan(*scene, {});
     std::unique_ptr<comp::BandSource> source = plan.bands();
     comp::Image band(plan.display(), comp::Box{});
     source->read(band);  // a composite that reads none of the render
     EXPECT_EQ(source->resident_bytes(), 0u) << "no shadow map is made before a band with rows";
-    RenderRequest deep;
-    deep.pass = Pass::Deep;
-    EXPECT_THROW(comp::raster::plan(*scene, deep).bands(), comp::Error);
 }
 
 }  // namespace

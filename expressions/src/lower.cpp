@@ -207,8 +207,7 @@ NodeId Lowering::call(ExprId id, const std::string& label) {
             PlannedRender& r = bindings_.resources.plan_render(id);
             std::string name = label.empty() ? std::string(script_.source.slice(script_.ast.at(id).range)) : label;
             // Drawn already (for zover or deepen): the Graph reads that image.
-            if (bindings_.stream_renders && !r.drawn && r.plan.pass() != raster::Pass::Deep)
-                return streamed_render(r, std::move(name));
+            if (bindings_.stream_renders && !r.drawn) return streamed_render(r, std::move(name));
             return graph_.input_pending(r.image, r.plan.extent(), std::move(name));
         }
         case FunctionKind::Translate:

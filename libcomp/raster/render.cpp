@@ -958,8 +958,6 @@ const comp::Box& RenderPlan::extent() const { return impl_->extent; }
 
 comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene); }
 
-Pass RenderPlan::pass() const { return impl_->frame.pass; }
-
 namespace {
 
 // What every draw does before its tiles, the flat passes and the deep pass alike: the shadow
@@ -990,15 +988,11 @@ comp::Image RenderPlan::draw() const {
     return out;
 }
 
-comp::DeepImage RenderPlan::draw_deep() const {
-    const Frame& f = impl_->frame;
-    if (f.pass != Pass::Deep) throw Error("draw_deep: the render's pass is " + std::string(pass_name(f.pass)) + ", not deep");
-    const Box data = impl_->extent;
-    reserve_frame(*f.scene, data, false, 0);
-    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
-                                        : tbb::task_arena::automatic);
-    Drawing d(f, data);
-    prepare(d, arena);
+namespace {
+
+// The deep pass over `data` (the plan's extent, or whole rows of it), its tiles in parallel.
+comp::DeepImage deep_pass(const Drawing& d, const Box& data, const Box& display, tbb::task_arena& arena) {
+    const Frame& f = d.frame;
     const int tiles_x = (data.width() + tile_size - 1) / tile_size, tiles_y = (data.height() + tile_size - 1) / tile_size;
     std::vector<Box> boxes;
     for (int ty = 0; ty < tiles_y; ++ty)
@@ -1023,7 +1017,20 @@ comp::DeepImage RenderPlan::draw_deep() const {
     std::vector<std::uint64_t> next(offsets.begin(), offsets.end() - 1);
     for (std::size_t t = 0; t < tiles.size(); ++t)
         for (const auto& [k, sample] : tiles[t]) samples[next[global(boxes[t], k)]++] = sample;
-    return comp::DeepImage(display(), data, std::move(offsets), std::move(samples));
+    return comp::DeepImage(display, data, std::move(offsets), std::move(samples));
+}
+
+}  // namespace
+
+comp::DeepImage RenderPlan::draw_deep() const {
+    const Frame& f = impl_->frame;
+    if (f.pass != Pass::Deep) throw Error("draw_deep: the render's pass is " + std::string(pass_name(f.pass)) + ", not deep");
+    reserve_frame(*f.scene, impl_->extent, false, 0);
+    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
+                                        : tbb::task_arena::automatic);
+    Drawing d(f, impl_->extent);
+    prepare(d, arena);
+    return deep_pass(d, impl_->extent, display(), arena);
 }
 
 namespace {
@@ -1039,7 +1046,7 @@ class RenderBands : public comp::BandSource {
           arena_(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency()) : tbb::task_arena::automatic) {}
     Box display() const override { return scene_display(*frame_.scene); }
     Box data() const override { return extent_; }
-    bool has_depth() const override { return frame_.pass == Pass::Depth; }
+    bool has_depth() const override { return frame_.pass == Pass::Depth || frame_.pass == Pass::Deep; }
     std::size_t resident_bytes() const override {
         std::size_t bytes = 0;
         if (drawing_)
@@ -1063,9 +1070,12 @@ class RenderBands : public comp::BandSource {
             drawing_ = std::make_unique<Drawing>(frame_, extent_);
             drawing_->held = Box{};  // the bands are comp::stream's, reckoned there
             prepare(*drawing_, arena_);
-            order_objects(*drawing_);
+            if (frame_.pass != Pass::Deep) order_objects(*drawing_);
         }
-        draw_tiles(*drawing_, band, arena_);
+        if (frame_.pass == Pass::Deep)  // the band's deep samples, flattened as draw() flattens them all
+            comp::flatten_into(deep_pass(*drawing_, rows, display(), arena_), band);
+        else
+            draw_tiles(*drawing_, band, arena_);
     }
 
   private:
@@ -1078,10 +1088,7 @@ class RenderBands : public comp::BandSource {
 }  // namespace
 
 std::unique_ptr<comp::BandSource> RenderPlan::bands() const {
-    const Frame& f = impl_->frame;
-    if (f.pass == Pass::Deep)
-        throw Error("RenderPlan::bands: a deep render is drawn whole (draw_deep, or draw() for its flattening)");
-    return std::make_unique<RenderBands>(f, impl_->extent);
+    return std::make_unique<RenderBands>(impl_->frame, impl_->extent);
 }
 
 RenderPlan plan(const Scene& scene, const RenderRequest& request) {

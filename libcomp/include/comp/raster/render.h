@@ -82,7 +82,6 @@ class RenderPlan {
     const comp::Box& extent() const;
     // The frame, [0,width)x[0,height).
     comp::Box display() const;
-    Pass pass() const;
     // Premultiplied linear RGBA over transparent (plus Z for Depth), on extent(). Each call
     // draws anew: the plan keeps only the vertex stage.
     comp::Image draw() const;
@@ -96,8 +95,9 @@ class RenderPlan {
     // The same pixels as draw(), bit for bit, drawn a band of whole rows of extent() at a
     // time as comp::stream reads them (a render feeding a fused composite is never held
     // whole): read() draws the band's rows, with Z when the band has a depth channel (the
-    // depth pass). The shadow maps and drawing order are made on the first band with rows.
-    // The plan must outlive the source. Throws Error for the deep pass (drawn whole).
+    // depth pass; the deep pass's flattening, whose samples are made and flattened band by
+    // band). The shadow maps and drawing order are made on the first band with rows. The
+    // plan must outlive the source.
     std::unique_ptr<comp::BandSource> bands() const;
 
   private:

@@ -337,6 +337,21 @@ TEST(ExprEval, StreamedRendersAreDrawnBandByBandIntoTheCompositeBitForBit) {
     EXPECT_TRUE(kept.lower({}, 0).streamed.empty());
 }
 
+TEST(ExprEval, StreamedRendersTheGraphSimplifiesAwayAreDropped) {
+    const TempDir tmp("comp_expr_render_streamed_lazy");
+    const std::filesystem::path& dir = write_scene(tmp);
+    expr::Script s = expr::compile("dissolve(render(\"s.json\", objects=[\"Red\"]), 0) plus render(\"s.json\", objects=[\"Blue\"])",
+                                   "lazy.comp", {}, dir.string());
+    ASSERT_TRUE(s.ok()) << s.format_diagnostics();
+    expr::EvaluateOptions streaming;
+    streaming.stream_renders = true;
+    expr::Evaluator ev(s, streaming);
+    const expr::Lowered low = ev.lower({}, 0);
+    ASSERT_EQ(low.streamed.size(), 1u) << "only Blue is read";
+    EXPECT_EQ(low.streamed[0].name, "render(\"s.json\", objects=[\"Blue\"])");
+    EXPECT_EQ(ev.stats().renders, 1);
+}
+
 TEST(ExprEval, UnknownObjectIsAScriptErrorWithASuggestion) {
     const TempDir tmp("comp_expr_render_unknown");
     const std::filesystem::path& dir = write_scene(tmp);

@@ -2,6 +2,7 @@
 // ranges (numbers.h), lower the live statements into one comp::Graph (lower.h) with the
 // images the Resources read and plan (resources.h), draw the renders it still needs, then
 // run the fused evaluation of the saved values and the result.
+#include <algorithm>
 #include <chrono>
 #include <map>
 
@@ -60,6 +61,13 @@ struct Evaluator::Impl {
         l.lower_statements();
         Lowered out{l.release_graph(), l.result(), {}, {}, l.release_streamed()};
         resources.draw_needed(out.graph, {out.result});
+        // A streamed render the simplified Graph no longer reads is dropped, never drawn.
+        const std::vector<const Image*> read = out.graph.inputs_read({out.result});
+        std::erase_if(out.streamed, [&](const StreamedValue& v) {
+            return !v.deep && std::find(read.begin(), read.end(), v.band.get()) == read.end();
+        });
+        resources.count_streamed_renders(int(std::count_if(out.streamed.begin(), out.streamed.end(),
+                                                           [](const StreamedValue& v) { return !v.deep; })));
         out.reads = resources.frame_reads();
         out.description = number_lines(script, n.values) + "# result\n" + out.graph.describe(out.result);
         return out;

@@ -137,11 +137,6 @@ const DeepImage& Resources::render_deep(ExprId call) {
     return r.deep;
 }
 
-std::unique_ptr<BandSource> Resources::render_bands(const PlannedRender& render) {
-    ++stats_.renders;
-    return render.plan.bands();
-}
-
 const raster::Scene& Resources::scene(const std::string& path) {
     auto& scene = scenes_[path];
     if (!scene) {

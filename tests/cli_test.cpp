@@ -311,6 +311,20 @@ TEST_F(Cli, AMissingFrameOfAnInputFailsBeforeAnyFrameIsWritten) {
     EXPECT_FALSE(fs::exists(path("o.0001.exr")));
 }
 
+TEST_F(Cli, AStreamedPngSaysWhatItClampedAndStrictWritesNothing) {
+    comp::Image hot(comp::Box{0, 0, 8, 6}, comp::Box{0, 0, 8, 6});
+    for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 8; ++x) hot.set(x, y, {x < 2 ? 3.f : 0.5f, 0.25f, 0.25f, 1.f});
+    write("hot.exr", hot);
+    Result r = comp({"-e", "A over A", "A=hot.exr", "-o", "hot.png"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("hot.png: 12 values outside [0, 1] clamped by the uint8 format"), std::string::npos) << r.err;
+    r = comp({"--strict", "-e", "A over A", "A=hot.exr", "-o", "strict.png"});
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find("strict.png: not written (--strict)"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("strict.png")));
+}
+
 TEST_F(Cli, AOneFrameRenderIsDrawnIntoTheCompositeBandByBand) {
     // The shadowed, textured example scene at 1024 x 1024 over a plate of that size.
     std::string scene = slurp(fs::path(COMP_SOURCE_DIR) / "examples" / "scenes" / "shadow.json");

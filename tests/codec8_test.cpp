@@ -550,6 +550,70 @@ TEST_F(CodecTest, BandSinkWritesWhatWriteWrites) {
     EXPECT_EQ(comp::test::slurp(file("whole.png")), comp::test::slurp(file("bands.png")));
 }
 
+// A JPEG stores no alpha, so inputs without alpha do not make its channels depend on the whole
+// frame: it streams (a sink holding a row, not the image) and writes what write() writes.
+// A PNG of such inputs may drop alpha, known only at the end: it is collected whole.
+TEST_F(CodecTest, AJpegOfInputsWithoutAlphaStreams) {
+    std::mt19937 rng(5);
+    const Box display{0, 0, 300, 200};
+    Image img = comp::test::random_image(rng, display, display);
+    for (int y = 0; y < 200; ++y)
+        for (int x = 0; x < 300; ++x) {
+            comp::Pixel p = img.at(x, y);
+            img.set(x, y, {p[0], p[1], p[2], 1.f});
+        }
+    comp::WriteOptions no_alpha;
+    no_alpha.inputs_alpha = false;
+    comp::write(img, file("whole.jpg"), no_alpha);
+    for (const char* name : {"bands.jpg", "bands.png"}) {
+        auto sink = comp::open_band_sink(file(name), display, display, no_alpha);
+        for (int y = 0; y < 200; y += 16) {
+            Image band(display, Box{0, y, 300, std::min(y + 16, 200)});
+            for (int r = band.data().y0; r < band.data().y1; ++r) std::memcpy(band.row(r), img.row(r), 300 * 16);
+            sink->write(band);
+        }
+        const bool jpeg = std::string(name) == "bands.jpg";
+        if (jpeg)
+            EXPECT_LT(sink->resident_bytes(), img.pixel_count() * 4) << "the JPEG sink holds rows, not the image";
+        else
+            EXPECT_GE(sink->resident_bytes(), img.pixel_count() * 16) << "the PNG is collected whole";
+        sink->commit();
+    }
+    EXPECT_EQ(comp::test::slurp(file("whole.jpg")), comp::test::slurp(file("bands.jpg")));
+}
+
+// Values outside [0, 1] that an 8-bit PNG or JPEG clamps are said by a band sink as by
+// write(), and refused with strict, which then leaves no file.
+TEST_F(CodecTest, ABandSinkReportsWhatItClampedAndStrictRefusesIt) {
+    const Box display{0, 0, 40, 30};
+    Image img(display, display);
+    for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < 40; ++x) img.set(x, y, {x < 10 ? 2.f : 0.5f, y < 3 ? -0.25f : 0.25f, 0.5f, 1.f});
+    for (const char* ext : {"png", "jpg"}) {
+        comp::WriteReport whole;
+        comp::write(img, file(std::string("whole.") + ext), {}, whole);
+        ASSERT_GT(whole.clamped, 0) << ext;
+        auto write_bands = [&](const std::string& name, const comp::WriteOptions& wo) {
+            auto sink = comp::open_band_sink(file(name), display, display, wo);
+            for (int y = 0; y < 30; y += 8) {
+                Image band(display, Box{0, y, 40, std::min(y + 8, 30)});
+                for (int r = band.data().y0; r < band.data().y1; ++r) std::memcpy(band.row(r), img.row(r), 40 * 16);
+                sink->write(band);
+            }
+            sink->commit();
+            return sink->report();
+        };
+        const comp::WriteReport banded = write_bands(std::string("bands.") + ext, {});
+        EXPECT_EQ(banded.clamped, whole.clamped) << ext;
+        EXPECT_EQ(banded.data_type, "uint8") << ext;
+        EXPECT_EQ(banded.losses(), whole.losses()) << ext;
+        comp::WriteOptions strict;
+        strict.strict = true;
+        EXPECT_THROW(write_bands(std::string("strict.") + ext, strict), comp::IoError) << ext;
+        EXPECT_FALSE(fs::exists(file(std::string("strict.") + ext))) << ext;
+    }
+}
+
 std::vector<unsigned char> read_oiio_bytes(const std::string& path) {
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);

@@ -237,19 +237,31 @@ std::unique_ptr<RowWriter> open_writer(const OutputPlan& plan, const Box& frame,
     return plan.ext == "png" ? open_png_writer(plan, frame, file) : open_jpeg_writer(plan, frame, file);
 }
 
+// What the file loses is said as write() says it: values outside [0, 1] that the integer
+// type clamped are counted while encoding, reported once all are written, and with --strict
+// refused at commit, which then publishes nothing.
 class CodecSink : public BandSink {
   public:
     CodecSink(const OutputPlan& plan, const Box& frame)
-        : file_(plan.path), rows_(plan, frame, open_writer(plan, frame, file_)) {}
+        : plan_(plan), file_(plan.path), rows_(plan, frame, open_writer(plan, frame, file_)) {
+        report_.data_type = data_type_name(plan.type);
+        report_.channels = plan.channels;
+        report_.type_note = plan.type_note;
+    }
     void write(const Image& band) override { rows_.write(band); }
     void write_exact(const Image& band, ExactPixels& exact) override { rows_.write(band, &exact); }
     void commit() override {
         rows_.finish();
+        report_.clamped = rows_.clamped();
+        refuse_losses(plan_, report_);  // --strict: the temporary is removed
         file_.commit();
     }
+    WriteReport report() const override { return report_; }
 
   private:
-    AtomicFile file_;  // declared first: the writer is destroyed (and stops writing) first
+    OutputPlan plan_;
+    WriteReport report_;
+    AtomicFile file_;  // declared before the rows: the writer is destroyed (and stops writing) first
     FrameRows rows_;
 };
 
@@ -310,11 +322,15 @@ int codec_channels(const std::string& ext) { return ext == "png" ? 4 : 3; }
 
 std::unique_ptr<BandSink> open_codec_sink(const std::string& path, const Box& display, const Box& data,
                                           const WriteOptions& options) {
-    if (!codec_writes(lower_extension(path))) return nullptr;
-    // A result that may be written RGB or grey (no input had alpha, or every input was grey:
-    // fit_channels in output_plan.cpp) is known only once its whole frame is seen, so such an
-    // output is written whole rather than streamed, and keeps the channels its inputs had.
-    if (!options.force_rgba && (!options.inputs_alpha || options.inputs_grey)) return nullptr;
+    const std::string ext = lower_extension(path);
+    if (!codec_writes(ext)) return nullptr;
+    // A result that may be written RGB or grey (a PNG none of whose inputs had alpha, or an
+    // output all of whose inputs were grey: fit_channels in output_plan.cpp) is known only
+    // once its whole frame is seen, so such an output is written whole rather than streamed,
+    // and keeps the channels its inputs had. A JPEG stores no alpha: its channels never
+    // depend on alpha, so an alpha-less colour input streams.
+    const bool alpha_undecided = codec_channels(ext) == 4 && !options.inputs_alpha;
+    if (!options.force_rgba && (alpha_undecided || options.inputs_grey)) return nullptr;
     return std::make_unique<CodecSink>(plan_output(path, options), stored_frame(display, data));
 }
 

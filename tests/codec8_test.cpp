@@ -550,36 +550,62 @@ TEST_F(CodecTest, BandSinkWritesWhatWriteWrites) {
     EXPECT_EQ(comp::test::slurp(file("whole.png")), comp::test::slurp(file("bands.png")));
 }
 
-// A JPEG stores no alpha, so inputs without alpha do not make its channels depend on the whole
-// frame: it streams (a sink holding a row, not the image) and writes what write() writes.
-// A PNG of such inputs may drop alpha, known only at the end: it is collected whole.
-TEST_F(CodecTest, AJpegOfInputsWithoutAlphaStreams) {
-    std::mt19937 rng(5);
+// Outputs of inputs without alpha stream: a JPEG (which stores no alpha) as any other; a PNG,
+// which drops alpha when it is 1 over the whole frame, keeps its bands encoded (4 bytes a
+// pixel, not 16) and decides at commit. Both write what write() of the whole image writes:
+// opaque or not, a data window short of the frame, 16-bit, dithered.
+TEST_F(CodecTest, OutputsOfInputsWithoutAlphaStreamAndWriteWhatWriteWrites) {
+    struct Case {
+        const char* name;
+        bool opaque;
+        Box data;
+        const char* type;
+        bool dither;
+    };
     const Box display{0, 0, 300, 200};
-    Image img = comp::test::random_image(rng, display, display);
-    for (int y = 0; y < 200; ++y)
-        for (int x = 0; x < 300; ++x) {
-            comp::Pixel p = img.at(x, y);
-            img.set(x, y, {p[0], p[1], p[2], 1.f});
+    const Case cases[] = {{"opaque", true, display, "", false},     {"translucent", false, display, "", false},
+                          {"short", true, {0, 10, 300, 200}, "", false}, {"wide", true, {-4, -3, 305, 204}, "", false},
+                          {"sixteen", true, display, "uint16", false},   {"dithered", true, display, "", true}};
+    for (const Case& c : cases) {
+        std::mt19937 rng(5);
+        Image img = comp::test::random_image(rng, display, c.data);
+        for (int y = c.data.y0; y < c.data.y1; ++y)
+            for (int x = c.data.x0; x < c.data.x1; ++x) {
+                comp::Pixel p = img.at(x, y);
+                const float a = c.opaque || x != 7 ? 1.f : 0.5f;
+                img.set(x, y, {p[0] * a, p[1] * a, p[2] * a, a});
+            }
+        comp::WriteOptions no_alpha;
+        no_alpha.inputs_alpha = false;
+        no_alpha.data_type = c.type;
+        no_alpha.dither = c.dither;
+        for (const char* ext : {"png", "jpg"}) {
+            if (std::string(ext) == "jpg" && std::string(c.type) == "uint16") continue;
+            const std::string whole = std::string(c.name) + "-whole." + ext, bands = std::string(c.name) + "-bands." + ext;
+            comp::WriteReport expected;
+            comp::write(img, file(whole), no_alpha, expected);
+            auto sink = comp::open_band_sink(file(bands), display, c.data, no_alpha);
+            for (int y = c.data.y0; y < c.data.y1; y += 16) {
+                Image band(display, Box{c.data.x0, y, c.data.x1, std::min(y + 16, c.data.y1)});
+                for (int r = band.data().y0; r < band.data().y1; ++r)
+                    std::memcpy(band.row(r), img.row(r), std::size_t(c.data.width()) * 16);
+                sink->write(band);
+            }
+            EXPECT_LE(sink->resident_bytes(), std::size_t(display.area()) * 8) << c.name << " " << ext << ": not floats";
+            EXPECT_FALSE(fs::exists(file(bands)));  // only on commit
+            sink->commit();
+            EXPECT_EQ(sink->report().channels, expected.channels) << c.name << " " << ext;
+            EXPECT_EQ(sink->report().losses(), expected.losses()) << c.name << " " << ext;
+            EXPECT_TRUE(comp::test::slurp(file(whole)) == comp::test::slurp(file(bands))) << c.name << " " << ext;
+            for (const auto& entry : fs::directory_iterator(fs::path(file(bands)).parent_path()))
+                EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path() << " left behind";
         }
-    comp::WriteOptions no_alpha;
-    no_alpha.inputs_alpha = false;
-    comp::write(img, file("whole.jpg"), no_alpha);
-    for (const char* name : {"bands.jpg", "bands.png"}) {
-        auto sink = comp::open_band_sink(file(name), display, display, no_alpha);
-        for (int y = 0; y < 200; y += 16) {
-            Image band(display, Box{0, y, 300, std::min(y + 16, 200)});
-            for (int r = band.data().y0; r < band.data().y1; ++r) std::memcpy(band.row(r), img.row(r), 300 * 16);
-            sink->write(band);
+        if (c.opaque && c.data.contains(display)) {
+            comp::WriteReport r;
+            comp::write(img, file("check.png"), no_alpha, r);
+            EXPECT_EQ(r.channels, 3) << c.name << ": an opaque frame is written RGB";
         }
-        const bool jpeg = std::string(name) == "bands.jpg";
-        if (jpeg)
-            EXPECT_LT(sink->resident_bytes(), img.pixel_count() * 4) << "the JPEG sink holds rows, not the image";
-        else
-            EXPECT_GE(sink->resident_bytes(), img.pixel_count() * 16) << "the PNG is collected whole";
-        sink->commit();
     }
-    EXPECT_EQ(comp::test::slurp(file("whole.jpg")), comp::test::slurp(file("bands.jpg")));
 }
 
 // Values outside [0, 1] that an 8-bit PNG or JPEG clamps are said by a band sink as by

@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -20,6 +21,7 @@
 
 #include "comp/error.h"
 #include "comp/limits.h"
+#include "pages.h"
 
 namespace comp::detail {
 namespace {
@@ -265,6 +267,139 @@ class CodecSink : public BandSink {
     FrameRows rows_;
 };
 
+// A PNG none of whose inputs had alpha drops its alpha when that is 1 over the whole frame
+// (fit_channels), known only after the last band. The bands are encoded as they come, as
+// RGBA, and kept (4 bytes a pixel, not 16 of floats, in fresh pages advised huge); alpha is
+// checked on the floats. While it is 1 everywhere so far, each row also goes, without its
+// alpha, to an RGB writer of its own temporary, compressed as the next bands composite: at
+// commit that file is published, or, when some alpha was not 1, it is dropped and the kept
+// rows are written as RGBA. Either way the bytes write() of the whole image writes, whose
+// RGB encoding of an opaque pixel is its RGBA's colour.
+class AlphaDecidedAtCommitSink : public BandSink {
+  public:
+    AlphaDecidedAtCommitSink(const OutputPlan& plan, const Box& frame, const Box& data);
+    void write(const Image& band) override {
+        note_alpha(band);
+        rows_.write(band);
+    }
+    void write_exact(const Image& band, ExactPixels& exact) override {
+        note_alpha(band);
+        rows_.write(band, &exact);
+    }
+    void commit() override;
+    std::size_t resident_bytes() const override { return kept_.size(); }
+    WriteReport report() const override { return report_; }
+
+  private:
+    // The RowWriter FrameRows hands every encoded RGBA row to (on its compressing thread).
+    class Rows : public RowWriter {
+      public:
+        explicit Rows(AlphaDecidedAtCommitSink& sink) : sink_(sink) {}
+        void write_row(const void* samples) override { sink_.keep_row(static_cast<const unsigned char*>(samples)); }
+        void finish() override {}
+
+      private:
+        AlphaDecidedAtCommitSink& sink_;
+    };
+
+    std::size_t row_bytes(int channels) const {
+        return std::size_t(frame_.width()) * std::size_t(channels) * (plan_.type == DataType::UInt16 ? 2 : 1);
+    }
+    void note_alpha(const Image& band);
+    void keep_row(const unsigned char* rgba);
+    void without_alpha(const unsigned char* rgba, unsigned char* rgb) const;
+
+    OutputPlan plan_;  // RGBA, as the rows are encoded
+    Box frame_;
+    std::atomic<bool> opaque_;  // alpha 1 at every pixel of the frame so far
+    WriteReport report_;
+    PageBytes kept_;            // the encoded RGBA rows
+    std::size_t kept_bytes_ = 0;
+    std::vector<unsigned char> rgb_row_;
+    // Declared before the writers, which are destroyed (and stop writing) first. One
+    // temporary at a time: the RGB guess's while it holds, else the RGBA file's.
+    std::unique_ptr<AtomicFile> file_;      // RGBA
+    std::unique_ptr<AtomicFile> rgb_file_;  // the RGB guess; null once dropped
+    std::unique_ptr<RowWriter> rgb_writer_;
+    bool rgb_complete_ = true;  // every row so far went to rgb_writer_
+    FrameRows rows_;
+};
+
+AlphaDecidedAtCommitSink::AlphaDecidedAtCommitSink(const OutputPlan& plan, const Box& frame, const Box& data)
+    : plan_(plan), frame_(frame), opaque_(data.contains(frame) && !frame.empty()),
+      rows_(plan, frame, std::make_unique<Rows>(*this)) {
+    const std::string what = std::to_string(frame.width()) + " x " + std::to_string(frame.height()) +
+                             " encoded pixels for " + plan.path;
+    const std::size_t bytes = checked_mul(row_bytes(4), std::size_t(frame.height()), what);
+    reserve_memory(bytes, what);
+    kept_ = PageBytes(bytes);
+    rgb_row_.resize(row_bytes(3));
+    if (opaque_) {
+        OutputPlan rgb = plan;
+        rgb.channels = 3;
+        rgb_file_ = std::make_unique<AtomicFile>(plan.path);
+        rgb_writer_ = open_writer(rgb, frame, *rgb_file_);
+    } else {
+        file_ = std::make_unique<AtomicFile>(plan.path);
+    }
+    report_.data_type = data_type_name(plan.type);
+    report_.type_note = plan.type_note;
+}
+
+// Alpha exactly 1 at every pixel of the frame the band holds (rows outside the data window,
+// or columns of the frame it lacks, are (0,0,0,0): opaque_ started false then).
+void AlphaDecidedAtCommitSink::note_alpha(const Image& band) {
+    const Box in = intersect(band.data(), frame_);
+    for (int y = in.y0; y < in.y1 && opaque_; ++y) {
+        const float* p = band.pixel(in.x0, y);
+        for (int x = 0; x < in.width(); ++x)
+            if (p[std::size_t(x) * 4 + 3] != 1.f) {
+                opaque_ = false;  // before the band's rows are encoded: they never reach the RGB writer
+                break;
+            }
+    }
+}
+
+void AlphaDecidedAtCommitSink::keep_row(const unsigned char* rgba) {
+    const std::size_t n = row_bytes(4);
+    if (kept_bytes_ + n > kept_.size()) throw Error(plan_.path + ": more rows than the frame has");
+    std::memcpy(kept_.data() + kept_bytes_, rgba, n);
+    kept_bytes_ += n;
+    if (!rgb_writer_ || !rgb_complete_) return;
+    if (!opaque_) {
+        rgb_complete_ = false;
+        return;
+    }
+    without_alpha(rgba, rgb_row_.data());
+    rgb_writer_->write_row(rgb_row_.data());
+}
+
+void AlphaDecidedAtCommitSink::without_alpha(const unsigned char* rgba, unsigned char* rgb) const {
+    const std::size_t sample = plan_.type == DataType::UInt16 ? 2 : 1;
+    for (std::size_t x = 0; x < std::size_t(frame_.width()); ++x)
+        std::memcpy(rgb + x * 3 * sample, rgba + x * 4 * sample, 3 * sample);
+}
+
+void AlphaDecidedAtCommitSink::commit() {
+    rows_.finish();  // every row kept (and, while opaque, written as RGB)
+    const bool rgb = opaque_ && rgb_writer_ && rgb_complete_;
+    report_.channels = rgb ? 3 : 4;
+    report_.clamped = rows_.clamped();
+    refuse_losses(plan_, report_);  // --strict: the temporaries are removed
+    if (rgb) {
+        rgb_writer_->finish();
+        rgb_file_->commit();
+        return;
+    }
+    rgb_writer_.reset();
+    rgb_file_.reset();  // the guess is removed
+    if (!file_) file_ = std::make_unique<AtomicFile>(plan_.path);
+    std::unique_ptr<RowWriter> writer = open_writer(plan_, frame_, *file_);
+    for (std::size_t at = 0; at < kept_bytes_; at += row_bytes(4)) writer->write_row(kept_.data() + at);
+    writer->finish();
+    file_->commit();
+}
+
 class RowSink : public BandSink {
   public:
     RowSink(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
@@ -324,14 +459,16 @@ std::unique_ptr<BandSink> open_codec_sink(const std::string& path, const Box& di
                                           const WriteOptions& options) {
     const std::string ext = lower_extension(path);
     if (!codec_writes(ext)) return nullptr;
-    // A result that may be written RGB or grey (a PNG none of whose inputs had alpha, or an
-    // output all of whose inputs were grey: fit_channels in output_plan.cpp) is known only
-    // once its whole frame is seen, so such an output is written whole rather than streamed,
-    // and keeps the channels its inputs had. A JPEG stores no alpha: its channels never
-    // depend on alpha, so an alpha-less colour input streams.
-    const bool alpha_undecided = codec_channels(ext) == 4 && !options.inputs_alpha;
-    if (!options.force_rgba && (alpha_undecided || options.inputs_grey)) return nullptr;
-    return std::make_unique<CodecSink>(plan_output(path, options), stored_frame(display, data));
+    // Whether a result is written grey (every input was grey: fit_channels in output_plan.cpp)
+    // or a PNG without alpha (no input had alpha) is known only once its whole frame is seen:
+    // grey is collected whole and written so; the alpha is decided at commit from the bands
+    // kept encoded (AlphaDecidedAtCommitSink). A JPEG stores no alpha: its channels never
+    // wait for alpha.
+    if (!options.force_rgba && options.inputs_grey) return nullptr;  // grey: OpenImageIO writes it, whole
+    const OutputPlan plan = plan_output(path, options);
+    if (!options.force_rgba && codec_channels(ext) == 4 && !options.inputs_alpha)
+        return std::make_unique<AlphaDecidedAtCommitSink>(plan, stored_frame(display, data), data);
+    return std::make_unique<CodecSink>(plan, stored_frame(display, data));
 }
 
 std::unique_ptr<BandSink> open_row_sink(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer) {

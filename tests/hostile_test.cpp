@@ -777,11 +777,19 @@ TEST_F(Hostile, AnExrAttributeWhoseDeclaredSizeIsNotItsValuesIsRefused) {
                                         std::string("dataWindow\0box2i\0", 17) + le32(12));
     for (const std::string& f : {chlist, box})
         for (const std::string& e : {error_of([&] { comp::read(f); }), error_of([&] { comp::open_band_source(f); }),
-                                     error_of([&] { comp::DeepReader r(f); })})
+                                     error_of([&] { comp::DeepReader r(f); }), error_of([&] { (void)comp::is_deep_exr(f); })})
             EXPECT_TRUE(has(e, f + ": EXR header attribute '")) << e;
     EXPECT_TRUE(has(error_of([&] { comp::read(chlist); }), "'channels' (chlist) declares 70 bytes but its value takes 73"));
     EXPECT_TRUE(has(error_of([&] { comp::read(box); }), "'dataWindow' (box2i) declares 12 bytes but its value takes 16"));
-    EXPECT_FALSE(comp::is_deep_exr(chlist));
+}
+
+// A binding to a deep EXR whose header no reader opens is refused naming the file and the
+// attribute, before the script is checked (it used to be typed flat: "E206: flatten() needs a
+// deep image"). deep_fuzz's regression seed.
+TEST_F(HostileCli, ABindingWhoseExrHeaderIsRefusedNamesTheAttributeNotATypeError) {
+    fs::copy_file(fs::path(COMP_SOURCE_DIR) / "tests" / "fuzz" / "seeds" / "deep" / "regress-chlist-past-its-size.exr",
+                  path("d.exr"));
+    expect_refused({"-e", "flatten(D over D)", "D=d.exr"}, "d.exr: EXR header attribute 'channels' (chlist) declares");
 }
 
 TEST_F(Hostile, TheLongestLegalOutputNameCanBeWritten) {

@@ -621,7 +621,11 @@ class Checker {
         if (s_.options.frames) file = expand_frame(file, s_.options.first_frame);
         if (!s_.base_dir.empty() && !std::filesystem::path(file).is_absolute())
             file = (std::filesystem::path(s_.base_dir) / file).string();
-        return comp::is_deep_exr(file);
+        try {
+            return comp::is_deep_exr(file);
+        } catch (const IoError&) {
+            return false;  // a header no reader opens: reading it says why
+        }
     }
 
     bool keyword_value(const Expr& call, const std::string& k, detail::KeywordSpec::Kind kind, ExprId id) {

@@ -344,8 +344,8 @@ void DeepReader::read_rows(int y0, int y1, DeepImage& into) {
 
 bool is_deep_exr(const std::string& path) {
     if (!exr::is_exr(path)) return false;
+    exr::check_header_sizes(path);  // a header comp refuses is an IoError, flat or deep
     try {
-        exr::check_header_sizes(path);
         Imf::MultiPartInputFile file(path.c_str(), Imf::globalThreadCount());
         return Imf::isDeepData(file.header(0).type());
     } catch (const std::exception&) {

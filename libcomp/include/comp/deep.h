@@ -106,7 +106,9 @@ DeepImage deepen(const Image& x, float z = 1.f);
 
 // --- files ---------------------------------------------------------------------------
 
-// True when `path` is an OpenEXR file whose first part holds deep data.
+// True when `path` is an OpenEXR file whose first part holds deep data. Throws IoError
+// naming the attribute for an OpenEXR file whose header comp refuses to read at all (an
+// attribute whose declared size is not its value's), which no reader, flat or deep, opens.
 bool is_deep_exr(const std::string& path);
 
 // Reads part 0 of a deep scanline or deep tiled EXR (level 0 of a tiled one): R,G,B,A (half or float; missing

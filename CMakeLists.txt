@@ -53,6 +53,8 @@ pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 # ZIP EXR chunks inflated by libdeflate, 2-3x zlib (libcomp/src/exr_zip.h).
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# ZIP EXR chunks deflated by ISA-L's igzip by default, ~4x libdeflate (libcomp/src/exr_zip.h).
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -762,7 +762,8 @@ int main(int argc, char** argv) {
     app.add_option("--output-colorspace", o.output_colorspace, "colour space of the written files");
     app.add_option("--data-type", o.data_type, "pixel type of the written files (default: the inputs', where the format stores it)")
         ->check(CLI::IsMember({"half", "float", "uint8", "uint16"}));
-    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none; PNG: zip:0-9, default zip:2)");
+    app.add_option("--compression", o.compression, "compression of the written files (e.g. zip, piz, none; PNG: zip:0-9, default zip:2; "
+                   "EXR zip/zips: ISA-L's fast deflate, zip:N libdeflate's level N, ~2 % smaller, ~4x the deflate CPU)");
     app.add_option("--quality", o.encoding.quality, "JPEG quality, 1-100 (default 95)")->check(CLI::Range(1, 100));
     app.add_option("--subsampling", o.encoding.subsampling, "JPEG chroma subsampling (default 420)")
         ->check(CLI::IsMember({"444", "422", "420"}));

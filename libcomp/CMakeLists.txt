@@ -23,7 +23,7 @@ target_include_directories(comp
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR PkgConfig::SPNG PkgConfig::JPEG PkgConfig::DEFLATE TBB::tbb
+target_link_libraries(comp PRIVATE PkgConfig::OCIO PkgConfig::OPENEXR PkgConfig::SPNG PkgConfig::JPEG PkgConfig::DEFLATE PkgConfig::ISAL TBB::tbb
   ${CMAKE_DL_LIBS})
 target_compile_options(comp PRIVATE -O3)
 set_target_properties(comp PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libopenimageio-dev libopencolorio-dev libopenexr-dev libimath-dev
-  libspng-dev libjpeg62-turbo-dev libturbojpeg0-dev libdeflate-dev
+  libspng-dev libjpeg62-turbo-dev libturbojpeg0-dev libdeflate-dev libisal-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev googletest
   clang libclang-rt-14-dev  # tests/fuzz/smoke.sh: the libFuzzer targets need clang

@@ -1,8 +1,9 @@
 // ZIP and ZIPS EXR output (libcomp/src/exr_write_zip.cpp: OpenEXRCore's encode pipeline
-// with libdeflate's deflate), checked by OpenEXR's own reader (zlib's inflate) and by comp's:
-// every channel bit for bit (half and float colour, Z, an input's other channels in their
-// own types), the header's attributes and windows, at sizes around a ZIP chunk's 16 rows,
-// written whole and band by band.
+// with ISA-L's deflate by default, libdeflate's at a level asked for), checked by OpenEXR's
+// own reader (zlib's inflate) and by comp's: every channel bit for bit (half and float
+// colour, Z, an input's other channels in their own types), the header's attributes and
+// windows, at sizes around a ZIP chunk's 16 rows, written whole and band by band; noise that
+// deflate cannot shrink is stored raw, chunk by chunk.
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
@@ -13,6 +14,7 @@
 #include <ImfStringAttribute.h>
 #include <Imath/half.h>
 #include <gtest/gtest.h>
+#include <openexr.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -134,7 +136,7 @@ class ExrZipWrite : public ::testing::TestWithParam<const char*> {
         Imf::Header in_header, out_header;
         const Planes want = read_planes(in, &in_header), got = read_planes(out, &out_header);
         EXPECT_EQ(got, want);  // every channel, bit for bit, by OpenEXR's zlib inflate
-        EXPECT_EQ(out_header.compression(), std::string(GetParam()) == "zips" ? Imf::ZIPS_COMPRESSION : Imf::ZIP_COMPRESSION);
+        EXPECT_EQ(out_header.compression(), std::string(GetParam()).rfind("zips", 0) == 0 ? Imf::ZIPS_COMPRESSION : Imf::ZIP_COMPRESSION);
         EXPECT_EQ(out_header.dataWindow(), in_header.dataWindow());
         EXPECT_EQ(out_header.displayWindow(), in_header.displayWindow());
         ASSERT_TRUE(Imf::hasOwner(out_header));
@@ -175,11 +177,82 @@ TEST_P(ExrZipWrite, HalfAndFloatRoundTripBitExactWithZAovsAndMetadata) {
         }
 }
 
-INSTANTIATE_TEST_SUITE_P(Compressions, ExrZipWrite, ::testing::Values("zip", "zips", "zip:1", "zip:9"));
+// "zip" and "zips": ISA-L; with a level: libdeflate.
+INSTANTIATE_TEST_SUITE_P(Compressions, ExrZipWrite, ::testing::Values("zip", "zips", "zip:1", "zip:9", "zips:4"));
 
-// The level changes the size, not the pixels; the default is no larger than OpenEXR's zlib
-// at its default level (4) on the same image.
-TEST(ExrZipWriteLevel, DefaultIsNoLargerThanOpenExrsZlib) {
+// Every chunk's (packed, unpacked) sizes, as OpenEXRCore reads them.
+std::vector<std::pair<std::uint64_t, std::uint64_t>> chunk_sizes(const std::string& path) {
+    exr_context_t ctx = nullptr;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> sizes;
+    if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return sizes;
+    int32_t chunks = 0, lines = 0;
+    exr_attr_box2i_t dw{};
+    exr_get_chunk_count(ctx, 0, &chunks);
+    exr_get_scanlines_per_chunk(ctx, 0, &lines);
+    exr_get_data_window(ctx, 0, &dw);
+    for (int32_t c = 0; c < chunks; ++c) {
+        exr_chunk_info_t ci;
+        if (exr_read_scanline_chunk_info(ctx, 0, dw.min.y + c * lines, &ci) == EXR_ERR_SUCCESS)
+            sizes.emplace_back(ci.packed_size, ci.unpacked_size);
+    }
+    exr_finish(&ctx);
+    return sizes;
+}
+
+// Random bits in every channel (finite: an exponent's top bit cleared), odd sizes: no chunk
+// deflates smaller, so each is stored raw, by both deflaters, and both readers read the
+// values back bit for bit.
+TEST(ExrZipWriteNoise, IncompressibleChunksAreStoredRawAndReadBackExactly) {
+    comp::test::TempDir dir("comp_exr_zip_noise");
+    const Box frame{0, 0, 37, 21};
+    for (const char* type : {"float", "half"}) {
+        const bool half = std::string(type) == "half";
+        Image img(frame, frame);
+        std::uint32_t seed = 5;
+        std::map<std::string, std::vector<std::uint32_t>> want;  // the file's bits, by channel
+        const char* names[4] = {"R", "G", "B", "A"};
+        for (int y = 0; y < frame.y1; ++y)
+            for (int x = 0; x < frame.x1; ++x)
+                for (int c = 0; c < 4; ++c) {
+                    seed = seed * 1664525u + 1013904223u;
+                    float v;
+                    std::uint32_t bits = seed & 0xbfffffffu;
+                    if (half) {
+                        bits = (seed >> 16) & 0xbfffu;
+                        Imath::half h;
+                        h.setBits(std::uint16_t(bits));
+                        v = float(h);
+                    } else {
+                        std::memcpy(&v, &bits, 4);
+                    }
+                    img.row(y)[4 * x + c] = v;
+                    want[names[c]].push_back(bits);
+                }
+        for (const char* compression : {"zip", "zips", "zip:6", "zips:6"}) {
+            SCOPED_TRACE(std::string(type) + ", " + compression);
+            const std::string out = dir.file(std::string(compression) + type + ".exr");
+            comp::WriteOptions wo;
+            wo.data_type = type;
+            wo.compression = compression;
+            comp::write(img, out, wo);
+            const auto sizes = chunk_sizes(out);
+            ASSERT_EQ(sizes.size(), std::string(compression).rfind("zips", 0) == 0 ? 21u : 2u);
+            for (const auto& [packed, unpacked] : sizes) EXPECT_EQ(packed, unpacked);
+            EXPECT_EQ(read_planes(out), want);  // OpenEXR's reader
+            const Image back = comp::read(out);  // comp's
+            ASSERT_EQ(back.data(), frame);
+            for (int y = 0; y < frame.y1; ++y)
+                EXPECT_EQ(std::memcmp(back.row(y), img.row(y), std::size_t(frame.x1) * 16), 0) << "row " << y;
+        }
+    }
+}
+
+// The level changes the size, not the pixels. A level asked for (libdeflate's) gives files no
+// larger than OpenEXR's zlib at its default level (4) on the same image; the default (ISA-L's,
+// for speed) one a few percent larger (6.2 % on this image, whose R is noise; 2.2 % on the
+// 8 x 4K chain's output), and not libdeflate's.
+TEST(ExrZipWriteLevel, ALevelIsNoLargerThanOpenExrsZlibAndTheDefaultIsClose) {
     comp::test::TempDir dir("comp_exr_zip_level");
     write_input(dir.file("in.exr"), {0, 0, 256, 64}, {0, 0, 256, 64}, Imf::FLOAT);
     const Planes want = read_planes(dir.file("in.exr"));
@@ -201,14 +274,17 @@ TEST(ExrZipWriteLevel, DefaultIsNoLargerThanOpenExrsZlib) {
     wo.data_type = "float";
     wo.other_channels = report.other_channels;
     std::map<std::string, std::uintmax_t> sizes;
-    for (const char* c : {"zip", "zip:1", "zip:9"}) {
+    for (const char* c : {"zip", "zip:1", "zip:4", "zip:9"}) {
         wo.compression = c;
         comp::write(img, dir.file(std::string(c) + ".exr"), wo);
         EXPECT_EQ(read_planes(dir.file(std::string(c) + ".exr")), want) << c;
         sizes[c] = std::filesystem::file_size(dir.file(std::string(c) + ".exr"));
     }
-    EXPECT_LE(sizes["zip"], std::filesystem::file_size(dir.file("zlib.exr")));
+    const std::uintmax_t zlib = std::filesystem::file_size(dir.file("zlib.exr"));
+    EXPECT_LE(sizes["zip:4"], zlib);
     EXPECT_LT(sizes["zip:9"], sizes["zip:1"]);
+    EXPECT_NE(sizes["zip"], sizes["zip:4"]);
+    EXPECT_LE(double(sizes["zip"]), 1.1 * double(zlib));
 }
 
 }  // namespace

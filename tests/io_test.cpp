@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -1017,29 +1018,35 @@ TEST(ExrZip, InflateUndoesOpenEXRsEncodingAtEverySize) {
     }
 }
 
-// The writing side: what deflate() stores inflates back (OpenEXR's encoding, as above, is
-// what ZipInflater undoes), and bytes deflate cannot shrink are stored raw, as OpenEXR does.
+// The writing side, both deflaters (ISA-L's, the default, and libdeflate's at a level): what
+// deflate() stores inflates back (OpenEXR's encoding, as above, is what ZipInflater undoes),
+// and bytes deflate cannot shrink are stored raw, as OpenEXR does (ISA-L's overflow of the
+// n - 1 bytes it is given is that case, never a truncated stream).
 TEST(ExrZip, DeflateIsUndoneByInflateAndStoresNoiseRaw) {
     comp::detail::ZipInflater inflater;
-    comp::detail::ZipDeflater deflater(4);
-    std::uint32_t seed = 11;
-    for (std::size_t n : {1u, 2u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 47u, 64u, 1001u, 4096u, 61441u}) {
-        for (bool noise : {false, true}) {
-            std::vector<std::uint8_t> raw(n);
-            for (std::size_t i = 0; i < n; ++i)
-                raw[i] = noise ? std::uint8_t((seed = seed * 1664525u + 1013904223u) >> 24) : std::uint8_t(i / 7);
-            std::vector<std::uint8_t> packed;
-            const std::size_t size = deflater.deflate(raw.data(), n, packed);
-            ASSERT_LE(size, n) << n;
-            if (size == n) {  // stored raw
-                EXPECT_TRUE(std::equal(raw.begin(), raw.end(), packed.begin())) << n;
-                if (n > 64) EXPECT_TRUE(noise) << n;
-                continue;
+    for (const std::optional<int> level : {std::optional<int>(), std::optional<int>(4), std::optional<int>(0)}) {
+        SCOPED_TRACE(level ? "libdeflate level " + std::to_string(*level) : std::string("ISA-L"));
+        comp::detail::ZipDeflater deflater(level);
+        std::uint32_t seed = 11;
+        for (std::size_t n : {1u, 2u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 47u, 64u, 1001u, 4096u, 61441u, 1u << 20}) {
+            for (bool noise : {false, true}) {
+                std::vector<std::uint8_t> raw(n);
+                for (std::size_t i = 0; i < n; ++i)
+                    raw[i] = noise ? std::uint8_t((seed = seed * 1664525u + 1013904223u) >> 24) : std::uint8_t(i / 7);
+                std::vector<std::uint8_t> packed;
+                const std::size_t size = deflater.deflate(raw.data(), n, packed);
+                ASSERT_LE(size, n) << n;
+                if (size == n) {  // stored raw
+                    EXPECT_TRUE(std::equal(raw.begin(), raw.end(), packed.begin())) << n;
+                    if (n > 64 && level != 0) EXPECT_TRUE(noise) << n;
+                    continue;
+                }
+                EXPECT_FALSE(noise && n > 64) << n;
+                EXPECT_TRUE(level != 0) << n;  // level 0 stores: never smaller than the bytes
+                std::vector<std::uint8_t> out(n, 0xee);
+                ASSERT_TRUE(inflater.inflate(packed.data(), size, out.data(), n)) << n;
+                EXPECT_EQ(out, raw) << n;
             }
-            EXPECT_FALSE(noise && n > 64) << n;
-            std::vector<std::uint8_t> out(n, 0xee);
-            ASSERT_TRUE(inflater.inflate(packed.data(), size, out.data(), n)) << n;
-            EXPECT_EQ(out, raw) << n;
         }
     }
 }

@@ -749,10 +749,6 @@ void AtomicStream::seekp(uint64_t pos) {
 
 void check_header_sizes(const std::string& path) { check_attribute_sizes(path); }
 
-// libdeflate's level for ZIP and ZIPS when `--compression` names none: chosen by measuring
-// (docs/cli.md, --compression) so files are no larger than OpenEXR's zlib makes them at its default.
-constexpr int default_zip_level = 4;
-
 struct Writer::State {
     std::string path;  // the target, for messages
     Box data;
@@ -815,7 +811,9 @@ Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data,
     if (depth) header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     try {
         if (comp.value == Imf::ZIP_COMPRESSION || comp.value == Imf::ZIPS_COMPRESSION) {
-            s.zip = std::make_unique<ZipChunkWriter>(file, header, comp.level ? int(*comp.level) : default_zip_level);
+            // A level asked for is libdeflate's; none is ISA-L's fast deflate (docs/cli.md).
+            const std::optional<int> level = comp.level ? std::optional<int>(int(*comp.level)) : std::nullopt;
+            s.zip = std::make_unique<ZipChunkWriter>(file, header, level);
         } else {
             s.stream = std::make_unique<AtomicStream>(file);
             s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, exr_threads());

@@ -1,5 +1,5 @@
-// comp — ZIP and ZIPS EXR output: OpenEXRCore's encode pipeline with libdeflate's deflate
-// (exr_write_zip.h).
+// comp — ZIP and ZIPS EXR output: OpenEXRCore's encode pipeline with ISA-L's or libdeflate's
+// deflate (exr_write_zip.h).
 #include "exr_write_zip.h"
 
 #include <ImfGenericOutputFile.h>
@@ -108,7 +108,7 @@ const std::uint8_t* moved(const char* base, std::int64_t bytes) {
 struct ZipChunkWriter::State {
     detail::AtomicFile* file;
     exr_context_t ctx = nullptr;
-    int level;
+    std::optional<int> level;  // libdeflate's; none: ISA-L's (exr_zip.h)
     int x0, y0, y1, width;  // the data window, half-open in y
     int lines;              // scanlines per chunk
     int next_y;
@@ -249,7 +249,7 @@ void ZipChunkWriter::State::stage(const Imf::FrameBuffer& fb, int from, int to) 
     staged_to = to;
 }
 
-ZipChunkWriter::ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& header, int level)
+ZipChunkWriter::ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& header, std::optional<int> level)
     : s_(std::make_unique<State>()) {
     State& s = *s_;
     s.file = &file;

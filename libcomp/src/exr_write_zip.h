@@ -1,5 +1,5 @@
 // comp — ZIP and ZIPS EXR output through OpenEXRCore's encode pipeline, its compress step
-// replaced by libdeflate (exr_zip.h) in tasks on every core that overlap what the caller does
+// replaced by ISA-L's or libdeflate's deflate (exr_zip.h) in tasks on every core that overlap what the caller does
 // next (internal to libcomp; exr_io.cpp's Writer uses it for those two compressions,
 // Imf::OutputFile for the others).
 //
@@ -10,6 +10,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
@@ -20,9 +21,10 @@ namespace comp::exr {
 
 class ZipChunkWriter {
   public:
-    // `header`'s compression must be ZIP or ZIPS; `level` is libdeflate's (0-12). Throws
-    // IoError naming file's target when OpenEXRCore refuses the header.
-    ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& header, int level);
+    // `header`'s compression must be ZIP or ZIPS; `level` is libdeflate's (0-12), none for
+    // ISA-L's fast default (ZipDeflater). Throws IoError naming file's target when
+    // OpenEXRCore refuses the header.
+    ZipChunkWriter(detail::AtomicFile& file, const Imf::Header& header, std::optional<int> level);
     ~ZipChunkWriter();
 
     // As Imf::OutputFile::writePixels: rows [y0, y0 + rows) of the data window, the next

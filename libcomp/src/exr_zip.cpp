@@ -1,11 +1,16 @@
-// comp — ZIP and ZIPS EXR chunks inflated by libdeflate (exr_zip.h). libdeflate inflates a
-// whole buffer 2-3x faster than zlib's streaming inflate; an EXR chunk is a whole buffer.
+// comp — ZIP and ZIPS EXR chunks inflated by libdeflate, deflated by ISA-L or libdeflate
+// (exr_zip.h). libdeflate inflates a whole buffer 2-3x faster than zlib's streaming inflate
+// (and than ISA-L's, measured on 4K float chunks); an EXR chunk is a whole buffer.
 #include "exr_zip.h"
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <new>
+#include <stdexcept>
+#include <string>
 
+#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -332,11 +337,47 @@ exr_result_t ZipInflater::unpack_step(exr_decode_pipeline_t* pipe) {
     return self->core_unpack_ ? self->core_unpack_(pipe) : EXR_ERR_SUCCESS;
 }
 
-ZipDeflater::ZipDeflater(int level) : compressor_(libdeflate_alloc_compressor(level)) {
-    if (!compressor_) throw std::bad_alloc();
+// ISA-L's level when none is asked for, chosen on the 8 x 4K chain's float output (132.7 MB
+// of chunks; tests/bench/results.md, "Fifth session"): level 1 92.24 -> 94.47 MB in the same
+// time as 2, level 3 91.75 MB in 1.4x the time; libdeflate's level 4 89.98 MB in 3.9x.
+constexpr int isal_level = 2;
+constexpr std::size_t isal_level_buf_size = ISAL_DEF_LVL2_DEFAULT;
+
+ZipDeflater::ZipDeflater(std::optional<int> libdeflate_level) {
+    if (libdeflate_level) {
+        compressor_ = libdeflate_alloc_compressor(*libdeflate_level);
+        if (!compressor_) throw std::bad_alloc();
+    } else {
+        isal_ = std::make_unique<isal_zstream>();
+        isal_level_buf_.resize(isal_level_buf_size);
+    }
 }
 
 ZipDeflater::~ZipDeflater() { libdeflate_free_compressor(compressor_); }
+
+// At most n - 1 bytes of zlib stream into out; 0 when it would not fit (then the chunk is
+// stored raw). ISA-L's lengths are 32-bit: a larger chunk is stored raw too (OpenEXRCore
+// refuses a chunk over 2 GiB either way).
+std::size_t ZipDeflater::deflate_isal(const std::uint8_t* predicted, std::size_t n, std::uint8_t* out) {
+    if (n > std::numeric_limits<std::uint32_t>::max()) return 0;
+    isal_zstream& s = *isal_;
+    isal_deflate_stateless_init(&s);
+    s.level = isal_level;
+    s.level_buf = isal_level_buf_.data();
+    s.level_buf_size = std::uint32_t(isal_level_buf_.size());
+    s.gzip_flag = IGZIP_ZLIB;
+    s.next_in = const_cast<std::uint8_t*>(predicted);  // ISA-L's pointer is not const; it only reads
+    s.avail_in = std::uint32_t(n);
+    s.next_out = out;
+    s.avail_out = std::uint32_t(n - 1);
+    s.end_of_stream = 1;
+    s.flush = NO_FLUSH;
+    const int rv = isal_deflate_stateless(&s);
+    if (rv == STATELESS_OVERFLOW) return 0;  // larger than the raw bytes: not kept
+    if (rv != COMP_OK || s.avail_in != 0 || s.total_out == 0 || s.total_out > n - 1)
+        throw std::runtime_error("ISA-L's deflate failed (code " + std::to_string(rv) + ")");
+    return s.total_out;
+}
 
 std::size_t ZipDeflater::deflate(const void* unpacked, std::size_t n, std::vector<std::uint8_t>& packed) {
     if (scratch_.size() < 2 * n) scratch_.resize(2 * n);
@@ -344,7 +385,10 @@ std::size_t ZipDeflater::deflate(const void* unpacked, std::size_t n, std::vecto
     split_and_delta(static_cast<const std::uint8_t*>(unpacked), scratch_.data(), predicted, n);
     // Room for a stream one byte shorter than the raw bytes: a longer one is not kept.
     if (packed.size() < n) packed.resize(n);
-    const std::size_t size = n > 1 ? libdeflate_zlib_compress(compressor_, predicted, n, packed.data(), n - 1) : 0;
+    std::size_t size = 0;
+    if (n > 1)
+        size = compressor_ ? libdeflate_zlib_compress(compressor_, predicted, n, packed.data(), n - 1)
+                           : deflate_isal(predicted, n, packed.data());
     if (size > 0) return size;
     std::memcpy(packed.data(), unpacked, n);
     return n;

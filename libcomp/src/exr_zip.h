@@ -1,14 +1,18 @@
-// comp — ZIP and ZIPS EXR chunks inflated and deflated by libdeflate, in place of the zlib
-// steps of OpenEXRCore (reading) and OpenEXR (writing, exr_write_zip.h).
+// comp — ZIP and ZIPS EXR chunks inflated by libdeflate and deflated by ISA-L (or libdeflate
+// at a level asked for), in place of the zlib steps of OpenEXRCore (reading) and OpenEXR
+// (writing, exr_write_zip.h).
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include <openexr.h>
 
 struct libdeflate_decompressor;
 struct libdeflate_compressor;
+struct isal_zstream;
 
 namespace comp::detail {
 
@@ -66,11 +70,14 @@ class ZipInflater {
     std::size_t quad_order_[4] = {};
 };
 
-// The writing side, one per encoding thread: the inverse of ZipInflater::inflate, at a
-// libdeflate level (0-12; 1-9 compress about as zlib's levels of the same number do).
+// The writing side, one per encoding thread: the inverse of ZipInflater::inflate. With no
+// level, ISA-L's igzip deflates (level 2: on the 8 x 4K chain's float output about 4x
+// libdeflate's level 4 in CPU time, for a file 2.5 % larger, docs/cli.md); with a level,
+// libdeflate at it (0-12; 1-9 compress about as zlib's levels of the same number do), for the
+// smaller files. Either writes a zlib stream that every zlib inflate reads.
 class ZipDeflater {
   public:
-    explicit ZipDeflater(int level);
+    explicit ZipDeflater(std::optional<int> libdeflate_level);
     ~ZipDeflater();
     ZipDeflater(const ZipDeflater&) = delete;
     ZipDeflater& operator=(const ZipDeflater&) = delete;
@@ -81,7 +88,11 @@ class ZipDeflater {
     std::size_t deflate(const void* unpacked, std::size_t unpacked_size, std::vector<std::uint8_t>& packed);
 
   private:
-    libdeflate_compressor* compressor_;
+    std::size_t deflate_isal(const std::uint8_t* predicted, std::size_t n, std::uint8_t* out);
+
+    libdeflate_compressor* compressor_ = nullptr;  // with a level; otherwise ISA-L's state:
+    std::unique_ptr<isal_zstream> isal_;            // 80 KB, too big for a task's stack
+    std::vector<std::uint8_t> isal_level_buf_;      // its level's hash tables (~330 KB)
     std::vector<std::uint8_t> scratch_;
 };
 

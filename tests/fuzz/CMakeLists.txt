@@ -87,4 +87,4 @@ add_executable(deep_fuzz deep_fuzz.cpp ${PROJECT_SOURCE_DIR}/libcomp/src/deep_ex
 target_include_directories(deep_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/libcomp)
 target_compile_options(deep_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 target_link_options(deep_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(deep_fuzz PRIVATE comp PkgConfig::OPENEXR PkgConfig::DEFLATE TBB::tbb)
+target_link_libraries(deep_fuzz PRIVATE comp PkgConfig::OPENEXR PkgConfig::DEFLATE PkgConfig::ISAL TBB::tbb)

@@ -338,8 +338,8 @@ exr_result_t ZipInflater::unpack_step(exr_decode_pipeline_t* pipe) {
 }
 
 // ISA-L's level when none is asked for, chosen on the 8 x 4K chain's float output (132.7 MB
-// of chunks; tests/bench/results.md, "Fifth session"): level 1 92.24 -> 94.47 MB in the same
-// time as 2, level 3 91.75 MB in 1.4x the time; libdeflate's level 4 89.98 MB in 3.9x.
+// of chunks; tests/bench/results.md, "Fifth session"): level 2 makes 92.24 MB, level 1 94.47 MB
+// in the same time, level 3 91.75 MB in 1.4x the time, libdeflate's level 4 89.98 MB in 3.9x.
 constexpr int isal_level = 2;
 constexpr std::size_t isal_level_buf_size = ISAL_DEF_LVL2_DEFAULT;
 

@@ -6,6 +6,7 @@
 
 #include <cctype>
 #include <cstring>
+#include <ostream>
 #include <string>
 
 #include "comp/error.h"
@@ -49,6 +50,11 @@ struct Case {
     Pass pass;
     int samples;  // 0: the scene's own
 };
+
+// For GoogleTest's messages and CTest's test names: "scenes/shadow.json, color, 0 samples".
+void PrintTo(const Case& c, std::ostream* os) {
+    *os << c.scene << ", " << pass_name(c.pass) << ", " << c.samples << " samples";
+}
 
 class RasterBands : public ::testing::TestWithParam<Case> {};
 

@@ -129,7 +129,7 @@ class FrameRows {
     FrameRows(const OutputPlan& plan, const Box& frame, std::unique_ptr<RowWriter> writer)
         : frame_(frame),
           dither_(plan.dither),
-          row_bytes_(std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1)),
+          row_bytes_(row_bytes(plan, frame.width(), plan.channels)),
           prototype_{SampleEncoder(plan.colorspace, plan.type, plan.channels), {}, {}, {}},
           encoders_([this] { return prototype_; }),
           pipe_(std::move(writer), row_bytes_),
@@ -302,9 +302,7 @@ class AlphaDecidedAtCommitSink : public BandSink {
         AlphaDecidedAtCommitSink& sink_;
     };
 
-    std::size_t row_bytes(int channels) const {
-        return std::size_t(frame_.width()) * std::size_t(channels) * (plan_.type == DataType::UInt16 ? 2 : 1);
-    }
+    std::size_t row_bytes(int channels) const { return detail::row_bytes(plan_, frame_.width(), channels); }
     void note_alpha(const Image& band);
     void keep_row(const unsigned char* rgba);
     void without_alpha(const unsigned char* rgba, unsigned char* rgb) const;
@@ -349,15 +347,8 @@ AlphaDecidedAtCommitSink::AlphaDecidedAtCommitSink(const OutputPlan& plan, const
 // Alpha exactly 1 at every pixel of the frame the band holds (rows outside the data window,
 // or columns of the frame it lacks, are (0,0,0,0): opaque_ started false then).
 void AlphaDecidedAtCommitSink::note_alpha(const Image& band) {
-    const Box in = intersect(band.data(), frame_);
-    for (int y = in.y0; y < in.y1 && opaque_; ++y) {
-        const float* p = band.pixel(in.x0, y);
-        for (int x = 0; x < in.width(); ++x)
-            if (p[std::size_t(x) * 4 + 3] != 1.f) {
-                opaque_ = false;  // before the band's rows are encoded: they never reach the RGB writer
-                break;
-            }
-    }
+    // Before the band's rows are encoded: once false, they never reach the RGB writer.
+    if (opaque_ && !alpha_is_one(band, intersect(band.data(), frame_))) opaque_ = false;
 }
 
 void AlphaDecidedAtCommitSink::keep_row(const unsigned char* rgba) {
@@ -375,7 +366,7 @@ void AlphaDecidedAtCommitSink::keep_row(const unsigned char* rgba) {
 }
 
 void AlphaDecidedAtCommitSink::without_alpha(const unsigned char* rgba, unsigned char* rgb) const {
-    const std::size_t sample = plan_.type == DataType::UInt16 ? 2 : 1;
+    const std::size_t sample = detail::row_bytes(plan_, 1, 1);  // bytes per sample
     for (std::size_t x = 0; x < std::size_t(frame_.width()); ++x)
         std::memcpy(rgb + x * 3 * sample, rgba + x * 4 * sample, 3 * sample);
 }

@@ -44,6 +44,12 @@ bool codec_writes(const std::string& ext);
 int codec_channels(const std::string& ext);
 
 // Writes the frame's rows, top to bottom, as samples of the plan's type and channels.
+// Bytes of one row of `width` pixels with `channels` samples of plan's type (8 or 16 bits),
+// as the PNG and JPEG writers take rows.
+inline std::size_t row_bytes(const OutputPlan& plan, int width, int channels) {
+    return std::size_t(width) * std::size_t(channels) * (plan.type == DataType::UInt16 ? 2 : 1);
+}
+
 class RowWriter {
   public:
     virtual ~RowWriter() = default;

@@ -114,18 +114,21 @@ const char* data_type_name(DataType t) {
     return "";
 }
 
+bool alpha_is_one(const Image& image, const Box& box) {
+    for (int y = box.y0; y < box.y1; ++y) {
+        const float* p = image.pixel(box.x0, y);
+        for (int x = 0; x < box.width(); ++x)
+            if (p[std::size_t(x) * 4 + 3] != 1.f) return false;
+    }
+    return true;
+}
+
 namespace {
 
 // True when alpha is exactly 1 over the whole display window (so dropping it loses nothing).
 bool opaque_over_frame(const Image& image) {
     if (!image.data().contains(image.display()) || image.display().empty()) return false;
-    const Box& f = image.display();
-    for (int y = f.y0; y < f.y1; ++y) {
-        const float* p = image.pixel(f.x0, y);
-        for (int x = 0; x < f.width(); ++x)
-            if (p[std::size_t(x) * 4 + 3] != 1.f) return false;
-    }
-    return true;
+    return alpha_is_one(image, image.display());
 }
 
 // True when R = G = B at every pixel of the data window (the stored region outside it is 0).

@@ -60,6 +60,10 @@ OutputPlan plan_output(const std::string& path, const WriteOptions& options);
 // is grey everywhere when every input was grey. For whole images (write()); band sinks keep
 // the planned channels, since their header is written before the pixels are seen.
 void fit_channels(OutputPlan& plan, const Image& image, const WriteOptions& options);
+// Alpha exactly 1 at every pixel of `box`, which lies in image's data window: the test by
+// which an output of inputs without alpha is written RGB (fit_channels; a streamed PNG's
+// bands, codec8.cpp).
+bool alpha_is_one(const Image& image, const Box& box);
 
 const char* data_type_name(DataType t);
 

@@ -175,7 +175,7 @@ class PngWriter : public RowWriter {
     PngWriter(const OutputPlan& plan, const Box& frame, AtomicFile& file)
         : path_(plan.path), ctx_(spng_ctx_new(SPNG_CTX_ENCODER)) {
         if (!ctx_) throw IoError(path_, "PNG: out of memory");
-        bytes_ = std::size_t(frame.width()) * plan.channels * (plan.type == DataType::UInt16 ? 2 : 1);
+        bytes_ = row_bytes(plan, frame.width(), plan.channels);
         spng_ihdr ihdr{};
         ihdr.width = std::uint32_t(frame.width());
         ihdr.height = std::uint32_t(frame.height());

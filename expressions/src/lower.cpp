@@ -233,10 +233,7 @@ NodeId Lowering::streamed_flatten(ExprId id, const std::string& label) {
     auto source = std::make_unique<DeepFlattenSource>(deep_bands(script_.checked.at(id).args.x, v.inputs));
     v.deep = &source->bands();
     v.source = std::move(source);
-    v.band = std::make_unique<Image>(v.source->display(), Box{});
-    const NodeId node = graph_.input_band(*v.band, v.source->data(), v.name);
-    streamed_.push_back(std::move(v));
-    return node;
+    return add_streamed(std::move(v));
 }
 
 NodeId Lowering::streamed_render(PlannedRender& render, std::string name) {
@@ -244,10 +241,16 @@ NodeId Lowering::streamed_render(PlannedRender& render, std::string name) {
         return graph_.input_band(*it->second, render.plan.extent(), std::move(name));
     StreamedValue v;
     v.name = std::move(name);
-    v.source = bindings_.resources.render_bands(render);
+    v.source = render.plan.bands();
+    const NodeId node = add_streamed(std::move(v));
+    streamed_renders_.emplace(&render, streamed_.back().band.get());
+    return node;
+}
+
+// v's band buffer, and the band input of the Graph that reads it, over its source's data window.
+NodeId Lowering::add_streamed(StreamedValue v) {
     v.band = std::make_unique<Image>(v.source->display(), Box{});
     const NodeId node = graph_.input_band(*v.band, v.source->data(), v.name);
-    streamed_renders_.emplace(&render, v.band.get());
     streamed_.push_back(std::move(v));
     return node;
 }

@@ -80,6 +80,7 @@ class Lowering {
     // A render() drawn band by band (Bindings::stream_renders): a band input whose source is
     // the plan's, one per plan however many calls name the same render.
     NodeId streamed_render(PlannedRender& render, std::string name);
+    NodeId add_streamed(StreamedValue v);
     DeepBands deep_bands(ExprId id, std::vector<std::string>& inputs) const;
     Image evaluated(ExprId id);
 

@@ -46,9 +46,8 @@ class Resources {
     // (zover, deepen). render_deep: a pass="deep" call's deep image.
     const Image& render_now(ExprId call);
     const DeepImage& render_deep(ExprId call);
-    // A planned render drawn band by band as the composite reads it; the caller counts
-    // those the simplified Graph still reads as renders.
-    std::unique_ptr<BandSource> render_bands(const PlannedRender& render) const { return render.plan.bands(); }
+    // Renders drawn band by band as the composite read them (RenderPlan::bands, which
+    // lowering asks for), counted once the simplified Graph is known still to read them.
     void count_streamed_renders(int n) { stats_.renders += n; }
     // The deep image of load() call `call` at `frame` (a deep EXR), read once per path.
     const DeepImage& load_deep(ExprId call, int frame);

@@ -960,6 +960,12 @@ comp::Box RenderPlan::display() const { return scene_display(*impl_->frame.scene
 
 namespace {
 
+// The threads a draw runs on: the request's, no more than the machine has (TBB fails on tens
+// of thousands), or all.
+int arena_threads(const Frame& f) {
+    return f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency()) : tbb::task_arena::automatic;
+}
+
 // What every draw does before its tiles, the flat passes and the deep pass alike: the shadow
 // maps, and the lit objects' light products (shade reads them for every lit fragment).
 void prepare(Drawing& d, tbb::task_arena& arena) {
@@ -978,9 +984,7 @@ comp::Image RenderPlan::draw() const {
     reserve_frame(*f.scene, impl_->extent, f.pass == Pass::Depth, 0);
     comp::Image out(display(), impl_->extent, Init::Uninitialized, f.pass == Pass::Depth);
     if (impl_->extent.empty()) return out;
-    // More threads than the machine has gain nothing (and TBB fails on tens of thousands).
-    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
-                                        : tbb::task_arena::automatic);
+    tbb::task_arena arena(arena_threads(f));
     Drawing d(f, impl_->extent);
     prepare(d, arena);
     order_objects(d);
@@ -1026,8 +1030,7 @@ comp::DeepImage RenderPlan::draw_deep() const {
     const Frame& f = impl_->frame;
     if (f.pass != Pass::Deep) throw Error("draw_deep: the render's pass is " + std::string(pass_name(f.pass)) + ", not deep");
     reserve_frame(*f.scene, impl_->extent, false, 0);
-    tbb::task_arena arena(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency())
-                                        : tbb::task_arena::automatic);
+    tbb::task_arena arena(arena_threads(f));
     Drawing d(f, impl_->extent);
     prepare(d, arena);
     return deep_pass(d, impl_->extent, display(), arena);
@@ -1043,22 +1046,16 @@ class RenderBands : public comp::BandSource {
     RenderBands(const Frame& f, const Box& extent)
         : frame_(f),
           extent_(extent),
-          arena_(f.threads > 0 ? std::min(f.threads, tbb::info::default_concurrency()) : tbb::task_arena::automatic) {}
+          arena_(arena_threads(f)) {}
     Box display() const override { return scene_display(*frame_.scene); }
     Box data() const override { return extent_; }
     bool has_depth() const override { return frame_.pass == Pass::Depth || frame_.pass == Pass::Deep; }
-    std::size_t resident_bytes() const override {
+    std::size_t resident_bytes() const override {  // the shadow maps
         std::size_t bytes = 0;
         if (drawing_)
-            for (const LightShadow& m : drawing_->maps)
-                for (const ShadowMap& face : m.faces) bytes += std::size_t(face.size) * std::size_t(face.size) * sizeof(float);
+            for (std::size_t i = 0; i < drawing_->map_of_light.size(); ++i)
+                if (drawing_->map_of_light[i] >= 0) bytes += shadow_map_bytes(*frame_.scene, frame_.scene->lights[i]);
         return bytes;
-    }
-    ReadReport report() const override {
-        ReadReport r;
-        r.data_type = "float";
-        r.had_alpha = true;
-        return r;
     }
     void read(comp::Image& band) override {
         const Box rows = band.data();

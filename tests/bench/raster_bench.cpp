@@ -136,17 +136,6 @@ std::size_t composite_streamed(const RenderPlan& plan, const comp::Image& plate,
     return st.peak_bytes - plate_source.resident_bytes();  // the plate is held whole by both
 }
 
-double max_difference(const comp::Image& a, const comp::Image& b) {
-    double worst = a.data() == b.data() ? 0 : INFINITY;
-    const comp::Box& d = a.data();
-    for (int y = d.y0; y < d.y1 && std::isfinite(worst); ++y)
-        for (int x = d.x0; x < d.x1; ++x) {
-            const comp::Pixel p = a.at(x, y), q = b.at(x, y);
-            for (int c = 0; c < 4; ++c) worst = std::max(worst, double(std::abs(p[c] - q[c])));
-        }
-    return worst;
-}
-
 // Table 3: render + composite, drawn whole against drawn band by band.
 int render_and_composite(int reps) {
     const std::string examples = COMP_BENCH_SCENES;
@@ -184,7 +173,8 @@ int render_and_composite(int reps) {
                 cpu[way].push_back(double(std::clock() - c0) * 1000.0 / CLOCKS_PER_SEC);
                 ms[way].push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
             }
-        const double diff = max_difference(comp::read(whole_out), comp::read(banded_out));
+        const comp::Image whole = comp::read(whole_out), banded = comp::read(banded_out);
+        const double diff = whole.data() == banded.data() ? compare(whole, banded).max : INFINITY;
         std::printf("| %s | %.1f (%.1f) | %.1f (%.1f) | %.2f× | %.1f MiB | %.1f MiB | %.1e |\n", gs.label, median(ms[0]),
                     median(cpu[0]), median(ms[1]), median(cpu[1]), median(ms[0]) / median(ms[1]),
                     double(held[0]) / (1 << 20), double(held[1]) / (1 << 20), diff);

@@ -783,6 +783,34 @@ TEST_F(Hostile, AnExrAttributeWhoseDeclaredSizeIsNotItsValuesIsRefused) {
     EXPECT_TRUE(has(error_of([&] { comp::read(box); }), "'dataWindow' (box2i) declares 12 bytes but its value takes 16"));
 }
 
+// A header naming an attribute twice means two files: OpenEXRCore keeps the first value, the
+// C++ reader the last. exr_fuzz found a DWAA file (decoded by the C++ reader into band buffers
+// sized by OpenEXRCore) whose second dataWindow was wider, and OpenEXR wrote past the band.
+// Refused, whichever decoder the compression needs and whichever window comes first.
+TEST_F(Hostile, AnExrHeaderNamingAnAttributeTwiceIsRefused) {
+    for (const char* compression : {"dwaa", "none"})
+        for (const bool wider_second : {true, false}) {
+            const std::string f = path(std::string("twice-") + compression + (wider_second ? "-wider" : "-narrower") + ".exr");
+            comp::WriteOptions options;
+            options.compression = compression;
+            comp::write(comp::Image(12, 9), f, options);
+            std::string bytes = slurp(f);
+            // screenWindowCenter and screenWindowWidth (67 bytes, adjacent) become a second
+            // dataWindow and a float of the same total size: no offset moves.
+            const std::size_t from = bytes.find(std::string("screenWindowCenter\0", 19));
+            const std::size_t to = bytes.find(std::string("screenWindowWidth\0float\0", 24));
+            ASSERT_NE(from, std::string::npos);
+            ASSERT_EQ(to, from + 35);
+            const std::string second = wider_second ? data_window_attribute(0, 0, 40, 8) : data_window_attribute(0, 0, 5, 8);
+            std::string replacement = second + std::string("screenWindowWid\0float\0", 22) + le32(4) + le32(0x3f800000);
+            ASSERT_EQ(replacement.size(), 67u);
+            bytes.replace(from, replacement.size(), replacement);
+            comp::test::write_text(f, bytes);
+            for (const std::string& e : {error_of([&] { comp::read(f); }), error_of([&] { comp::open_band_source(f); })})
+                EXPECT_TRUE(has(e, f + ": EXR header attribute 'dataWindow' appears twice in the header of part 0")) << e;
+        }
+}
+
 // A binding to a deep EXR whose header no reader opens is refused naming the file and the
 // attribute, before the script is checked (it used to be typed flat: "E206: flatten() needs a
 // deep image"). deep_fuzz's regression seed.

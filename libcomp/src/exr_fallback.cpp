@@ -1,7 +1,9 @@
 // comp — OpenEXR's C++ reader behind the fast path (exr_fallback.h).
 #include "exr_fallback.h"
 
+#include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
 #include <ImfInputPart.h>
 #include <ImfMultiPartInputFile.h>
 #include <OpenEXRConfig.h>
@@ -36,7 +38,7 @@ struct ImfRows::State {
     std::vector<std::pair<std::string, int>> slots;
 };
 
-ImfRows::ImfRows(const std::string& path, int part, std::vector<std::pair<std::string, int>> slots)
+ImfRows::ImfRows(const std::string& path, int part, const Box& data, std::vector<std::pair<std::string, int>> slots)
     : s_(std::make_unique<State>()) {
     s_->path = path;
     s_->slots = std::move(slots);
@@ -45,6 +47,23 @@ ImfRows::ImfRows(const std::string& path, int part, std::vector<std::pair<std::s
         s_->part = std::make_unique<Imf::InputPart>(*s_->file, part);
     } catch (const std::exception& e) {
         throw IoError(path, std::string("cannot read EXR: ") + e.what());
+    }
+    // The band buffers are sized from OpenEXRCore's reading of the header, and OpenEXR (not
+    // built with the sanitizers) writes wherever its own reading of the header says. A hostile
+    // header that the two read differently (a repeated dataWindow attribute, say) would have it
+    // write outside the band, so the two must agree on every fact the slices rely on.
+    const Imf::Header& header = s_->part->header();
+    const Imath::Box2i& dw = header.dataWindow();
+    const Box imf_data{dw.min.x, dw.min.y, int(std::int64_t(dw.max.x) + 1), int(std::int64_t(dw.max.y) + 1)};
+    if (imf_data != data)
+        throw IoError(path, "OpenEXR reads the data window of part " + std::to_string(part) + " as " + to_string(imf_data) +
+                                " but OpenEXRCore as " + to_string(data) + "; the header is inconsistent");
+    for (const auto& [name, slot] : s_->slots) {
+        const Imf::Channel* channel = header.channels().findChannel(name);
+        if (!channel || channel->xSampling != 1 || channel->ySampling != 1 ||
+            (channel->type != Imf::HALF && channel->type != Imf::FLOAT))
+            throw IoError(path, "OpenEXR and OpenEXRCore read channel '" + name + "' of part " + std::to_string(part) +
+                                    " differently; the header is inconsistent");
     }
 }
 

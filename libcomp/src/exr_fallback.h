@@ -19,11 +19,12 @@ namespace comp::exr {
 bool core_decodes(int compression, bool wide_channels);
 
 // Rows of one part, decoded by Imf::InputPart into an Image: channel `name` to float
-// `slot` of each pixel (0..3: R, G, B, A) or to depth (slot 4). Throws IoError naming the
-// file when OpenEXR cannot open or decode it.
+// `slot` of each pixel (0..3: R, G, B, A) or to depth (slot 4). `data` is the data window
+// OpenEXRCore read, which the bands are sized from. Throws IoError naming the file when
+// OpenEXR cannot open or decode it, or reads the window or the channels differently.
 class ImfRows {
   public:
-    ImfRows(const std::string& path, int part, std::vector<std::pair<std::string, int>> slots);
+    ImfRows(const std::string& path, int part, const Box& data, std::vector<std::pair<std::string, int>> slots);
     ~ImfRows();
     // Decodes the rows of band.data() (whole rows of the part's data window).
     void read_rows(Image& band);

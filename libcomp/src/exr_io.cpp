@@ -32,6 +32,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <set>
 #include <memory>
 
 #include <fcntl.h>
@@ -152,7 +153,10 @@ std::int64_t channel_list_bytes(std::FILE* f) {
 // refused too: otherwise this walk and OpenEXR's part ways, and OpenEXR reads the next
 // attribute's bytes from somewhere this walk never checked (a fuzzed deep file whose channel
 // list ran 3 bytes past its size made OpenEXR read a 1.86 GB string length). Each attribute
-// takes at least 6 bytes, so the walk is bounded by the file's size.
+// takes at least 6 bytes, so the walk is bounded by the file's size. A name that appears
+// twice in one header is refused as well: OpenEXRCore keeps the first value and the C++
+// reader the last, so the two decoders would size the same pixels differently (a fuzzed DWA
+// file whose second dataWindow was wider had OpenEXR write rows past comp's band buffer).
 void check_attribute_sizes(const std::string& path) {
     std::FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) return;  // OpenEXR reports it
@@ -163,14 +167,21 @@ void check_attribute_sizes(const std::string& path) {
     const std::uint64_t file_size = std::uint64_t(st.st_size);
     const bool multipart = head[5] & 0x10;  // version flags, bit 12
     std::string name, type;
+    std::set<std::string> seen;  // the names in this header so far
+    int header = 0;
     for (bool first_of_header = true;;) {
         if (!read_name(f, name)) return;  // truncated or malformed: OpenEXR says what is wrong
         if (name.empty()) {
             if (!multipart || first_of_header) return;  // the end of the (last) header
             first_of_header = true;
+            seen.clear();
+            ++header;
             continue;
         }
         first_of_header = false;
+        if (!seen.insert(name).second)
+            throw IoError(path, "EXR header attribute '" + name + "' appears twice in the header of part " +
+                                    std::to_string(header) + "; OpenEXR's two readers take different ones");
         unsigned char size_bytes[4];
         if (!read_name(f, type) || std::fread(size_bytes, 1, 4, f) != 4) return;
         const std::int32_t size = std::int32_t(std::uint32_t(size_bytes[0]) | std::uint32_t(size_bytes[1]) << 8 |
@@ -371,6 +382,15 @@ exr_result_t Reader::State::bind_channels(Decoder& d, const ChunkBox& cb, Image&
     // so comp does not let it pick them.
     const std::size_t plane = std::size_t(cb.w) * cb.h;
     d.planes.clear();
+    // OpenEXRCore (not built with the sanitizers) writes each channel's lines as its own
+    // reading of the chunk sizes them; the pointers below hold cb's pixels. Whatever a
+    // hostile chunk declares, a chunk that would not fit exactly is corrupt, not decoded.
+    if (d.pipe.chunk.width != cb.w || d.pipe.chunk.height != cb.h) return EXR_ERR_CORRUPT_CHUNK;
+    for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
+        const exr_coding_channel_info_t& info = d.pipe.channels[ch];
+        if (layout.slot_of(info.channel_name) != Skip && (info.width != cb.w || info.height != cb.h))
+            return EXR_ERR_CORRUPT_CHUNK;
+    }
     for (int ch = 0; ch < d.pipe.channel_count; ++ch) {
         exr_coding_channel_info_t& info = d.pipe.channels[ch];
         Slot s = layout.slot_of(info.channel_name);
@@ -573,7 +593,7 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
     for (int i = 0; i < chlist->num_channels; ++i) wide = wide || chlist->entries[i].pixel_type != EXR_PIXEL_HALF;
     if (!core_decodes(compression, wide)) {
         std::vector<std::pair<std::string, int>> slots(layout.slots.begin(), layout.slots.end());
-        s->imf = std::make_unique<ImfRows>(path, s->part, std::move(slots));
+        s->imf = std::make_unique<ImfRows>(path, s->part, s->data, std::move(slots));
     }
     if (report) {
         report->channels = names;

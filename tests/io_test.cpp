@@ -370,6 +370,21 @@ TEST_F(IoTest, ExrNonFiniteValuesPropagateAndAreCounted) {
     EXPECT_TRUE(std::isnan(back.at(0, 0)[0]));
     EXPECT_EQ(back.at(0, 0)[2], INFINITY);
     EXPECT_EQ(back.at(2, 1)[1], -INFINITY);
+    // Float RGBA lines of 4 pixels and more are interleaved (and counted) four pixels at a time,
+    // uncompressed and ZIP alike: values in every lane and in the tail are counted once each.
+    Image wide(9, 3);
+    wide.set(0, 0, {NAN, 0.f, 0.f, 1.f});
+    wide.set(3, 0, {0.f, 0.f, 0.f, INFINITY});
+    wide.set(5, 1, {0.f, -INFINITY, NAN, 1.f});
+    wide.set(8, 2, {0.f, 0.f, 0.f, NAN});  // the tail
+    for (const char* compression : {"none", "zip"}) {
+        o.compression = compression;
+        comp::write(wide, file("wide.exr"), o);
+        Image again = comp::read(file("wide.exr"), {}, rep);
+        EXPECT_EQ(rep.nonfinite, 5) << compression;
+        EXPECT_TRUE(std::isnan(again.at(5, 1)[2])) << compression;
+        EXPECT_EQ(again.at(3, 0)[3], INFINITY) << compression;
+    }
     // The general path counts the same way.
     comp::write(img, file("nan.tif"), o);
     comp::read(file("nan.tif"), {}, rep);

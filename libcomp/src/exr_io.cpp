@@ -95,7 +95,7 @@ struct Decoder {
         std::size_t offset;  // into halves
     };
     std::vector<HalfPlane> planes;
-    detail::ZipInflater zip;  // ZIP and ZIPS chunks inflate through libdeflate (exr_zip.h)
+    detail::ZipInflater zip;  // ZIP/ZIPS inflate through libdeflate; ZIP/ZIPS/NONE unpack by lines (exr_zip.h)
     exr_const_context_t ctx;
     explicit Decoder(exr_const_context_t c) : ctx(c) {}
     ~Decoder() {
@@ -488,7 +488,9 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
                 return;
             }
             widen_halves(d, cb, img);
-            local_bad += complete_pixels(cb, img);
+            // RGBA that went through the four-float path is complete and already counted.
+            const std::int64_t counted = d.zip.nonfinite();
+            local_bad += counted >= 0 && !layout.grey && layout.has_alpha ? counted : complete_pixels(cb, img);
         }
         nonfinite += local_bad;
     };

@@ -4,6 +4,7 @@
 #include "exr_zip.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -151,16 +152,22 @@ ZipInflater::ZipInflater() : decompressor_(libdeflate_alloc_decompressor()) {
 ZipInflater::~ZipInflater() { libdeflate_free_decompressor(decompressor_); }
 
 void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compression) {
-    if (compression != EXR_COMPRESSION_ZIP && compression != EXR_COMPRESSION_ZIPS) return;
-    if (!pipe.decompress_fn) return;  // nothing to decompress (OpenEXRCore reads it directly)
-    pipe.decompress_fn = &ZipInflater::decompress_step;
-    pipe.decoding_user_data = this;
-    // Core's own read step allocates a packed buffer per pipeline; a buffer Core already owns
-    // (packed_alloc_size) stays in use.
-    if (pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
-        core_read_ = pipe.read_fn;
-        pipe.read_fn = &ZipInflater::read_step;
+    const bool zip = compression == EXR_COMPRESSION_ZIP || compression == EXR_COMPRESSION_ZIPS;
+    if (!zip && compression != EXR_COMPRESSION_NONE) return;
+    written_ = false;
+    nonfinite_ = -1;
+    if (!pipe.unpack_and_convert_fn) return;  // OpenEXRCore reads the chunk straight into the channels
+    if (zip) {
+        if (!pipe.decompress_fn) return;
+        pipe.decompress_fn = &ZipInflater::decompress_step;
+        // Core's own read step allocates a packed buffer per pipeline; a buffer Core already
+        // owns (packed_alloc_size) stays in use.
+        if (pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
+            core_read_ = pipe.read_fn;
+            pipe.read_fn = &ZipInflater::read_step;
+        }
     }
+    pipe.decoding_user_data = this;
     direct_ = plan_direct(pipe);
     if (direct_) {
         core_unpack_ = pipe.unpack_and_convert_fn;
@@ -220,7 +227,7 @@ void ZipInflater::plan_quad() {
 }
 
 // Line y of the chunk, summed and interleaved into `line`, to each wanted channel's place.
-void ZipInflater::scatter_line(const std::uint8_t* line, int y) const {
+void ZipInflater::scatter_line(const std::uint8_t* line, int y) {
     if (quad_) {
         const ChannelRun& first = runs_[quad_order_[0]];
         const std::size_t width = first.bytes / 4;
@@ -228,7 +235,16 @@ void ZipInflater::scatter_line(const std::uint8_t* line, int y) const {
         for (std::size_t k = 0; k < 4; ++k) in[k] = reinterpret_cast<const float*>(line + runs_[quad_order_[k]].offset);
         float* out = reinterpret_cast<float*>(first.to + std::ptrdiff_t(y) * first.line_stride);
         std::size_t x = 0;
+        std::int64_t bad = 0;
 #if defined(__SSE2__)
+        // A value is not finite when its exponent bits are all set: counted while the pixels
+        // are in registers (the reader's second pass over the chunk is then not needed).
+        const __m128i exponent = _mm_set1_epi32(0x7f800000);
+        __m128i bad_lanes = _mm_setzero_si128();
+        auto count = [&](__m128 v) {
+            const __m128i e = _mm_and_si128(_mm_castps_si128(v), exponent);
+            bad_lanes = _mm_sub_epi32(bad_lanes, _mm_cmpeq_epi32(e, exponent));
+        };
         for (; x + 4 <= width; x += 4) {
             __m128 r0 = _mm_loadu_ps(in[0] + x), r1 = _mm_loadu_ps(in[1] + x), r2 = _mm_loadu_ps(in[2] + x),
                    r3 = _mm_loadu_ps(in[3] + x);
@@ -237,10 +253,18 @@ void ZipInflater::scatter_line(const std::uint8_t* line, int y) const {
             _mm_storeu_ps(out + 4 * x + 4, r1);
             _mm_storeu_ps(out + 4 * x + 8, r2);
             _mm_storeu_ps(out + 4 * x + 12, r3);
+            count(r0), count(r1), count(r2), count(r3);
         }
+        alignas(16) std::int32_t lanes[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(lanes), bad_lanes);
+        bad = std::int64_t(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
 #endif
         for (; x < width; ++x)
-            for (std::size_t k = 0; k < 4; ++k) std::memcpy(out + 4 * x + k, in[k] + x, 4);
+            for (std::size_t k = 0; k < 4; ++k) {
+                std::memcpy(out + 4 * x + k, in[k] + x, 4);
+                bad += !std::isfinite(out[4 * x + k]);
+            }
+        nonfinite_ += bad;
         return;
     }
     for (const ChannelRun& r : runs_) {
@@ -280,6 +304,7 @@ bool ZipInflater::inflate_to_channels(const exr_decode_pipeline_t& pipe) {
     if (!deltas) return false;
     HalfSums h = start_half_sums(deltas, line_bytes_ * lines);
     std::uint8_t* line = thread_buffer(thread_line, line_bytes_);
+    if (quad_) nonfinite_ = 0;
     for (std::size_t y = 0; y < lines; ++y) {
         sum_and_interleave(h, line_bytes_ / 2, line);
         scatter_line(line, int(y));
@@ -329,11 +354,21 @@ exr_result_t ZipInflater::decompress_step(exr_decode_pipeline_t* pipe) {
     }
 }
 
-// After decompress_step: nothing to do when it wrote the channels itself; otherwise (a chunk
-// stored raw, or not planned) OpenEXRCore's own unpack from its unpacked buffer.
+// After decompress_step: nothing to do when it wrote the channels itself. A chunk whose bytes
+// are stored raw (every chunk of an uncompressed part, OpenEXRCore's unpacked buffer being
+// its packed one) is the planned lines as they lie: copied to the channels the same way,
+// line by line (OpenEXRCore's generic unpack moves one value at a time). Anything else goes
+// to OpenEXRCore's own unpack.
 exr_result_t ZipInflater::unpack_step(exr_decode_pipeline_t* pipe) {
     auto* self = static_cast<ZipInflater*>(pipe->decoding_user_data);
     if (self->written_) return EXR_ERR_SUCCESS;
+    const std::size_t lines = std::size_t(pipe->chunk.height);
+    if (pipe->unpacked_buffer && pipe->chunk.unpacked_size == self->line_bytes_ * lines) {
+        const auto* bytes = static_cast<const std::uint8_t*>(pipe->unpacked_buffer);
+        if (self->quad_) self->nonfinite_ = 0;
+        for (std::size_t y = 0; y < lines; ++y) self->scatter_line(bytes + y * self->line_bytes_, int(y));
+        return EXR_ERR_SUCCESS;
+    }
     return self->core_unpack_ ? self->core_unpack_(pipe) : EXR_ERR_SUCCESS;
 }
 

@@ -35,8 +35,14 @@ class ZipInflater {
     ZipInflater& operator=(const ZipInflater&) = delete;
 
     // Takes over pipe's decompress step (and unpack step, as above) when the part is ZIP or
-    // ZIPS (a no-op otherwise). Call again for every chunk: the plan reads pipe's channels.
+    // ZIPS, and the unpack step alone of an uncompressed part (its chunks' lines are the
+    // planned lines as they lie); a no-op otherwise. Call again for every chunk: the plan
+    // reads pipe's channels.
     void install(exr_decode_pipeline_t& pipe, exr_compression_t compression);
+
+    // After the chunk is decoded: how many of its values are not finite, when it went through
+    // the four-float path (which counts them as it stores them); -1 when it did not.
+    std::int64_t nonfinite() const { return nonfinite_; }
 
     // The chunk's packed bytes to its unpacked bytes; false when the stream is corrupt or
     // does not inflate to exactly `unpacked_size` bytes.
@@ -57,7 +63,7 @@ class ZipInflater {
     void plan_quad();
     const std::uint8_t* inflate_deltas(const void* packed, std::size_t packed_size, std::size_t unpacked_size);
     bool inflate_to_channels(const exr_decode_pipeline_t& pipe);
-    void scatter_line(const std::uint8_t* line, int y) const;
+    void scatter_line(const std::uint8_t* line, int y);
 
     libdeflate_decompressor* decompressor_;
     bool direct_ = false;   // the current chunk's channels are planned (runs_)
@@ -67,6 +73,7 @@ class ZipInflater {
     std::vector<ChannelRun> runs_;
     std::size_t line_bytes_ = 0;  // every channel's bytes in one line
     bool quad_ = false;           // runs_ are four floats interleaved: quad_order_[k] goes to +4k
+    std::int64_t nonfinite_ = -1;           // counted by scatter_line on the four-float path
     std::size_t quad_order_[4] = {};
 };
 

@@ -627,6 +627,56 @@ TEST_F(IoTest, ExrBandSourceServesTheSamePixelsAsAWholeRead) {
         }
 }
 
+// The fast reader reads through a 1 MiB window per thread (exr_io.cpp, ReadWindow): chunks
+// that cross the window's end, a chunk larger than the window (read without it), and two
+// files read band by band in turn on one thread (one window serving both, refilled for each)
+// must give the pixels as written, bit for bit, uncompressed and ZIP alike; a file cut short
+// is an error naming it, whichever of its chunks the window held.
+TEST_F(IoTest, ExrReadWindowServesEveryChunkAsWritten) {
+    auto pattern = [](int w, int h, float phase) {
+        Image img(w, h, comp::Init::Uninitialized);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float v = std::sin(float(x) * 0.013f + float(y) * 0.29f + phase);
+                img.set(x, y, {v, v * 0.5f, -v, 0.25f + 0.5f * std::fabs(v)});
+            }
+        return img;
+    };
+    // 3001 px: a 48,016-byte line, so lines straddle every 1 MiB edge; 70,001 px: a 1.12 MB
+    // line, larger than the window.
+    for (const int w : {3001, 70001})
+        for (const char* compression : {"none", "zip"}) {
+            SCOPED_TRACE(std::to_string(w) + " wide, " + compression);
+            const int h = w > 10000 ? 3 : 97;
+            const Image a = pattern(w, h, 0.f), b = pattern(w, h, 1.f);
+            comp::WriteOptions o;
+            o.data_type = "float";
+            o.compression = compression;
+            comp::write(a, file("a.exr"), o);
+            comp::write(b, file("b.exr"), o);
+            EXPECT_TRUE(same_bits(comp::read(file("a.exr")), a));
+            auto sa = comp::open_exr_band_source(file("a.exr")), sb = comp::open_exr_band_source(file("b.exr"));
+            ASSERT_TRUE(sa && sb);
+            for (int y0 = 0; y0 < h; y0 += 5)
+                for (const auto& [source, want] : {std::pair{sa.get(), &a}, std::pair{sb.get(), &b}}) {
+                    const Box rows{0, y0, w, std::min(y0 + 5, h)};
+                    Image band(want->display(), rows, comp::Init::Uninitialized);
+                    source->read(band);
+                    for (int y = rows.y0; y < rows.y1; ++y)
+                        ASSERT_EQ(std::memcmp(band.row(y), want->row(y), std::size_t(w) * 16), 0) << "row " << y;
+                }
+            // Cut in the middle of the last chunk: an error naming the file, not a crash.
+            const std::string bytes = slurp(file("a.exr"));
+            comp::test::write_text(file("cut.exr"), bytes.substr(0, bytes.size() - 100));
+            try {
+                comp::read(file("cut.exr"));
+                ADD_FAILURE() << "a file cut short was read";
+            } catch (const comp::Error& e) {
+                EXPECT_NE(std::string(e.what()).find(file("cut.exr")), std::string::npos) << e.what();
+            }
+        }
+}
+
 TEST_F(IoTest, ExrBandSourceAndSinkDeclineWhatTheyCannotDo) {
     write_raw(file("p.png"), 1, 1, 3, OIIO::TypeDesc::UINT8, std::vector<std::uint8_t>{1, 2, 3});
     EXPECT_FALSE(comp::open_exr_band_source(file("p.png")));
@@ -1053,7 +1103,9 @@ TEST(ExrZip, DeflateIsUndoneByInflateAndStoresNoiseRaw) {
                 ASSERT_LE(size, n) << n;
                 if (size == n) {  // stored raw
                     EXPECT_TRUE(std::equal(raw.begin(), raw.end(), packed.begin())) << n;
-                    if (n > 64 && level != 0) EXPECT_TRUE(noise) << n;
+                    if (n > 64 && level != 0) {
+                        EXPECT_TRUE(noise) << n;
+                    }
                     continue;
                 }
                 EXPECT_FALSE(noise && n > 64) << n;

@@ -163,6 +163,10 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
         throw IoError(target_, "cannot create a file in folder '" +
                                    fs::path(temporary_).parent_path().string() + "': " + std::strerror(e));
     }
+    // EXR writers hand stdio a small chunk leader and then a line's bytes, chunk after chunk:
+    // with stdio's 4 KiB buffer each line is its own write(2), 4,300 of them for a 4K float frame.
+    // A 1 MiB buffer gathers them into 1 MiB writes (a syscall costs more than the copy here).
+    setvbuf(stream_, nullptr, _IOFBF, std::size_t(1) << 20);
 }
 
 AtomicFile::~AtomicFile() {

@@ -45,6 +45,7 @@
 #include "exr_layers.h"
 #include "exr_other_channels.h"
 #include "metadata.h"
+#include "pages.h"
 
 namespace comp::exr {
 namespace {
@@ -55,6 +56,89 @@ struct Context {
     ~Context() {
         if (ctx) exr_finish(&ctx);
     }
+};
+
+// The fast reader's file access, in place of OpenEXRCore's own: a read window per thread.
+// OpenEXRCore reads each chunk with two pread(2)s, its 8-byte leader and then its bytes: 34,600
+// syscalls for the 8 x 4K uncompressed chain, each costing more on a virtual machine than the
+// copy it makes. Here a small read (a leader, the header, the offset table) is served from the
+// thread's window, which is refilled by one 1 MiB pread at the offset asked for, and the read
+// step (ZipInflater::read_step) takes a chunk's bytes from the window in place: a band's chunks
+// lie one after another in the file, so a thread decoding a run of them reads each megabyte of
+// the file once, with one syscall, and copies none of it again. The window belongs to the
+// thread, shared by every reader on it (eight inputs decoding on two threads hold two windows,
+// not sixteen); a reader's chunk is decoded start to end on one thread, so nothing refills the
+// window while a chunk is being read from it.
+struct Window {
+    std::uint64_t owner = 0;  // the reader whose bytes these are (0: none)
+    std::uint64_t offset = 0, size = 0;
+    detail::PageBytes bytes;
+};
+thread_local Window read_window;
+
+class ReadWindow final : public detail::ChunkBytes {
+  public:
+    static constexpr std::size_t window_bytes = std::size_t(1) << 20;
+    static constexpr std::uint64_t small_read = 64 << 10;  // larger reads go straight to the file
+
+    explicit ReadWindow(int fd) : fd_(fd), id_(next_id_++) {}
+    ~ReadWindow() { ::close(fd_); }
+    ReadWindow(const ReadWindow&) = delete;
+    ReadWindow& operator=(const ReadWindow&) = delete;
+
+    const std::uint8_t* view(std::uint64_t offset, std::uint64_t size) override {
+        Window& w = read_window;
+        const bool inside = w.owner == id_ && offset >= w.offset && size <= w.size && offset - w.offset <= w.size - size;
+        if (inside) return w.bytes.data() + (offset - w.offset);
+        if (size > window_bytes) return nullptr;
+        if (w.bytes.empty()) w.bytes = detail::PageBytes(window_bytes);
+        w.owner = 0;  // refilled: nothing of the old contents is valid if the read fails
+        const std::int64_t got = read_file(w.bytes.data(), window_bytes, offset);
+        if (got < 0) return nullptr;
+        w.owner = id_;
+        w.offset = offset;
+        w.size = std::uint64_t(got);
+        return size <= w.size ? w.bytes.data() : nullptr;
+    }
+
+    // OpenEXRCore's read callback: as its default (the bytes read, short at the end of the
+    // file, -1 on an error), through the window for small reads.
+    static std::int64_t read(exr_const_context_t ctx, void* user, void* buffer, std::uint64_t size, std::uint64_t offset,
+                             exr_stream_error_func_ptr_t error) {
+        auto& self = *static_cast<ReadWindow*>(user);
+        if (size <= small_read)
+            if (const std::uint8_t* in_window = self.view(offset, size)) {
+                std::memcpy(buffer, in_window, size);
+                return std::int64_t(size);
+            }
+        const std::int64_t got = self.read_file(buffer, size, offset);
+        if (got < 0 && error)
+            error(ctx, EXR_ERR_READ_IO, "Unable to read %llu bytes: %s", static_cast<unsigned long long>(size),
+                  std::strerror(errno));
+        return got;
+    }
+    static std::int64_t size(exr_const_context_t, void* user) {
+        struct stat st{};
+        return fstat(static_cast<ReadWindow*>(user)->fd_, &st) == 0 ? std::int64_t(st.st_size) : -1;
+    }
+
+  private:
+    // pread until `size` bytes or the end of the file.
+    std::int64_t read_file(void* buffer, std::uint64_t size, std::uint64_t offset) const {
+        std::uint64_t done = 0;
+        while (done < size) {
+            const ssize_t n = ::pread(fd_, static_cast<char*>(buffer) + done, std::size_t(size - done), off_t(offset + done));
+            if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+            if (n < 0) return -1;
+            if (n == 0) break;
+            done += std::uint64_t(n);
+        }
+        return std::int64_t(done);
+    }
+
+    int fd_;
+    std::uint64_t id_;  // never reused, unlike an address: a window never serves a later reader
+    static inline std::atomic<std::uint64_t> next_id_{1};
 };
 
 // Where each file channel goes in the Image. Slots 0..3 are R,G,B,A; slot 4 is depth.
@@ -322,6 +406,7 @@ bool is_exr(const std::string& path) {
 // Everything known about an open file: decided once at open, shared by all decodes.
 struct Reader::State {
     std::string path;
+    std::unique_ptr<ReadWindow> file;  // before c: the context reads through it until finished
     Context c;
     int part = 0;  // the part read (ReadOptions::part, exr_layers.h)
     bool float_colour = false;  // some colour channel (R, G, B, A or Y) is float, not half
@@ -472,7 +557,10 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
         // One decoder per thread for the reader's life: its buffers are allocated (and
         // first-touched) once, not once per range or band.
         std::unique_ptr<Decoder>& mine = decoders.local();
-        if (!mine) mine = std::make_unique<Decoder>(c.ctx);
+        if (!mine) {
+            mine = std::make_unique<Decoder>(c.ctx);
+            mine->zip.read_from(file.get());
+        }
         Decoder& d = *mine;
         std::int64_t local_bad = 0;
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
@@ -541,6 +629,13 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
     init.error_handler_fn = &remember_core_error;
     last_core_message.clear();
     check_attribute_sizes(path);
+    // Unopenable files are left to OpenEXRCore, which says why.
+    if (const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC); fd >= 0) {
+        s->file = std::make_unique<ReadWindow>(fd);
+        init.user_data = s->file.get();
+        init.read_fn = &ReadWindow::read;
+        init.size_fn = &ReadWindow::size;
+    }
     if (exr_start_read(&s->c.ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) return nullptr;
     exr_context_t ctx = s->c.ctx;
     std::string part_note;

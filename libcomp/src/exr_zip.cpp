@@ -154,6 +154,7 @@ ZipInflater::~ZipInflater() { libdeflate_free_decompressor(decompressor_); }
 void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compression) {
     const bool zip = compression == EXR_COMPRESSION_ZIP || compression == EXR_COMPRESSION_ZIPS;
     if (!zip && compression != EXR_COMPRESSION_NONE) return;
+    zip_ = zip;
     written_ = false;
     nonfinite_ = -1;
     if (!pipe.unpack_and_convert_fn) return;  // OpenEXRCore reads the chunk straight into the channels
@@ -166,6 +167,10 @@ void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compres
             core_read_ = pipe.read_fn;
             pipe.read_fn = &ZipInflater::read_step;
         }
+    }
+    if (!zip && bytes_ && pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
+        core_read_ = pipe.read_fn;  // an uncompressed chunk is read in place, or by Core
+        pipe.read_fn = &ZipInflater::read_step;
     }
     pipe.decoding_user_data = this;
     direct_ = plan_direct(pipe);
@@ -320,6 +325,15 @@ exr_result_t ZipInflater::read_step(exr_decode_pipeline_t* pipe) {
     auto* self = static_cast<ZipInflater*>(pipe->decoding_user_data);
     if (pipe->chunk.packed_size == 0) return self->core_read_(pipe);  // Core's rules for an empty chunk
     if (pipe->unpacked_buffer == pipe->packed_buffer && pipe->unpacked_alloc_size == 0) pipe->unpacked_buffer = nullptr;
+    // In place when the read window holds the chunk: OpenEXRCore only reads a packed buffer
+    // (and, for a chunk stored raw, unpacks from it as its unpacked buffer).
+    if (self->bytes_)
+        if (const std::uint8_t* in_place = self->bytes_->view(pipe->chunk.data_offset, pipe->chunk.packed_size)) {
+            pipe->packed_buffer = const_cast<std::uint8_t*>(in_place);
+            pipe->packed_alloc_size = 0;
+            return EXR_ERR_SUCCESS;
+        }
+    if (!self->zip_) return self->core_read_(pipe);  // an uncompressed part: Core's own read
     try {
         pipe->packed_buffer = thread_buffer(thread_packed, std::size_t(pipe->chunk.packed_size));
     } catch (const std::bad_alloc&) {

@@ -16,6 +16,18 @@ struct isal_zstream;
 
 namespace comp::detail {
 
+// Where a chunk's stored bytes can be seen in place (the fast reader's read window,
+// exr_io.cpp), so that the read step hands them on instead of copying them out of the file.
+class ChunkBytes {
+  public:
+    // The `size` bytes at `offset`, valid until this thread's next read; nullptr when they are
+    // not there (past the end of the file, or larger than the window).
+    virtual const std::uint8_t* view(std::uint64_t offset, std::uint64_t size) = 0;
+
+  protected:
+    ~ChunkBytes() = default;
+};
+
 // One per decoding thread (it holds libdeflate's state; the chunk-sized buffers, packed
 // bytes included, are the thread's, shared by every inflater on it and kept for the thread's
 // life at the size of the largest chunk it decoded; the readers hold a chunk to the budget).
@@ -39,6 +51,9 @@ class ZipInflater {
     // planned lines as they lie); a no-op otherwise. Call again for every chunk: the plan
     // reads pipe's channels.
     void install(exr_decode_pipeline_t& pipe, exr_compression_t compression);
+    // Where install()'s read step finds a chunk's bytes in place; without one it reads them
+    // into the thread's buffer.
+    void read_from(ChunkBytes* bytes) { bytes_ = bytes; }
 
     // After the chunk is decoded: how many of its values are not finite, when it went through
     // the four-float path (which counts them as it stores them); -1 when it did not.
@@ -66,10 +81,12 @@ class ZipInflater {
     void scatter_line(const std::uint8_t* line, int y);
 
     libdeflate_decompressor* decompressor_;
+    bool zip_ = false;      // the part is ZIP or ZIPS (else uncompressed)
     bool direct_ = false;   // the current chunk's channels are planned (runs_)
     bool written_ = false;  // decompress_step wrote the current chunk's channels itself
     exr_result_t (*core_unpack_)(exr_decode_pipeline_t*) = nullptr;  // for the chunks it did not
     exr_result_t (*core_read_)(exr_decode_pipeline_t*) = nullptr;    // for an empty chunk
+    ChunkBytes* bytes_ = nullptr;
     std::vector<ChannelRun> runs_;
     std::size_t line_bytes_ = 0;  // every channel's bytes in one line
     bool quad_ = false;           // runs_ are four floats interleaved: quad_order_[k] goes to +4k

@@ -20,6 +20,8 @@ class CheckedSink : public BandSink {
     }
     std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
     WriteReport report() const override { return sink_->report(); }
+    // The check runs at commit, when every band has been read.
+    bool writes_in_background() const override { return sink_->writes_in_background(); }
 
   private:
     std::unique_ptr<BandSink> sink_;

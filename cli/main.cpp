@@ -581,9 +581,10 @@ std::size_t stream_frame(Session& s, int f, const std::string& out_path) {
             << "\n";
         log << printed("streamed: %d bands of %d rows; band buffers and decoders %.1f MiB; peak resident %.1f MiB\n",
                        st.bands, st.band_rows, double(st.peak_bytes) / (1 << 20), peak_rss_mib());
-        log << printed("time: open %.1f ms, render/load %.1f ms, read %.1f ms, evaluate %.1f ms, write %.1f ms -> %s\n",
+        log << printed("time: open %.1f ms, render/load %.1f ms, read %.1f ms, evaluate %.1f ms, write %.1f ms%s -> %s\n",
                        ms(start, opened), ms(opened, lowered), st.read_seconds * 1e3, st.eval_seconds * 1e3,
-                       st.write_seconds * 1e3, out_path.c_str());
+                       st.write_seconds * 1e3, st.write_overlapped ? " (beside the next band's read)" : "",
+                       out_path.c_str());
         comp::cli::write_log(log.str());
     }
     return streamed_frame_bytes(low, in, st);

@@ -91,6 +91,8 @@ class BandProgressSink : public BandSink {
     }
     std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
     WriteReport report() const override { return sink_->report(); }
+    // It writes stderr, from whichever thread feeds it.
+    bool writes_in_background() const override { return sink_->writes_in_background(); }
 
   private:
     void count(const Image& band) {

@@ -344,11 +344,12 @@ TEST_F(Cli, AOneFrameRenderIsDrawnIntoTheCompositeBandByBand) {
     ASSERT_EQ(whole.status, 0) << whole.err;
     EXPECT_TRUE(same_bits(comp::read(path("streamed.exr")), comp::read(path("whole.exr"))));
     // 16 bands of 64 rows; the render's 16 MiB never held whole: the plate's band, the
-    // render's and the output's (3 MiB) and the light's 1024 x 1024 shadow map (4 MiB).
+    // render's and two output bands (one being written while the next is composited; 4 MiB)
+    // and the light's 1024 x 1024 shadow map (4 MiB).
     const std::string line = "streamed: 16 bands of 64 rows; band buffers and decoders ";
     const std::size_t at = streamed.err.find(line);
     ASSERT_NE(at, std::string::npos) << streamed.err;
-    EXPECT_LT(std::stod(streamed.err.substr(at + line.size())), 8.0) << streamed.err;
+    EXPECT_LT(std::stod(streamed.err.substr(at + line.size())), 9.0) << streamed.err;
 }
 
 TEST_F(Cli, DiagnosticsAreForPeopleAndAllReported) {

@@ -166,7 +166,10 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
     // EXR writers hand stdio a small chunk leader and then a line's bytes, chunk after chunk:
     // with stdio's 4 KiB buffer each line is its own write(2), 4,300 of them for a 4K float frame.
     // A 1 MiB buffer gathers them into 1 MiB writes (a syscall costs more than the copy here).
-    setvbuf(stream_, nullptr, _IOFBF, std::size_t(1) << 20);
+    // glibc ignores the size unless it is given the buffer.
+    constexpr std::size_t buffer_bytes = std::size_t(1) << 20;
+    buffer_.reset(new char[buffer_bytes]);  // not zeroed: a small file touches only its pages
+    setvbuf(stream_, buffer_.get(), _IOFBF, buffer_bytes);
 }
 
 AtomicFile::~AtomicFile() {

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 namespace comp::detail {
@@ -61,6 +62,7 @@ class AtomicFile {
     bool switch_direction(bool reading);
 
     std::string target_, temporary_;
+    std::unique_ptr<char[]> buffer_;  // stdio's buffer for stream_, which the destructor closes first
     std::FILE* stream_ = nullptr;
     std::uint64_t position_ = 0, end_ = 0;
     int error_ = 0;

@@ -71,6 +71,8 @@ class ExrBandSink : public BandSink {
         file_.commit();
     }
     WriteReport report() const override { return report_; }
+    // Its state is its own (the file, the writer, the report): any one thread may feed it.
+    bool writes_in_background() const override { return true; }
 
   private:
     detail::OutputPlan plan_;

@@ -2,12 +2,17 @@
 #include "comp/stream.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <condition_variable>
 #include <cstring>
+#include <exception>
+#include <mutex>
 #include <optional>
+#include <thread>
 
 #include "codec8.h"
 #include "comp/error.h"
@@ -23,6 +28,86 @@ namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// The sink's calls on a thread of their own, one band behind the band loop: writing band k
+// (an EXR's planar conversion, the write syscalls) overlaps reading and compositing band
+// k + 1. One band is in flight at a time, so two output bands alternate. Every call of the
+// sink, commit included, is made on the writer's thread (a ZIP sink's task group must be
+// waited for on the thread that started it). An error in the sink is rethrown to the band
+// loop at its next hand-over; an error in the band loop stops the writer without a commit.
+class BackgroundWriter {
+  public:
+    explicit BackgroundWriter(BandSink& sink) : sink_(sink), thread_([this] { run(); }) {}
+    ~BackgroundWriter() {
+        {
+            std::lock_guard lock(mutex_);
+            stop_ = true;
+        }
+        changed_.notify_all();
+        thread_.join();
+    }
+    BackgroundWriter(const BackgroundWriter&) = delete;
+    BackgroundWriter& operator=(const BackgroundWriter&) = delete;
+
+    // Waits for the band handed over before, then hands over `band` (which must stay as it
+    // is until the next call to write() or commit() returns).
+    void write(const Image& band) {
+        std::unique_lock lock(mutex_);
+        changed_.wait(lock, [&] { return !pending_ || error_; });
+        rethrow(lock);
+        pending_ = &band;
+        changed_.notify_all();
+    }
+    // Waits for the last band, then commits on the writer's thread.
+    void commit() {
+        std::unique_lock lock(mutex_);
+        changed_.wait(lock, [&] { return !pending_ || error_; });
+        rethrow(lock);
+        commit_ = true;
+        changed_.notify_all();
+        changed_.wait(lock, [&] { return committed_ || error_; });
+        rethrow(lock);
+    }
+    double busy_seconds() const { return busy_; }
+
+  private:
+    void rethrow(std::unique_lock<std::mutex>&) {
+        if (error_) std::rethrow_exception(error_);
+    }
+    void run() {
+        std::unique_lock lock(mutex_);
+        for (;;) {
+            changed_.wait(lock, [&] { return stop_ || pending_ || (commit_ && !committed_); });
+            if (stop_) return;
+            const Image* band = pending_;
+            lock.unlock();
+            const auto t0 = std::chrono::steady_clock::now();
+            std::exception_ptr error;
+            try {
+                if (band) sink_.write(*band);
+                else sink_.commit();
+            } catch (...) {
+                error = std::current_exception();
+            }
+            busy_ += seconds_since(t0);
+            lock.lock();
+            if (band) pending_ = nullptr;
+            else committed_ = true;
+            if (error) error_ = error;
+            changed_.notify_all();
+            if (error) return;
+        }
+    }
+
+    BandSink& sink_;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    const Image* pending_ = nullptr;  // handed over, not yet written
+    bool commit_ = false, committed_ = false, stop_ = false;
+    std::exception_ptr error_;
+    double busy_ = 0;  // written by the writer's thread only, read after commit()
+    std::thread thread_;  // last: started once everything above exists
+};
 
 // Collects the bands into one image and writes it with comp::write on commit: the path for
 // formats that are not written band by band. comp::write does the temporary-and-rename.
@@ -61,6 +146,7 @@ class ChannelNoteSink : public BandSink {
     }
     void commit() override { sink_->commit(); }
     std::size_t resident_bytes() const override { return sink_->resident_bytes(); }
+    bool writes_in_background() const override { return sink_->writes_in_background(); }
     WriteReport report() const override {
         WriteReport r = sink_->report();
         r.dropped = detail::dropped_channels(path_, depth_, other_);
@@ -97,7 +183,8 @@ Box band_rows_read(const Graph& graph, NodeId root, const StreamInput& in, const
 // The band buffers stream() will hold at once (one band per input, as tall as its tallest
 // band: an input read at several vertical offsets needs them all, and the output band),
 // held to the memory budget before the first is allocated.
-void reserve_band_buffers(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, int band_rows) {
+// Returns the bytes reserved.
+std::size_t reserve_band_buffers(const Graph& graph, NodeId root, const std::vector<StreamInput>& inputs, int band_rows) {
     const Box extent = graph.extent(root);
     const std::string what = "bands of " + std::to_string(band_rows) + " rows for a result " +
                              std::to_string(extent.width()) + " pixels wide";
@@ -109,7 +196,9 @@ void reserve_band_buffers(const Graph& graph, NodeId root, const std::vector<Str
                                                              std::min(y0 + band_rows, extent.y1)).height()));
         pixels = checked_add(pixels, checked_mul(std::size_t(in.source->data().width()), rows, what), what);
     }
-    reserve_memory(checked_mul(pixels, std::size_t(16), what), what);
+    const std::size_t bytes = checked_mul(pixels, std::size_t(16), what);
+    reserve_memory(bytes, what);
+    return bytes;
 }
 
 // The exact composite of the result at a pixel, for sinks that round to 8 bits: the Graph's
@@ -238,7 +327,7 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
     }
     stats.band_rows = band_rows;
     check_output_pixels(e);
-    reserve_band_buffers(graph, root, inputs, band_rows);
+    const std::size_t band_buffer_bytes = reserve_band_buffers(graph, root, inputs, band_rows);
     Image out(graph.display(root), Box{}, Init::Uninitialized);
     // Z is carried, not composited (comp/pass_through.h): the band of the input the result
     // passes through gets a depth channel when its source has Z, and so does the output's.
@@ -249,6 +338,15 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
     const bool depth = depth_from || carries_depth(graph, root);
     std::size_t peak_bands = 0;
     std::unique_ptr<StreamExact> exact;
+    // Exact rewriting (8-bit sinks) reads the input bands the loop refills, so it stays on
+    // this thread; so does everything when one thread is asked for, or when the second
+    // output band would not fit the memory budget.
+    const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+    const bool room_for_two = band_buffer_bytes / 2 + std::size_t(e.width()) * std::size_t(band_rows) * 10 <=
+                              memory_budget() / 2;  // halved: no overflow
+    Image second_out(graph.display(root), Box{}, Init::Uninitialized);
+    Image* band_out = &out;
+    std::optional<BackgroundWriter> background;  // after the bands it writes: stopped before they go
     for (int y0 = e.y0; y0 < e.y1; y0 += band_rows) {
         const int y1 = std::min(y0 + band_rows, e.y1);
         auto t0 = std::chrono::steady_clock::now();
@@ -265,30 +363,47 @@ StreamStats stream(const Graph& graph, NodeId root, const std::vector<StreamInpu
         stats.read_seconds += seconds_since(t0);
 
         t0 = std::chrono::steady_clock::now();
-        out.reset_data_window(Box{e.x0, y0, e.x1, y1});
-        if (depth) out.add_depth();
-        graph.evaluate_into(root, out, options);
+        band_out->reset_data_window(Box{e.x0, y0, e.x1, y1});
+        if (depth) band_out->add_depth();
+        graph.evaluate_into(root, *band_out, options);
         stats.eval_seconds += seconds_since(t0);
 
         // After the first band: compiling reads resampled nodes, which evaluating materialized.
         // In every precision: the bound relative to each pixel's values lists few pixels (about
         // 1 % of an 8-layer chain's), recomputed together row by row (docs/numerical-policy.md).
-        if (!exact) exact = std::make_unique<StreamExact>(graph, root, inputs);
-        t0 = std::chrono::steady_clock::now();
-        if (exact && exact->usable())
-            sink.write_exact(out, *exact);
-        else
-            sink.write(out);
-        stats.write_seconds += seconds_since(t0);
-        band_bytes += std::size_t(e.width()) * std::size_t(band_rows) * 16;
+        if (!exact) {
+            exact = std::make_unique<StreamExact>(graph, root, inputs);
+            if (!exact->usable() && threads > 1 && room_for_two && sink.writes_in_background() && y1 < e.y1)
+                background.emplace(sink);
+        }
+        band_bytes += std::size_t(e.width()) * std::size_t(band_rows) * (depth ? 20 : 16) * (background ? 2 : 1);
+        if (background) {
+            background->write(*band_out);
+            band_out = band_out == &out ? &second_out : &out;
+        } else {
+            t0 = std::chrono::steady_clock::now();
+            if (exact->usable())
+                sink.write_exact(*band_out, *exact);
+            else
+                sink.write(*band_out);
+            stats.write_seconds += seconds_since(t0);
+        }
         peak_bands = std::max(peak_bands, band_bytes);
         ++stats.bands;
     }
-    std::size_t resident = sink.resident_bytes();
+    std::size_t resident = 0;
     for (const StreamInput& in : inputs) resident += in.source->resident_bytes();
-    auto t0 = std::chrono::steady_clock::now();
-    sink.commit();
-    stats.write_seconds += seconds_since(t0);
+    if (background) {
+        background->commit();
+        stats.write_seconds = background->busy_seconds();
+        stats.write_overlapped = true;
+        resident += sink.resident_bytes();  // once the writer is done with it
+    } else {
+        resident += sink.resident_bytes();
+        auto t0 = std::chrono::steady_clock::now();
+        sink.commit();
+        stats.write_seconds += seconds_since(t0);
+    }
     stats.peak_bytes = peak_bands + resident;
     return stats;
 }

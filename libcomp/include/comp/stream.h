@@ -112,6 +112,13 @@ class BandSink {
     // What the output lost (comp/io.h), complete after commit(); with WriteOptions::strict,
     // commit() throws IoError instead and publishes nothing.
     virtual WriteReport report() const { return {}; }
+    // True when comp::stream may make every call of this sink (write and commit) on a thread
+    // of its own, one at a time and in order, while the next band is read and composited:
+    // the sink keeps nothing of a band after write() returns and touches nothing the band
+    // loop uses (sources, the Graph). A sink that wraps another answers for both. False by
+    // default: a sink written for the caller's thread (one holding a lock, an interpreter)
+    // is fed from that thread.
+    virtual bool writes_in_background() const { return false; }
 };
 
 // An image already in memory, served band by band (for tests, and formats read whole).
@@ -172,12 +179,18 @@ struct StreamInput {
 struct StreamStats {
     int bands = 0;
     int band_rows = 0;
-    std::size_t peak_bytes = 0;  // band buffers + output band + what sources and sink hold
+    std::size_t peak_bytes = 0;  // band buffers + output bands + what sources and sink hold
+    // write_seconds is the sink's own time; with write_overlapped it ran beside the reading
+    // and compositing of the next band (BandSink::writes_in_background), not after them.
     double read_seconds = 0, eval_seconds = 0, write_seconds = 0;
+    bool write_overlapped = false;
 };
 
 // Evaluates root over its extent band by band: each input's band is read, the DAG runs
 // over the band (evaluate_into), and the band goes to the sink; then the sink is committed.
+// A sink that writes_in_background() is fed from a thread of its own, one band behind, when
+// more than one thread may run (two output bands alternate); any other sink, or with
+// EvalOptions::threads 1, on the calling thread.
 // band_rows: 0 picks a height that keeps each input's band near 1 MiB (and a multiple of 32,
 // OpenEXR's largest scanline chunk). Throws LimitError, before the first band, when the
 // extent has more than max_output_pixels() or the band buffers exceed the memory budget.

@@ -933,7 +933,11 @@ Writer::Writer(detail::AtomicFile& file, const Box& display_in, const Box& data,
             s.zip = std::make_unique<ZipChunkWriter>(file, header, level);
         } else {
             s.stream = std::make_unique<AtomicStream>(file);
-            s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, exr_threads());
+            // Uncompressed lines need no work a pool could share, only OpenEXR's copy into its
+            // line buffer: on the pool each line costs a hand-over (a semaphore post and wait),
+            // inline it costs nothing more.
+            const int threads = comp.value == Imf::NO_COMPRESSION ? 0 : exr_threads();
+            s.out = std::make_unique<Imf::OutputFile>(*s.stream, header, threads);
         }
     } catch (const IoError&) {
         throw;

@@ -627,7 +627,7 @@ TEST_F(IoTest, ExrBandSourceServesTheSamePixelsAsAWholeRead) {
         }
 }
 
-// The fast reader reads through a 2 MiB window per thread (exr_io.cpp, ReadWindow): chunks
+// The fast reader reads through a 512 KiB window per thread (exr_io.cpp, ReadWindow): chunks
 // that cross the window's end, a chunk larger than the window (read without it), and two
 // files read band by band in turn on one thread (one window serving both, refilled for each)
 // must give the pixels as written, bit for bit, uncompressed and ZIP alike; a file cut short
@@ -642,7 +642,7 @@ TEST_F(IoTest, ExrReadWindowServesEveryChunkAsWritten) {
             }
         return img;
     };
-    // 3001 px: a 48,016-byte line, so lines straddle every 2 MiB edge; 140,001 px: a 2.24 MB
+    // 3001 px: a 48,016-byte line, so lines straddle every window edge; 140,001 px: a 2.24 MB
     // line, larger than the window.
     for (const int w : {3001, 140001})
         for (const char* compression : {"none", "zip"}) {

@@ -62,10 +62,10 @@ struct Context {
 // OpenEXRCore reads each chunk with two pread(2)s, its 8-byte leader and then its bytes: 34,600
 // syscalls for the 8 x 4K uncompressed chain, each costing more on a virtual machine than the
 // copy it makes. Here a small read (a leader, the header, the offset table) is served from the
-// thread's window, which is refilled by one 2 MiB pread at the offset asked for, and the read
+// thread's window, which is refilled by one 512 KiB pread at the offset asked for, and the read
 // step (ZipInflater::read_step) takes a chunk's bytes from the window in place: a band's chunks
 // lie one after another in the file, so a thread decoding a run of them reads each megabyte of
-// the file once, two megabytes a syscall, and copies none of it again. The window belongs to the
+// the file once, half a megabyte a syscall, and copies none of it again. The window belongs to the
 // thread, shared by every reader on it (eight inputs decoding on two threads hold two windows,
 // not sixteen); a reader's chunk is decoded start to end on one thread, so nothing refills the
 // window while a chunk is being read from it.
@@ -78,8 +78,9 @@ thread_local Window read_window;
 
 class ReadWindow final : public detail::ChunkBytes {
   public:
-    // One huge page (pages.h allocates from 1 MiB up in whole 2 MiB pages): all of it used.
-    static constexpr std::size_t window_bytes = std::size_t(2) << 20;
+    // 512 KiB: the 8 x 4K chain ran as fast with windows of 256 KiB to 2 MiB (interleaved
+    // medians within 1 %), so the smallest that keeps the syscalls few (2,250 for 1.06 GB).
+    static constexpr std::size_t window_bytes = std::size_t(512) << 10;
     static constexpr std::uint64_t small_read = 64 << 10;  // larger reads go straight to the file
 
     explicit ReadWindow(int fd) : fd_(fd), id_(next_id_++) {}

@@ -54,7 +54,7 @@ class BackgroundWriter {
     void write(const Image& band) {
         std::unique_lock lock(mutex_);
         changed_.wait(lock, [&] { return !pending_ || error_; });
-        rethrow(lock);
+        rethrow_error();
         pending_ = &band;
         changed_.notify_all();
     }
@@ -62,16 +62,16 @@ class BackgroundWriter {
     void commit() {
         std::unique_lock lock(mutex_);
         changed_.wait(lock, [&] { return !pending_ || error_; });
-        rethrow(lock);
+        rethrow_error();
         commit_ = true;
         changed_.notify_all();
         changed_.wait(lock, [&] { return committed_ || error_; });
-        rethrow(lock);
+        rethrow_error();
     }
     double busy_seconds() const { return busy_; }
 
   private:
-    void rethrow(std::unique_lock<std::mutex>&) {
+    void rethrow_error() const {  // with the lock held
         if (error_) std::rethrow_exception(error_);
     }
     void run() {

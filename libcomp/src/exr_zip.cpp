@@ -161,15 +161,12 @@ void ZipInflater::install(exr_decode_pipeline_t& pipe, exr_compression_t compres
     if (zip) {
         if (!pipe.decompress_fn) return;
         pipe.decompress_fn = &ZipInflater::decompress_step;
-        // Core's own read step allocates a packed buffer per pipeline; a buffer Core already
-        // owns (packed_alloc_size) stays in use.
-        if (pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
-            core_read_ = pipe.read_fn;
-            pipe.read_fn = &ZipInflater::read_step;
-        }
     }
-    if (!zip && bytes_ && pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
-        core_read_ = pipe.read_fn;  // an uncompressed chunk is read in place, or by Core
+    // Core's own read step allocates a packed buffer per pipeline; a buffer Core already owns
+    // (packed_alloc_size) stays in use. An uncompressed chunk is read in place (read_from) or
+    // by Core's step.
+    if ((zip || bytes_) && pipe.read_fn && pipe.read_fn != &ZipInflater::read_step && pipe.packed_alloc_size == 0) {
+        core_read_ = pipe.read_fn;
         pipe.read_fn = &ZipInflater::read_step;
     }
     pipe.decoding_user_data = this;

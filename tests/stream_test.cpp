@@ -21,26 +21,10 @@ namespace {
 
 using comp::Box;
 using comp::Image;
+using comp::test::CollectSink;
 using comp::test::random_image;
 using comp::test::same_bits;
 using comp::test::TempDir;
-
-// A sink that keeps what it is given, to compare.
-class MemorySink : public comp::BandSink {
-  public:
-    explicit MemorySink(Image& out) : out_(out) {}
-    void write(const Image& band) override {
-        for (int y = band.data().y0; y < band.data().y1; ++y)
-            std::memcpy(out_.pixel(band.data().x0, y), band.row(y), std::size_t(band.data().width()) * 16);
-        ++writes;
-    }
-    void commit() override { committed = true; }
-    int writes = 0;
-    bool committed = false;
-
-  private:
-    Image& out_;
-};
 
 TEST(Stream, BandsEqualWholeImageEvaluation) {
     std::mt19937 rng(3);
@@ -55,24 +39,23 @@ TEST(Stream, BandsEqualWholeImageEvaluation) {
     comp::Graph g;
     const comp::NodeId root =
         g.binary(comp::BinaryOp::Xor, g.input_band(ba, sa.data(), "a"), g.input_band(bb, sb.data(), "b"));
-    Image out(frame, g.extent(root));
-    MemorySink sink(out);
+    CollectSink sink(frame, g.extent(root));
     for (int rows : {1, 7, 32, 1000}) {
         sink.writes = 0;
         const comp::StreamStats s = comp::stream(g, root, {{&sa, &ba}, {&sb, &bb}}, sink, {}, rows);
         EXPECT_TRUE(sink.committed);
         EXPECT_EQ(s.bands, (ref.data().height() + rows - 1) / rows);
         EXPECT_EQ(sink.writes, s.bands);
-        ASSERT_TRUE(same_bits(out, ref)) << "band rows " << rows;
+        ASSERT_TRUE(same_bits(sink.image, ref)) << "band rows " << rows;
     }
 }
 
 // A sink that may be fed from the band loop's writer thread (BandSink::writes_in_background):
 // it records the thread of every call and whether two calls ever overlapped, and can fail at
 // a given band.
-class BackgroundSink : public MemorySink {
+class BackgroundSink : public CollectSink {
   public:
-    using MemorySink::MemorySink;
+    using CollectSink::CollectSink;
     void write(const Image& band) override {
         enter();
         if (writes == fail_at) {
@@ -80,12 +63,12 @@ class BackgroundSink : public MemorySink {
             throw comp::IoError("sink.exr", "no space left on device");
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(2));  // long enough to overlap the next band
-        MemorySink::write(band);
+        CollectSink::write(band);
         leave();
     }
     void commit() override {
         enter();
-        MemorySink::commit();
+        CollectSink::commit();
         leave();
     }
     bool writes_in_background() const override { return true; }
@@ -126,12 +109,11 @@ TEST(Stream, ABackgroundSinkGetsEveryBandInOrderOnOneThread) {
     Image ba(frame, Box{}), bb(frame, Box{});
     comp::Graph g;
     const comp::NodeId root = g.binary(comp::BinaryOp::Over, g.input_band(ba, sa.data(), "a"), g.input_band(bb, sb.data(), "b"));
-    Image serial(frame, g.extent(root)), out(frame, g.extent(root));
-    MemorySink plain(serial);
-    comp::stream(g, root, {{&sa, &ba}, {&sb, &bb}}, plain, {}, 8);
+    CollectSink serial(frame, g.extent(root));
+    comp::stream(g, root, {{&sa, &ba}, {&sb, &bb}}, serial, {}, 8);
     for (const int threads : {0, 1}) {
         SCOPED_TRACE(threads ? "one thread" : "all threads");
-        BackgroundSink sink(out);
+        BackgroundSink sink(frame, g.extent(root));
         comp::EvalOptions options;
         options.threads = threads;
         const comp::StreamStats st = comp::stream(g, root, {{&sa, &ba}, {&sb, &bb}}, sink, options, 8);
@@ -142,7 +124,7 @@ TEST(Stream, ABackgroundSinkGetsEveryBandInOrderOnOneThread) {
         if (threads == 1) EXPECT_FALSE(st.write_overlapped);
         if (threads == 0 && std::thread::hardware_concurrency() > 1) EXPECT_TRUE(st.write_overlapped);
         EXPECT_EQ(*sink.threads.begin() != std::this_thread::get_id(), st.write_overlapped);
-        ASSERT_TRUE(same_bits(out, serial));
+        ASSERT_TRUE(same_bits(sink.image, serial.image));
     }
 }
 
@@ -152,13 +134,13 @@ TEST(Stream, AnErrorOnEitherSideOfTheWriterThreadStopsTheLoopUncommitted) {
     std::mt19937 rng(6);
     const Box frame{0, 0, 64, 120};
     const Image a = random_image(rng, frame, frame);
-    Image ba(frame, Box{}), out(frame, frame);
+    Image ba(frame, Box{});
     for (const bool sink_fails : {true, false}) {
         SCOPED_TRACE(sink_fails ? "the sink fails" : "the source fails");
         FailingSource source(a, sink_fails ? -1 : 6);
         comp::Graph g;
         const comp::NodeId root = g.unary(comp::UnaryOp::Opaque, g.input_band(ba, source.data(), "a"), 1.f);
-        BackgroundSink sink(out);
+        BackgroundSink sink(frame, frame);
         if (sink_fails) sink.fail_at = 4;
         try {
             comp::stream(g, root, {{&source, &ba}}, sink, {}, 8);

@@ -43,13 +43,13 @@ std::optional<Image> read_codec(const std::string& path, const ReadOptions& opti
 bool codec_writes(const std::string& ext);
 int codec_channels(const std::string& ext);
 
-// Writes the frame's rows, top to bottom, as samples of the plan's type and channels.
 // Bytes of one row of `width` pixels with `channels` samples of plan's type (8 or 16 bits),
 // as the PNG and JPEG writers take rows.
 inline std::size_t row_bytes(const OutputPlan& plan, int width, int channels) {
     return std::size_t(width) * std::size_t(channels) * (plan.type == DataType::UInt16 ? 2 : 1);
 }
 
+// Writes the frame's rows, top to bottom, as samples of the plan's type and channels.
 class RowWriter {
   public:
     virtual ~RowWriter() = default;

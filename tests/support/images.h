@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstring>
 #include <random>
 
 #include "comp/image.h"
@@ -39,16 +40,20 @@ Image random_image(std::mt19937& rng, const Box& display, const Box& data, const
 Image solid_image(const Box& display, const Box& data, const Pixel& pixel);
 Image solid_image(int width, int height, const Pixel& pixel);
 
-// A band sink that keeps the bands in one image, to compare streaming with evaluate().
+// A band sink that keeps the bands in one image (whose data window holds every band), to
+// compare streaming with evaluate(), and counts the calls.
 class CollectSink : public comp::BandSink {
   public:
     CollectSink(const Box& display, const Box& data) : image(display, data) {}
     void write(const Image& band) override {
         for (int y = band.data().y0; y < band.data().y1; ++y)
-            for (int x = band.data().x0; x < band.data().x1; ++x) image.set(x, y, band.at(x, y));
+            std::memcpy(image.pixel(band.data().x0, y), band.row(y), std::size_t(band.data().width()) * 16);
+        ++writes;
     }
-    void commit() override {}
+    void commit() override { committed = true; }
     Image image;
+    int writes = 0;
+    bool committed = false;
 };
 
 }  // namespace comp::test

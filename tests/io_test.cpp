@@ -26,6 +26,7 @@
 #include "comp/image.h"
 #include "comp/io.h"
 #include "comp/stream.h"
+#include "src/atomic_file.h"  // private: outputs are published whole or not at all
 #include "src/exr_io.h"  // private: the fast EXR decoder (comp::exr::read) is checked on its own against OpenImageIO
 #include "src/exr_zip.h"  // private: comp's ZIP inflate step, checked against OpenEXR's encoding of the chunk
 #include "support/compare.h"
@@ -115,6 +116,35 @@ std::vector<std::uint8_t> every_code_value_rgba() {
             v.push_back(std::uint8_t(a));
         }
     return v;
+}
+
+// Replacing a file starts the replacement's writeback as it is written (AtomicFile, every
+// 8 MiB): the bytes published are every byte written, the seek back and rewrite included
+// (an EXR's offset table), and a replacement abandoned half way leaves the old file as it was.
+TEST_F(IoTest, AReplacementLargerThanTheWritebackStepIsPublishedWholeOrNotAtAll) {
+    const std::string target = folder.file("big.bin");
+    { std::ofstream(target, std::ios::binary) << "the old file"; }
+    std::string bytes(std::size_t(21) << 20, '\0');  // crosses the step twice and ends between
+    for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = char((i * 2654435761u) >> 24);
+    {
+        comp::detail::AtomicFile abandoned(target);
+        ASSERT_TRUE(abandoned.write(bytes.data(), bytes.size()));
+    }  // destroyed without a commit
+    EXPECT_EQ(comp::test::slurp(target), "the old file");
+    {
+        comp::detail::AtomicFile f(target);
+        for (std::size_t at = 0; at < bytes.size();) {  // uneven pieces, as an encoder writes
+            const std::size_t n = std::min<std::size_t>(bytes.size() - at, 1 + (at * 7919) % (3 << 20));
+            ASSERT_TRUE(f.write(bytes.data() + at, n));
+            at += n;
+        }
+        const std::string table(4096, 'T');  // rewritten after the rest, like an offset table
+        ASSERT_TRUE(f.seek(1000));
+        ASSERT_TRUE(f.write(table.data(), table.size()));
+        bytes.replace(1000, table.size(), table);
+        f.commit();
+    }
+    EXPECT_TRUE(comp::test::slurp(target) == bytes);
 }
 
 TEST_F(IoTest, PngReadIsSrgbDecodeTimesAlpha) {

@@ -121,8 +121,12 @@ TEST(Stream, ABackgroundSinkGetsEveryBandInOrderOnOneThread) {
         EXPECT_EQ(sink.writes, st.bands);
         EXPECT_FALSE(sink.overlapped);
         ASSERT_EQ(sink.threads.size(), 1u);
-        if (threads == 1) EXPECT_FALSE(st.write_overlapped);
-        if (threads == 0 && std::thread::hardware_concurrency() > 1) EXPECT_TRUE(st.write_overlapped);
+        if (threads == 1) {
+            EXPECT_FALSE(st.write_overlapped);
+        }
+        if (threads == 0 && std::thread::hardware_concurrency() > 1) {
+            EXPECT_TRUE(st.write_overlapped);
+        }
         EXPECT_EQ(*sink.threads.begin() != std::this_thread::get_id(), st.write_overlapped);
         ASSERT_TRUE(same_bits(sink.image, serial.image));
     }

@@ -167,9 +167,10 @@ AtomicFile::AtomicFile(std::string target) : target_(std::move(target)) {
     // with stdio's 4 KiB buffer each line is its own write(2), 4,300 of them for a 4K float frame.
     // A 1 MiB buffer gathers them into 1 MiB writes (a syscall costs more than the copy here).
     // glibc ignores the size unless it is given the buffer.
-    constexpr std::size_t buffer_bytes = std::size_t(1) << 20;
-    buffer_.reset(new char[buffer_bytes]);  // not zeroed: a small file touches only its pages
-    setvbuf(stream_, buffer_.get(), _IOFBF, buffer_bytes);
+    buffer_.reset(new char[stdio_buffer_bytes]);  // not zeroed: a small file touches only its pages
+    setvbuf(stream_, buffer_.get(), _IOFBF, stdio_buffer_bytes);
+    std::error_code ec;
+    replacing_ = fs::is_regular_file(target_, ec);
 }
 
 AtomicFile::~AtomicFile() {
@@ -207,7 +208,22 @@ bool AtomicFile::write(const void* bytes, std::size_t size) {
     }
     position_ += size;
     if (position_ > end_) end_ = position_;
+    if (replacing_ && position_ >= written_back_ + writeback_step) start_writeback();
     return true;
+}
+
+// Replacing a file by rename makes ext4 (auto_da_alloc) write the new file's dirty pages out
+// before the rename returns: for a 132 MB EXR, 50-70 ms at the very end of the run, with
+// nothing beside it. Started every 8 MiB as the file is written, that writeback runs beside
+// the compositing instead, and the rename finds little left to do (28 ms). Only when
+// replacing: a new file's pages are written back by the kernel after comp has exited.
+void AtomicFile::start_writeback() {
+#if defined(__linux__) && defined(SYNC_FILE_RANGE_WRITE)
+    // From a little before the last start: stdio may have held those bytes back then.
+    const std::uint64_t from = written_back_ > stdio_buffer_bytes ? written_back_ - stdio_buffer_bytes : 0;
+    sync_file_range(fileno(stream_), off_t(from), off_t(position_ - from), SYNC_FILE_RANGE_WRITE);  // advice only
+#endif
+    written_back_ = position_;
 }
 
 std::size_t AtomicFile::read(void* bytes, std::size_t size) {

@@ -57,7 +57,10 @@ class AtomicFile {
     void commit();
 
   private:
+    static constexpr std::size_t stdio_buffer_bytes = std::size_t(1) << 20;
+    static constexpr std::uint64_t writeback_step = std::uint64_t(8) << 20;
     void close_stream();
+    void start_writeback();
     bool reposition(std::uint64_t offset);
     bool switch_direction(bool reading);
 
@@ -65,6 +68,8 @@ class AtomicFile {
     std::unique_ptr<char[]> buffer_;  // stdio's buffer for stream_, which the destructor closes first
     std::FILE* stream_ = nullptr;
     std::uint64_t position_ = 0, end_ = 0;
+    bool replacing_ = false;         // the target exists: its replacement's pages are written back early
+    std::uint64_t written_back_ = 0;  // writeback started for the bytes before this
     int error_ = 0;
     int signal_slot_ = -1;  // where install_signal_cleanup's handler finds the temporary
     bool reading_ = false;  // the last stream operation was a read

@@ -317,7 +317,10 @@ void execute(const Program& p, const EvalOptions& options, Image& out) {
         else
             run_rows<float>(p, options, out);
     };
-    if (options.threads > 0) {
+    // An arena of its own only when the caller's has another size: the stream loop calls
+    // this once a band, and entering a new arena each time costs more than a band's
+    // compositing.
+    if (options.threads > 0 && options.threads != tbb::this_task_arena::max_concurrency()) {
         tbb::task_arena arena(options.threads);
         arena.execute(run);
     } else {

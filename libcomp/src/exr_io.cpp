@@ -69,9 +69,14 @@ struct Context {
 // thread, shared by every reader on it (eight inputs decoding on two threads hold two windows,
 // not sixteen); a reader's chunk is decoded start to end on one thread, so nothing refills the
 // window while a chunk is being read from it.
+// A refill reads a whole window unless the decoding task says how many more bytes it will
+// read (wanted): a band's run of uncompressed chunks ends inside its last window, and reading
+// the window to its end read 7 % of the 8 x 4K chain's bytes twice (the next band's chunks,
+// read again by the thread that decodes them).
 struct Window {
     std::uint64_t owner = 0;  // the reader whose bytes these are (0: none)
     std::uint64_t offset = 0, size = 0;
+    std::uint64_t wanted = 0;  // bytes the task on this thread reads from the next refill on; 0: unknown
     detail::PageBytes bytes;
 };
 thread_local Window read_window;
@@ -95,8 +100,10 @@ class ReadWindow final : public detail::ChunkBytes {
         if (size > window_bytes) return nullptr;
         if (w.bytes.empty()) w.bytes = detail::PageBytes(window_bytes);
         w.owner = 0;  // refilled: nothing of the old contents is valid if the read fails
-        const std::int64_t got = read_file(w.bytes.data(), window_bytes, offset);
+        const std::uint64_t want = w.wanted ? std::clamp<std::uint64_t>(w.wanted, size, window_bytes) : window_bytes;
+        const std::int64_t got = read_file(w.bytes.data(), want, offset);
         if (got < 0) return nullptr;
+        w.wanted = w.wanted > std::uint64_t(got) ? w.wanted - std::uint64_t(got) : 0;
         w.owner = id_;
         w.offset = offset;
         w.size = std::uint64_t(got);
@@ -417,6 +424,8 @@ struct Reader::State {
     Layout layout;
     Box data, display;
     int lines = 1;                // scanlines per chunk
+    std::size_t pixel_bytes = 0;  // one pixel of every channel as stored, uncompressed
+    std::uint64_t chunk_leader_bytes = 8;  // a scanline chunk's y and size; a part number first in multi-part files
     int32_t tile_w = 1, tile_h = 1;
     std::vector<ChunkBox> chunks;  // in increasing y (then x)
     std::atomic<std::int64_t> nonfinite{0};
@@ -564,6 +573,15 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
             mine->zip.read_from(file.get());
         }
         Decoder& d = *mine;
+        // An uncompressed part's chunks have a known size: the run's bytes, leaders included.
+        struct ForgetWanted {
+            ~ForgetWanted() { read_window.wanted = 0; }  // on every way out of the task
+        } forget;
+        if (compression == EXR_COMPRESSION_NONE && storage == EXR_STORAGE_SCANLINE) {
+            const ChunkBox& cb = chunks[ids[range.begin()]];
+            read_window.wanted = std::uint64_t(range.size()) *
+                                 (chunk_leader_bytes + std::uint64_t(cb.w) * std::uint64_t(cb.h) * pixel_bytes);
+        }
         std::int64_t local_bad = 0;
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
             const ChunkBox& cb = chunks[ids[k]];
@@ -584,7 +602,16 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
         }
         nonfinite += local_bad;
     };
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size()), decode_range);
+    // A task decodes at least a read window's worth of chunks (they lie one after another in
+    // the file): a thread taking a single chunk of another's run would refill its own window
+    // with bytes the first thread has already read.
+    std::size_t grain = 1;
+    if (!ids.empty()) {
+        const ChunkBox& cb = chunks[ids.front()];
+        const std::size_t chunk_bytes = std::size_t(cb.w) * std::size_t(cb.h) * std::max<std::size_t>(pixel_bytes, 1);
+        grain = std::max<std::size_t>(1, ReadWindow::window_bytes / chunk_bytes);
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), grain), decode_range);
     if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
 }
 
@@ -689,7 +716,11 @@ std::unique_ptr<Reader> Reader::open(const std::string& path, const ReadOptions&
     exr_compression_t& compression = s->compression;
     if (exr_get_compression(ctx, s->part, &compression) != EXR_ERR_SUCCESS) return nullptr;
     bool wide = false;
-    for (int i = 0; i < chlist->num_channels; ++i) wide = wide || chlist->entries[i].pixel_type != EXR_PIXEL_HALF;
+    if (int parts = 1; exr_get_count(ctx, &parts) == EXR_ERR_SUCCESS && parts > 1) s->chunk_leader_bytes = 12;
+    for (int i = 0; i < chlist->num_channels; ++i) {
+        wide = wide || chlist->entries[i].pixel_type != EXR_PIXEL_HALF;
+        s->pixel_bytes += chlist->entries[i].pixel_type == EXR_PIXEL_HALF ? 2 : 4;
+    }
     if (!core_decodes(compression, wide)) {
         std::vector<std::pair<std::string, int>> slots(layout.slots.begin(), layout.slots.end());
         s->imf = std::make_unique<ImfRows>(path, s->part, s->data, std::move(slots));

@@ -438,6 +438,11 @@ struct Reader::State {
     std::unique_ptr<ImfRows> imf;
 
     bool list_chunks();
+    // A chunk's pixels as stored uncompressed, at most 2^63 (a chunk of a hostile header).
+    std::uint64_t stored_bytes(const ChunkBox& cb) const {
+        const std::uint64_t pixels = std::uint64_t(std::max(cb.w, 0)) * std::uint64_t(std::max(cb.h, 0));
+        return pixel_bytes && pixels > (std::uint64_t(1) << 63) / pixel_bytes ? std::uint64_t(1) << 63 : pixels * pixel_bytes;
+    }
     // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
     // in parallel, each thread with its own decoder.
     void decode(const std::vector<std::size_t>& ids, const std::vector<Image*>& targets);
@@ -578,9 +583,10 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
             ~ForgetWanted() { read_window.wanted = 0; }  // on every way out of the task
         } forget;
         if (compression == EXR_COMPRESSION_NONE && storage == EXR_STORAGE_SCANLINE) {
-            const ChunkBox& cb = chunks[ids[range.begin()]];
-            read_window.wanted = std::uint64_t(range.size()) *
-                                 (chunk_leader_bytes + std::uint64_t(cb.w) * std::uint64_t(cb.h) * pixel_bytes);
+            // Saturated at a window a chunk and a window of chunks: a hint, never an overflow.
+            constexpr std::uint64_t cap = ReadWindow::window_bytes;
+            const std::uint64_t chunk = std::min(cap, chunk_leader_bytes + stored_bytes(chunks[ids[range.begin()]]));
+            read_window.wanted = std::min<std::uint64_t>(range.size(), cap) * chunk;
         }
         std::int64_t local_bad = 0;
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
@@ -606,11 +612,8 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
     // the file): a thread taking a single chunk of another's run would refill its own window
     // with bytes the first thread has already read.
     std::size_t grain = 1;
-    if (!ids.empty()) {
-        const ChunkBox& cb = chunks[ids.front()];
-        const std::size_t chunk_bytes = std::size_t(cb.w) * std::size_t(cb.h) * std::max<std::size_t>(pixel_bytes, 1);
-        grain = std::max<std::size_t>(1, ReadWindow::window_bytes / chunk_bytes);
-    }
+    if (!ids.empty())
+        grain = std::size_t(std::max<std::uint64_t>(1, ReadWindow::window_bytes / std::max<std::uint64_t>(1, stored_bytes(chunks[ids.front()]))));
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), grain), decode_range);
     if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
 }

@@ -69,6 +69,7 @@ struct Context {
 // thread, shared by every reader on it (eight inputs decoding on two threads hold two windows,
 // not sixteen); a reader's chunk is decoded start to end on one thread, so nothing refills the
 // window while a chunk is being read from it.
+//
 // A refill reads a whole window unless the decoding task says how many more bytes it will
 // read (wanted): a band's run of uncompressed chunks ends inside its last window, and reading
 // the window to its end read 7 % of the 8 x 4K chain's bytes twice (the next band's chunks,
@@ -441,7 +442,8 @@ struct Reader::State {
     // A chunk's pixels as stored uncompressed, at most 2^63 (a chunk of a hostile header).
     std::uint64_t stored_bytes(const ChunkBox& cb) const {
         const std::uint64_t pixels = std::uint64_t(std::max(cb.w, 0)) * std::uint64_t(std::max(cb.h, 0));
-        return pixel_bytes && pixels > (std::uint64_t(1) << 63) / pixel_bytes ? std::uint64_t(1) << 63 : pixels * pixel_bytes;
+        constexpr std::uint64_t most = std::uint64_t(1) << 63;
+        return pixel_bytes && pixels > most / pixel_bytes ? most : pixels * pixel_bytes;
     }
     // Decodes chunks[ids[k]] into *targets[k] (whose data window holds the chunk's box),
     // in parallel, each thread with its own decoder.
@@ -612,8 +614,10 @@ void Reader::State::decode(const std::vector<std::size_t>& ids, const std::vecto
     // the file): a thread taking a single chunk of another's run would refill its own window
     // with bytes the first thread has already read.
     std::size_t grain = 1;
-    if (!ids.empty())
-        grain = std::size_t(std::max<std::uint64_t>(1, ReadWindow::window_bytes / std::max<std::uint64_t>(1, stored_bytes(chunks[ids.front()]))));
+    if (!ids.empty()) {
+        const std::uint64_t chunk = std::max<std::uint64_t>(1, stored_bytes(chunks[ids.front()]));
+        grain = std::size_t(std::max<std::uint64_t>(1, ReadWindow::window_bytes / chunk));
+    }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), grain), decode_range);
     if (!error.empty()) throw IoError(path, "cannot decode EXR " + error);
 }
